@@ -1,0 +1,425 @@
+//! The dimension seam: everything that differs between 2D and 3D lives here.
+//!
+//! The solver is written once, generic over `D: Dim`. A [`Dim`] supplies the vector type (positions
+//! in m, velocities in m/s, forces in N), the angular type (a scalar in 2D, a 3-vector in 3D: angular
+//! velocity in rad/s, torque in N·m) and the few operations that really differ: the generalized
+//! cross products, the rotation of pair quantities with the pair, and the embedding of in-plane
+//! tensors into the full 3×3 stress.
+//!
+//! Nothing outside this module names `Vector2` or `Vector3`.
+
+use nalgebra::{Vector2, Vector3};
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Index, IndexMut, Mul, MulAssign, Neg, Sub, SubAssign};
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for super::D2 {}
+    impl Sealed for super::D3 {}
+}
+
+/// Arithmetic shared by the vector and angular types of a dimension.
+pub trait Linear:
+    Copy
+    + Default
+    + Debug
+    + PartialEq
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Neg<Output = Self>
+    + Mul<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign<f64>
+{
+    /// Inner product.
+    fn dot(&self, other: &Self) -> f64;
+    /// All components finite (no NaN, no infinity).
+    fn is_finite(&self) -> bool;
+    /// Squared Euclidean norm.
+    fn norm2(&self) -> f64 {
+        self.dot(self)
+    }
+}
+
+impl Linear for f64 {
+    #[inline(always)]
+    fn dot(&self, other: &Self) -> f64 {
+        self * other
+    }
+    fn is_finite(&self) -> bool {
+        f64::is_finite(*self)
+    }
+}
+impl Linear for Vector2<f64> {
+    #[inline(always)]
+    fn dot(&self, other: &Self) -> f64 {
+        self.x * other.x + self.y * other.y
+    }
+    fn is_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite()
+    }
+}
+impl Linear for Vector3<f64> {
+    #[inline(always)]
+    fn dot(&self, other: &Self) -> f64 {
+        self.x * other.x + self.y * other.y + self.z * other.z
+    }
+    fn is_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
+    }
+}
+
+/// A symmetric 3×3 tensor (stress in Pa, strain dimensionless). In 2D the `xz` and `yz`
+/// components are zero and `zz` is the out-of-plane component (tracked in plane strain, zero in
+/// plane stress).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sym3 {
+    /// xx component.
+    pub xx: f64,
+    /// yy component.
+    pub yy: f64,
+    /// zz component.
+    pub zz: f64,
+    /// xy component.
+    pub xy: f64,
+    /// yz component.
+    pub yz: f64,
+    /// xz component.
+    pub xz: f64,
+}
+
+impl Sym3 {
+    /// Isotropic tensor `p I`.
+    pub fn iso(p: f64) -> Self {
+        Sym3 {
+            xx: p,
+            yy: p,
+            zz: p,
+            ..Default::default()
+        }
+    }
+    /// Trace.
+    pub fn trace(&self) -> f64 {
+        self.xx + self.yy + self.zz
+    }
+    /// Mean value `tr/3` (Pa for a stress).
+    pub fn mean(&self) -> f64 {
+        self.trace() / 3.0
+    }
+    /// Deviator `s = σ − (tr σ/3) I`.
+    pub fn deviator(&self) -> Self {
+        let m = self.mean();
+        Sym3 {
+            xx: self.xx - m,
+            yy: self.yy - m,
+            zz: self.zz - m,
+            ..*self
+        }
+    }
+    /// `s : s` of this tensor (Frobenius inner product with itself).
+    pub fn ddot_self(&self) -> f64 {
+        self.xx * self.xx
+            + self.yy * self.yy
+            + self.zz * self.zz
+            + 2.0 * (self.xy * self.xy + self.yz * self.yz + self.xz * self.xz)
+    }
+    /// Von Mises equivalent `√(3/2 s:s)` (Pa for a stress).
+    pub fn von_mises(&self) -> f64 {
+        (1.5 * self.deviator().ddot_self()).sqrt()
+    }
+    /// Component `(a, b)` with indices 0..3.
+    pub fn get(&self, a: usize, b: usize) -> f64 {
+        match (a.min(b), a.max(b)) {
+            (0, 0) => self.xx,
+            (1, 1) => self.yy,
+            (2, 2) => self.zz,
+            (0, 1) => self.xy,
+            (1, 2) => self.yz,
+            (0, 2) => self.xz,
+            _ => 0.0,
+        }
+    }
+    /// Scaled copy.
+    pub fn scale(&self, s: f64) -> Self {
+        Sym3 {
+            xx: self.xx * s,
+            yy: self.yy * s,
+            zz: self.zz * s,
+            xy: self.xy * s,
+            yz: self.yz * s,
+            xz: self.xz * s,
+        }
+    }
+    /// Sum.
+    pub fn add(&self, o: &Self) -> Self {
+        Sym3 {
+            xx: self.xx + o.xx,
+            yy: self.yy + o.yy,
+            zz: self.zz + o.zz,
+            xy: self.xy + o.xy,
+            yz: self.yz + o.yz,
+            xz: self.xz + o.xz,
+        }
+    }
+    /// All components finite.
+    pub fn is_finite(&self) -> bool {
+        [self.xx, self.yy, self.zz, self.xy, self.yz, self.xz]
+            .iter()
+            .all(|c| c.is_finite())
+    }
+    /// The six components in the order xx, yy, zz, xy, yz, xz.
+    pub fn to_array(&self) -> [f64; 6] {
+        [self.xx, self.yy, self.zz, self.xy, self.yz, self.xz]
+    }
+}
+
+/// The dimension of a scene: [`D2`] or [`D3`]. Sealed: the solver is written for these two.
+pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + 'static {
+    /// Number of spatial dimensions (2 or 3).
+    const N: usize;
+    /// A spatial vector (m, m/s, N, ... depending on use).
+    type Vector: Linear + Index<usize, Output = f64> + IndexMut<usize>;
+    /// An angular quantity: a scalar about z in 2D, a 3-vector in 3D (rad, rad/s, N·m).
+    type Angular: Linear;
+    /// Orientation of an automaton: an angle (rad) in 2D, a unit quaternion in 3D.
+    type Rotation: Copy + Debug + Send + Sync + 'static;
+
+    /// The zero vector.
+    fn zero() -> Self::Vector {
+        Self::Vector::default()
+    }
+    /// A vector from up to three components (extra ones are ignored in 2D).
+    fn vec(c: [f64; 3]) -> Self::Vector;
+    /// The three components (z = 0 in 2D).
+    fn to3(v: &Self::Vector) -> [f64; 3];
+    /// An angular quantity from a 3-vector (2D keeps the z component).
+    fn ang(c: [f64; 3]) -> Self::Angular;
+    /// The angular quantity as a 3-vector (2D: `[0, 0, w]`).
+    fn ang3(a: &Self::Angular) -> [f64; 3];
+    /// `ω × a`: the velocity of a point at `a` on a body spinning at `ω`.
+    fn cross_wa(w: &Self::Angular, a: &Self::Vector) -> Self::Vector;
+    /// `a × b`: the moment of force `b` at arm `a`.
+    fn cross_ab(a: &Self::Vector, b: &Self::Vector) -> Self::Angular;
+    /// Component of an angular quantity along a unit vector `n` (the twist about a pair axis;
+    /// always 0 in 2D, where no rotation turns about an in-plane axis).
+    fn twist_about(a: &Self::Angular, n: &Self::Vector) -> f64;
+    /// Rotate a vector `v` carried by a pair whose axis turned from `n0` to `n1` and twisted by
+    /// `twist` (rad) about `n1`: the minimal rotation taking `n0` to `n1`, then the twist.
+    fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> Self::Vector;
+    /// The same rotation applied to an angular quantity (identity in 2D).
+    fn carry_angular(
+        a: &Self::Angular,
+        n0: &Self::Vector,
+        n1: &Self::Vector,
+        twist: f64,
+    ) -> Self::Angular;
+    /// Identity orientation.
+    fn rot_identity() -> Self::Rotation;
+    /// Advance an orientation by the rotation vector `w dt` (rad).
+    fn rot_advance(r: &Self::Rotation, w_dt: &Self::Angular) -> Self::Rotation;
+    /// Orientation as a rotation vector (axis × angle, rad), for output.
+    fn rot_vector(r: &Self::Rotation) -> [f64; 3];
+    /// Rotate a vector by the rotation vector `phi` (axis × angle, rad).
+    fn rotate(v: &Self::Vector, phi: &Self::Angular) -> Self::Vector;
+    /// `Σ w a ⊗ b`, symmetrized, added to a tensor (used by the homogenization).
+    fn add_sym_outer(t: &mut Sym3, w: f64, a: &Self::Vector, b: &Self::Vector);
+    /// `t · n` for a symmetric tensor and a vector (the traction on a face of normal `n`).
+    fn tensor_dot(t: &Sym3, n: &Self::Vector) -> Self::Vector;
+}
+
+/// Two dimensions: the xy plane, with a thickness along z (plane strain or plane stress).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct D2;
+/// Three dimensions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct D3;
+
+impl Dim for D2 {
+    const N: usize = 2;
+    type Vector = Vector2<f64>;
+    type Angular = f64;
+    type Rotation = f64;
+
+    fn vec(c: [f64; 3]) -> Self::Vector {
+        Vector2::new(c[0], c[1])
+    }
+    fn to3(v: &Self::Vector) -> [f64; 3] {
+        [v.x, v.y, 0.0]
+    }
+    fn ang(c: [f64; 3]) -> f64 {
+        c[2]
+    }
+    fn ang3(a: &f64) -> [f64; 3] {
+        [0.0, 0.0, *a]
+    }
+    #[inline(always)]
+    fn cross_wa(w: &f64, a: &Self::Vector) -> Self::Vector {
+        Vector2::new(-w * a.y, w * a.x)
+    }
+    #[inline(always)]
+    fn cross_ab(a: &Self::Vector, b: &Self::Vector) -> f64 {
+        a.x * b.y - a.y * b.x
+    }
+    #[inline(always)]
+    fn twist_about(_a: &f64, _n: &Self::Vector) -> f64 {
+        0.0
+    }
+    #[inline(always)]
+    fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, _twist: f64) -> Self::Vector {
+        // Minimal rotation n0 -> n1 in the plane: cosine c = n0·n1, sine s = n0 × n1.
+        let c = n0.x * n1.x + n0.y * n1.y;
+        let s = n0.x * n1.y - n0.y * n1.x;
+        Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    }
+    #[inline(always)]
+    fn carry_angular(a: &f64, _n0: &Self::Vector, _n1: &Self::Vector, _twist: f64) -> f64 {
+        *a
+    }
+    fn rot_identity() -> f64 {
+        0.0
+    }
+    fn rot_advance(r: &f64, w_dt: &f64) -> f64 {
+        r + w_dt
+    }
+    fn rot_vector(r: &f64) -> [f64; 3] {
+        [0.0, 0.0, *r]
+    }
+    fn rotate(v: &Self::Vector, phi: &f64) -> Self::Vector {
+        let (s, c) = phi.sin_cos();
+        Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+    }
+    #[inline(always)]
+    fn add_sym_outer(t: &mut Sym3, w: f64, a: &Self::Vector, b: &Self::Vector) {
+        t.xx += w * a.x * b.x;
+        t.yy += w * a.y * b.y;
+        t.xy += 0.5 * w * (a.x * b.y + a.y * b.x);
+    }
+    fn tensor_dot(t: &Sym3, n: &Self::Vector) -> Self::Vector {
+        Vector2::new(t.xx * n.x + t.xy * n.y, t.xy * n.x + t.yy * n.y)
+    }
+}
+
+#[inline(always)]
+fn rodrigues(v: &Vector3<f64>, axis: &Vector3<f64>, angle: f64) -> Vector3<f64> {
+    let (s, c) = angle.sin_cos();
+    v * c + axis.cross(v) * s + axis * (axis.dot(v) * (1.0 - c))
+}
+
+impl Dim for D3 {
+    const N: usize = 3;
+    type Vector = Vector3<f64>;
+    type Angular = Vector3<f64>;
+    type Rotation = nalgebra::UnitQuaternion<f64>;
+
+    fn vec(c: [f64; 3]) -> Self::Vector {
+        Vector3::new(c[0], c[1], c[2])
+    }
+    fn to3(v: &Self::Vector) -> [f64; 3] {
+        [v.x, v.y, v.z]
+    }
+    fn ang(c: [f64; 3]) -> Self::Angular {
+        Vector3::new(c[0], c[1], c[2])
+    }
+    fn ang3(a: &Self::Angular) -> [f64; 3] {
+        [a.x, a.y, a.z]
+    }
+    #[inline(always)]
+    fn cross_wa(w: &Self::Angular, a: &Self::Vector) -> Self::Vector {
+        w.cross(a)
+    }
+    #[inline(always)]
+    fn cross_ab(a: &Self::Vector, b: &Self::Vector) -> Self::Angular {
+        a.cross(b)
+    }
+    #[inline(always)]
+    fn twist_about(a: &Self::Angular, n: &Self::Vector) -> f64 {
+        a.dot(n)
+    }
+    #[inline(always)]
+    fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> Self::Vector {
+        // Minimal rotation taking n0 to n1 (formulation §2), then the twist about n1.
+        let s = n0 + n1;
+        let w = v - s * (v.dot(n1) / (1.0 + n0.dot(n1)));
+        if twist == 0.0 {
+            w
+        } else {
+            rodrigues(&w, n1, twist)
+        }
+    }
+    #[inline(always)]
+    fn carry_angular(
+        a: &Self::Angular,
+        n0: &Self::Vector,
+        n1: &Self::Vector,
+        twist: f64,
+    ) -> Self::Angular {
+        Self::carry(a, n0, n1, twist)
+    }
+    fn rot_identity() -> Self::Rotation {
+        nalgebra::UnitQuaternion::identity()
+    }
+    fn rot_advance(r: &Self::Rotation, w_dt: &Self::Angular) -> Self::Rotation {
+        nalgebra::UnitQuaternion::from_scaled_axis(*w_dt) * r
+    }
+    fn rot_vector(r: &Self::Rotation) -> [f64; 3] {
+        let v = r.scaled_axis();
+        [v.x, v.y, v.z]
+    }
+    fn rotate(v: &Self::Vector, phi: &Self::Angular) -> Self::Vector {
+        let a = phi.norm();
+        if a == 0.0 {
+            *v
+        } else {
+            rodrigues(v, &(phi / a), a)
+        }
+    }
+    #[inline(always)]
+    fn add_sym_outer(t: &mut Sym3, w: f64, a: &Self::Vector, b: &Self::Vector) {
+        t.xx += w * a.x * b.x;
+        t.yy += w * a.y * b.y;
+        t.zz += w * a.z * b.z;
+        t.xy += 0.5 * w * (a.x * b.y + a.y * b.x);
+        t.yz += 0.5 * w * (a.y * b.z + a.z * b.y);
+        t.xz += 0.5 * w * (a.x * b.z + a.z * b.x);
+    }
+    fn tensor_dot(t: &Sym3, n: &Self::Vector) -> Self::Vector {
+        Vector3::new(
+            t.xx * n.x + t.xy * n.y + t.xz * n.z,
+            t.xy * n.x + t.yy * n.y + t.yz * n.z,
+            t.xz * n.x + t.yz * n.y + t.zz * n.z,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn carry_maps_n0_to_n1_and_keeps_tangency() {
+        let n0 = Vector3::new(1.0, 0.2, -0.1).normalize();
+        let n1 = Vector3::new(0.9, 0.35, 0.05).normalize();
+        let mut t = Vector3::new(0.3, -0.5, 1.0);
+        t -= n0 * t.dot(&n0);
+        let c = D3::carry(&t, &n0, &n1, 0.3);
+        assert!(c.dot(&n1).abs() < 1e-14);
+        assert!((c.norm() - t.norm()).abs() < 1e-14);
+        assert!((D3::carry(&n0, &n0, &n1, 0.0) - n1).norm() < 1e-14);
+        let m0 = Vector2::new(1.0, 0.0);
+        let m1 = Vector2::new(0.6, 0.8);
+        assert!((D2::carry(&m0, &m0, &m1, 0.0) - m1).norm() < 1e-15);
+    }
+
+    #[test]
+    fn von_mises_of_uniaxial_stress_is_the_stress() {
+        let s = Sym3 {
+            xx: 5.0,
+            ..Default::default()
+        };
+        assert!((s.von_mises() - 5.0).abs() < 1e-14);
+    }
+}

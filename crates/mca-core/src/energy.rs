@@ -1,0 +1,49 @@
+//! The energy ledger (J). Every term is accumulated independently, so the balance
+//! `external = kinetic + stored + damping + friction + numerical` is a real check of the
+//! integrator and of the law, not an identity.
+
+/// Energy accounts of a simulation (all in J).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyLedger {
+    /// Kinetic energy, translational and rotational, now.
+    pub kinetic: f64,
+    /// Elastic energy stored in the pairs: the accumulated work of the pair forces on the pair
+    /// displacements (trapezoidal rule), less what friction and damping dissipated.
+    pub stored: f64,
+    /// Work done on the system from outside: applied forces, prescribed motions (grips), and the
+    /// initial kinetic energy given by the user. The deformation of a periodic cell by
+    /// [`crate::Simulation::deform_periodic`] is not counted.
+    pub external: f64,
+    /// Dissipated by pair viscous damping (physical: heat).
+    pub damping: f64,
+    /// Dissipated by friction slip at unbonded contacts (heat).
+    pub friction: f64,
+    /// Removed by local numerical damping (not heat; relaxation stages only).
+    pub numerical: f64,
+}
+
+impl EnergyLedger {
+    /// `external − (kinetic + stored + damping + friction + numerical)` (J): zero for a closed
+    /// ledger.
+    pub fn imbalance(&self) -> f64 {
+        self.external - (self.kinetic + self.stored + self.damping + self.friction + self.numerical)
+    }
+    /// Imbalance relative to the largest account (dimensionless).
+    pub fn relative_imbalance(&self) -> f64 {
+        let scale = [
+            self.external.abs(),
+            self.kinetic,
+            self.stored.abs(),
+            self.damping,
+            self.friction,
+            self.numerical,
+        ]
+        .into_iter()
+        .fold(0.0, f64::max);
+        if scale > 0.0 {
+            self.imbalance().abs() / scale
+        } else {
+            0.0
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! # mca-core
+//!
+//! The core of the movable cellular automaton (MCA) method: automata, bonded and unbonded pairs,
+//! the many-body elastic interaction law, and velocity-Verlet time integration — one generic
+//! implementation for 2D and 3D (see [`dim`]).
+//!
+//! Physics: Psakhie, Shilko, Smolin et al., *Frattura ed Integrità Strutturale* 24 (2013) 26–59;
+//! Smolin et al., *Defence Technology* 14 (2018) 643–656. The project's `docs/theory.md` states
+//! the formulation as implemented, with every choice.
+//!
+//! Units are SI throughout; tension is positive.
+#![warn(missing_docs)]
+
+pub mod dim;
+pub mod energy;
+pub mod error;
+pub mod material;
+pub mod neighbor;
+pub mod output;
+pub mod packing;
+pub mod pair;
+pub mod region;
+pub mod scene;
+pub mod simulation;
+pub mod timestep;
+
+pub use dim::{Dim, Linear, Sym3, D2, D3};
+pub use energy::EnergyLedger;
+pub use error::{McaError, Result};
+pub use material::{LawCoefficients, Material, PlaneMode};
+pub use packing::{Lattice, Packing};
+pub use pair::{Pair, PairKind};
+pub use region::Region;
+pub use scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
+pub use simulation::{Motion, Parallelism, Settings, Simulation, StageTimes};
+pub use timestep::{lattice_critical_step, CriticalStep};
+
+/// Everything a typical user needs, in one import.
+pub mod prelude {
+    pub use crate::dim::{Dim, Linear, Sym3, D2, D3};
+    pub use crate::error::{McaError, Result};
+    pub use crate::material::{Material, PlaneMode};
+    pub use crate::packing::{Lattice, Packing};
+    pub use crate::region::Region;
+    pub use crate::scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
+    pub use crate::simulation::{Motion, Parallelism, Settings, Simulation};
+}

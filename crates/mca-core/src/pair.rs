@@ -1,0 +1,282 @@
+//! Pairs of automata and the many-body elastic pair law (formulation §2).
+//!
+//! A pair `(i, j)`, `i < j`, keeps the specific forces (force per contact area, Pa) **seen from
+//! each side**: normal `σ_i(j)`, `σ_j(i)` and tangential `τ_i(j)`, `τ_j(i)` (vectors ⟂ `n`, both
+//! stored in the orientation of `n = n_ij`, so that the traction on `i` is `σ_i n + τ_i`). The force
+//! applied to the pair is the mean of the two sides.
+//!
+//! [`update_pair`] is the stateless kernel of one step for one pair: the strain distribution rule,
+//! the mean-stress predictor term, the objective carrying of the tangential history (minimal
+//! rotation plus twist about the pair axis), the resistance to relative rotation, unilateral
+//! contact with Amontons friction, and the pair's share of the stored energy.
+
+use crate::dim::{Dim, Linear};
+
+/// What a pair is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PairKind {
+    /// Continuous material: tension, compression, shear and relative rotation.
+    Bonded,
+    /// Two surfaces in contact: compression and friction only.
+    Contact,
+    /// A contact candidate (within the Verlet skin) that does not touch.
+    Open,
+}
+
+/// A pair of automata with its history.
+#[derive(Clone, Copy, Debug)]
+pub struct Pair<D: Dim> {
+    /// First automaton (`i < j`).
+    pub i: u32,
+    /// Second automaton.
+    pub j: u32,
+    /// What the pair is.
+    pub kind: PairKind,
+    /// Unit vector from `i` to `j` at the last update.
+    pub n: D::Vector,
+    /// Distance (m) at the last update.
+    pub r: f64,
+    /// Distance (m) from the centre of `i` to the contact point.
+    pub q_ij: f64,
+    /// Distance (m) from the centre of `j` to the contact point.
+    pub q_ji: f64,
+    /// Contact area S (m²); per unit thickness × thickness in 2D.
+    pub area: f64,
+    /// Normal specific force seen from `i` (Pa, tension positive).
+    pub sig_i: f64,
+    /// Normal specific force seen from `j` (Pa).
+    pub sig_j: f64,
+    /// Tangential specific force seen from `i` (Pa), ⟂ `n`.
+    pub tau_i: D::Vector,
+    /// Tangential specific force seen from `j` (Pa), ⟂ `n`, in the orientation of `n_ij`.
+    pub tau_j: D::Vector,
+    /// Moment of resistance to relative rotation acting on `i` (N·m); `−moment` acts on `j`.
+    pub moment: D::Angular,
+}
+
+impl<D: Dim> Pair<D> {
+    /// A stress-free pair at distance `r` (m) along `n`, split at the contact point in proportion
+    /// to the diameters `d_i`, `d_j` (m).
+    pub fn new(
+        i: u32,
+        j: u32,
+        kind: PairKind,
+        n: D::Vector,
+        r: f64,
+        d_i: f64,
+        d_j: f64,
+        area: f64,
+    ) -> Self {
+        let q_ij = r * d_i / (d_i + d_j);
+        Pair {
+            i,
+            j,
+            kind,
+            n,
+            r,
+            q_ij,
+            q_ji: r - q_ij,
+            area,
+            sig_i: 0.0,
+            sig_j: 0.0,
+            tau_i: D::zero(),
+            tau_j: D::zero(),
+            moment: D::Angular::default(),
+        }
+    }
+
+    /// Normal specific force applied to the pair, `σ̄ = (σ_i(j) + σ_j(i))/2` (Pa).
+    pub fn sigma_mean(&self) -> f64 {
+        0.5 * (self.sig_i + self.sig_j)
+    }
+    /// Tangential specific force applied to the pair, `τ̄` (Pa).
+    pub fn tau_mean(&self) -> D::Vector {
+        (self.tau_i + self.tau_j) * 0.5
+    }
+    /// Force (N) on `i` from `j`; `j` feels the opposite.
+    pub fn force(&self) -> D::Vector {
+        (self.n * self.sigma_mean() + self.tau_mean()) * self.area
+    }
+    /// Whether the pair is bonded.
+    pub fn is_bonded(&self) -> bool {
+        self.kind == PairKind::Bonded
+    }
+    /// Whether the pair transmits force now.
+    pub fn is_active(&self) -> bool {
+        self.kind != PairKind::Open
+    }
+    pub(crate) fn reset_stress(&mut self) {
+        self.sig_i = 0.0;
+        self.sig_j = 0.0;
+        self.tau_i = D::zero();
+        self.tau_j = D::zero();
+        self.moment = D::Angular::default();
+    }
+}
+
+/// Per-side constants of the law for one step.
+#[derive(Clone, Copy, Debug)]
+pub struct Side<D: Dim> {
+    /// Shear modulus G (Pa).
+    pub g: f64,
+    /// Many-body coefficient D.
+    pub d: f64,
+    /// Predicted mean-stress increment Δσ_m of the automaton in this step (Pa).
+    pub dsm: f64,
+    /// P-wave modulus K + 4G/3 (Pa), for the viscous damping's normal stiffness.
+    pub pm: f64,
+    /// Angular velocity at mid-step (rad/s).
+    pub w: D::Angular,
+}
+
+/// Settings of the pair law that hold for the whole scene.
+#[derive(Clone, Copy, Debug)]
+pub struct LawSettings {
+    /// Time step (s).
+    pub dt: f64,
+    /// Friction coefficient μ of unbonded contacts.
+    pub friction: f64,
+    /// Whether bonded pairs resist relative rotation.
+    pub rotational_resistance: bool,
+    /// 2D thickness h (m), 0 in 3D: sets the contact face size ℓ (`ℓ = S/h` in 2D, `√S` in 3D).
+    pub thickness_2d: f64,
+    /// Fraction of critical damping α of the pair viscous damping.
+    pub damping: f64,
+}
+
+/// What one pair update returns beyond the pair's new state.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairOutput<D: Dim> {
+    /// Force on `i` (N), including viscous damping.
+    pub force: D::Vector,
+    /// `n × S τ̄` (N): the torque on `i` is `q_ij` times this plus the moment.
+    pub arm: D::Angular,
+    /// Elastic energy stored in the pair in this step (J).
+    pub stored: f64,
+    /// Energy dissipated in the pair in this step (J): viscous damping.
+    pub damped: f64,
+    /// Energy dissipated by friction slip in this step (J).
+    pub slip: f64,
+}
+
+/// Advance one pair by one step, given the new separation vector `d1 = x_j − x_i` (m), the pair's
+/// reduced mass (kg) and the two sides' constants.
+#[inline(always)]
+pub fn update_pair<D: Dim>(
+    p: &mut Pair<D>,
+    d1: D::Vector,
+    si: &Side<D>,
+    sj: &Side<D>,
+    reduced_mass: f64,
+    law: &LawSettings,
+) -> PairOutput<D> {
+    let dt = law.dt;
+    let r1 = d1.norm2().sqrt();
+    let n1 = d1 * (1.0 / r1);
+    let n0 = p.n;
+    let r0 = p.r;
+    let mut nh = n0 + n1;
+    nh *= 1.0 / nh.norm2().sqrt();
+    // Relative displacement of the contact point of j with respect to that of i.
+    let dd = d1 - n0 * r0;
+    let du = dd - (D::cross_wa(&si.w, &(nh * p.q_ij)) + D::cross_wa(&sj.w, &(nh * p.q_ji))) * dt;
+    let du_t = du - n1 * du.dot(&n1);
+    let dr = r1 - r0;
+    // Carry the tangential history and the moment with the pair.
+    let wsum = si.w + sj.w;
+    let twist = 0.5 * D::twist_about(&wsum, &nh) * dt;
+    let mut ti = D::carry(&p.tau_i, &n0, &n1, twist);
+    let mut tj = D::carry(&p.tau_j, &n0, &n1, twist);
+    ti -= n1 * ti.dot(&n1);
+    tj -= n1 * tj.dot(&n1);
+    let m0 = D::carry_angular(&p.moment, &n0, &n1, twist);
+    let sig0 = p.sigma_mean();
+    let tau0 = (ti + tj) * 0.5;
+
+    // Strain distribution between the two sides (normal and tangential).
+    let (gi, gj) = (si.g, sj.g);
+    let (qi, qj) = (p.q_ij, p.q_ji);
+    let inv = 1.0 / (2.0 * (gj * qi + gi * qj));
+    let mi = si.d * si.dsm;
+    let mj = sj.d * sj.dsm;
+    let de_i = (2.0 * gj * dr + qj * (p.sig_j - p.sig_i + mj - mi)) * inv;
+    let de_j = (2.0 * gi * dr + qi * (p.sig_i - p.sig_j + mi - mj)) * inv;
+    p.sig_i += 2.0 * gi * de_i + mi;
+    p.sig_j += 2.0 * gj * de_j + mj;
+    let dg_i = (du_t * (2.0 * gj) + (tj - ti) * qj) * inv;
+    let dg_j = (du_t * (2.0 * gi) + (ti - tj) * qi) * inv;
+    p.tau_i = ti + dg_i * (2.0 * gi);
+    p.tau_j = tj + dg_j * (2.0 * gj);
+    p.q_ij = qi * (1.0 + de_i);
+    p.q_ji = qj * (1.0 + de_j);
+
+    // Resistance to relative rotation (bonded pairs): M = −k (φ_i − φ_j), with
+    // k = 2 I / (q_ij/G_i + q_ji/G_j) and I = S ℓ²/12 the second moment of the contact face.
+    let mut stored_rot = 0.0;
+    if p.kind == PairKind::Bonded && law.rotational_resistance {
+        let l2 = if law.thickness_2d > 0.0 {
+            let l = p.area / law.thickness_2d;
+            l * l
+        } else {
+            p.area
+        };
+        let k = 2.0 * (p.area * l2 / 12.0) / (qi / gi + qj / gj);
+        let dphi = (si.w - sj.w) * dt;
+        let m1 = m0 - dphi * k;
+        stored_rot = -(m0 + m1).dot(&dphi) * 0.5;
+        p.moment = m1;
+    } else {
+        p.moment = m0;
+    }
+
+    let mut slip = 0.0;
+    if p.kind == PairKind::Contact {
+        let s = p.sigma_mean();
+        if s > 0.0 {
+            // Unilateral: a contact that would pull separates.
+            p.reset_stress();
+        } else {
+            let t = p.tau_mean();
+            let tn = t.norm2().sqrt();
+            let limit = law.friction * (-s);
+            if tn > limit {
+                // Amontons: scale the tangential history back to the friction cone. The slip work
+                // is the work put in minus the change of the tangential elastic energy
+                // S|τ̄|²/(2k), k = 2G_iG_j/(G_j q_ij + G_i q_ji) the tangential pair stiffness.
+                let f = if tn > 0.0 { limit / tn } else { 0.0 };
+                p.tau_i *= f;
+                p.tau_j *= f;
+                let t1 = p.tau_mean();
+                let k = 2.0 * gi * gj / (gj * qi + gi * qj);
+                let w_in = ((tau0 + t1) * 0.5).dot(&du_t);
+                slip = (w_in - (t1.norm2() - tau0.norm2()) / (2.0 * k)).max(0.0) * p.area;
+            }
+        }
+    }
+
+    let sig1 = p.sigma_mean();
+    let tau1 = p.tau_mean();
+    let stored = p.area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(&du_t))
+        + stored_rot
+        - slip;
+    let mut force = (n1 * sig1 + tau1) * p.area;
+    let mut damped = 0.0;
+    if law.damping > 0.0 && p.kind != PairKind::Open {
+        // Pair viscous damping on the normal relative velocity: c = 2α√(k_n m_ij) with the
+        // normal stiffness k_n = S/(q_ij/M_i + q_ji/M_j), M = K + 4G/3 the P-wave modulus.
+        let kn = p.area / (qi / si.pm + qj / sj.pm);
+        let c = 2.0 * law.damping * (kn * reduced_mass).sqrt();
+        let rate = dr / dt;
+        force += n1 * (c * rate);
+        damped = c * rate * dr;
+    }
+    p.n = n1;
+    p.r = r1;
+    PairOutput {
+        force,
+        arm: D::cross_ab(&n1, &(tau1 * p.area)),
+        stored,
+        damped,
+        slip,
+    }
+}

@@ -1,0 +1,1337 @@
+//! The simulation: state of the automata (structure of arrays), the pair list, boundary
+//! conditions, and the step pipeline.
+//!
+//! # Step pipeline (velocity Verlet)
+//! 1. **kick**: `v += F/m · Δt/2`, `ω += T/J · Δt/2` (free automata; local damping, external work);
+//! 2. **drift**: `x += v Δt`, orientation advanced by `ω Δt`; prescribed motions set exactly;
+//! 3. **neighbours**: the contact candidate list is rebuilt if the largest displacement since the
+//!    last build exceeds half the Verlet skin;
+//! 4. **geometry**: per pair the new separation and its volumetric share `q S Δr / r`;
+//!    per automaton the predicted mean-stress increment `Δσ_m = K Δθ`;
+//! 5. **pairs**: per pair the many-body law ([`crate::pair::update_pair`]);
+//! 6. **gather**: per automaton the force, torque and homogenized stress over its pairs;
+//! 7. **kick** again.
+//!
+//! Steps 4–6 are loops over independent elements (pairs, then automata gathering over their own
+//! pairs in a fixed order): the result is bitwise the same for any thread count.
+
+use crate::dim::{Dim, Linear, Sym3};
+use crate::energy::EnergyLedger;
+use crate::error::{positive, McaError, Result};
+use crate::material::{LawCoefficients, Material, PlaneMode};
+use crate::neighbor::CellGrid;
+use crate::pair::{update_pair, LawSettings, Pair, PairKind, PairOutput, Side};
+use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
+use crate::timestep::CriticalStep;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// How the step runs in parallel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Parallelism {
+    /// One thread.
+    #[default]
+    Sequential,
+    /// A rayon pool of this many threads (results are bitwise identical to sequential).
+    Threads(usize),
+}
+
+/// Settings of a simulation. `Default` gives the recommended values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Time step (s); `None` uses `step_fraction` × the critical step.
+    pub dt: Option<f64>,
+    /// Fraction of the critical step used when `dt` is `None` (default 0.5; validation N1 shows
+    /// 0.9 is stable).
+    pub step_fraction: f64,
+    /// Verlet skin as a fraction of the largest automaton diameter (default 0.2).
+    pub skin: f64,
+    /// Friction coefficient μ of unbonded contacts (default 0.3).
+    pub friction: f64,
+    /// Bonded pairs resist relative rotation (default true).
+    pub rotational_resistance: bool,
+    /// Pair viscous damping, fraction α of critical (default 0, physical dissipation).
+    pub pair_damping: f64,
+    /// Local numerical damping coefficient (Cundall), 0 ≤ a < 1 (default 0; relaxation stages only).
+    pub local_damping: f64,
+    /// Parallelism of the step.
+    pub parallelism: Parallelism,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            dt: None,
+            step_fraction: 0.5,
+            skin: 0.2,
+            friction: 0.3,
+            rotational_resistance: true,
+            pair_damping: 0.0,
+            local_damping: 0.0,
+            parallelism: Parallelism::Sequential,
+        }
+    }
+}
+
+impl Settings {
+    fn validate(&self) -> Result<()> {
+        if let Some(dt) = self.dt {
+            positive("time step Δt (s)", dt)?;
+        }
+        if !(self.step_fraction > 0.0 && self.step_fraction <= 1.0) {
+            return Err(McaError::OutOfRange {
+                name: "step fraction",
+                value: self.step_fraction,
+                allowed: "0 < fraction ≤ 1",
+            });
+        }
+        positive("Verlet skin (fraction of d)", self.skin)?;
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(McaError::OutOfRange {
+                name: "friction coefficient μ",
+                value: self.friction,
+                allowed: "finite and ≥ 0",
+            });
+        }
+        if !(self.pair_damping >= 0.0 && self.pair_damping < 1.0) {
+            return Err(McaError::OutOfRange {
+                name: "pair damping α",
+                value: self.pair_damping,
+                allowed: "0 ≤ α < 1",
+            });
+        }
+        if !(self.local_damping >= 0.0 && self.local_damping < 1.0) {
+            return Err(McaError::OutOfRange {
+                name: "local damping",
+                value: self.local_damping,
+                allowed: "0 ≤ a < 1",
+            });
+        }
+        if let Parallelism::Threads(0) = self.parallelism {
+            return Err(McaError::OutOfRange {
+                name: "thread count",
+                value: 0.0,
+                allowed: "≥ 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A prescribed rigid motion of a group: `x(t) = c + V τ + R(W τ)(x_ref − c)`, `τ = t − t_start`,
+/// spins set to `W`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Motion<D: Dim> {
+    /// Translation velocity V (m/s).
+    pub velocity: D::Vector,
+    /// Angular velocity W (rad/s) about `center`.
+    pub angular_velocity: D::Angular,
+    /// Centre of rotation at the start (m).
+    pub center: D::Vector,
+}
+
+#[derive(Clone, Debug)]
+struct MotionGroup<D: Dim> {
+    members: Vec<u32>,
+    x_ref: Vec<D::Vector>,
+    dx: Vec<D::Vector>,
+    motion: Motion<D>,
+    t_start: f64,
+}
+
+/// Wall-clock seconds spent in each stage of the step since the simulation started.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    /// Kicks and drift (s).
+    pub integrate: f64,
+    /// Neighbour search (s).
+    pub neighbours: f64,
+    /// Pair geometry and mean-stress predictor (s).
+    pub geometry: f64,
+    /// Pair law (s).
+    pub pairs: f64,
+    /// Force, torque and stress gather (s).
+    pub gather: f64,
+}
+
+impl StageTimes {
+    /// Total (s).
+    pub fn total(&self) -> f64 {
+        self.integrate + self.neighbours + self.geometry + self.pairs + self.gather
+    }
+}
+
+const FREE: u8 = 0;
+const FIXED: u8 = 1;
+const MOVED: u8 = 2;
+
+#[derive(Clone, Copy, Debug, Default)]
+struct PairScratch<D: Dim> {
+    d1: D::Vector,
+    dr_r: f64,
+    out: PairOutput<D>,
+}
+
+/// A running simulation of a scene.
+pub struct Simulation<D: Dim> {
+    // Scene data.
+    materials: Vec<Material>,
+    coeffs: Vec<LawCoefficients>,
+    bodies: Vec<String>,
+    groups: Vec<(String, Vec<u32>)>,
+    periodic: [Option<PeriodicAxis>; 3],
+    plane: PlaneMode,
+    thickness: f64,
+    settings: Settings,
+    // Automata (structure of arrays).
+    x: Vec<D::Vector>,
+    x_ref: Vec<D::Vector>,
+    v: Vec<D::Vector>,
+    f: Vec<D::Vector>,
+    rot: Vec<D::Rotation>,
+    w: Vec<D::Angular>,
+    torque: Vec<D::Angular>,
+    inv_mass: Vec<f64>,
+    mass: Vec<f64>,
+    inertia: Vec<f64>,
+    volume: Vec<f64>,
+    diameter: Vec<f64>,
+    face_area: Vec<f64>,
+    packing: Vec<crate::packing::Packing>,
+    material: Vec<u16>,
+    body: Vec<u16>,
+    stress: Vec<Sym3>,
+    szz: Vec<f64>,
+    dsm: Vec<f64>,
+    kind: Vec<u8>,
+    f_ext: Vec<D::Vector>,
+    // Pairs.
+    pairs: Vec<Pair<D>>,
+    scratch: Vec<PairScratch<D>>,
+    adj_start: Vec<u32>,
+    adj: Vec<u32>,
+    // Neighbour search.
+    grid: CellGrid,
+    x_build: Vec<D::Vector>,
+    max_disp2: f64,
+    rebuilds: u64,
+    // Boundary conditions.
+    motions: Vec<MotionGroup<D>>,
+    forces: Vec<(Vec<u32>, D::Vector)>,
+    // Clock.
+    time: f64,
+    steps: u64,
+    dt: f64,
+    critical: Option<CriticalStep>,
+    ledger: EnergyLedger,
+    reaction_work: f64,
+    times: StageTimes,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl<D: Dim> Simulation<D> {
+    /// Start a simulation of `scene`. Computes the critical time step of the scene (formulation §7)
+    /// and refuses a user step above it.
+    pub fn new(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        let mut sim = Self::unchecked(scene, settings)?;
+        let crit = crate::timestep::scene_critical_step(&sim)?;
+        let dt = match sim.settings.dt {
+            Some(dt) => {
+                if dt > crit.dt {
+                    return Err(McaError::StepTooLarge {
+                        dt,
+                        critical: crit.dt,
+                        mode: crit.mode.clone(),
+                        fraction: Settings::default().step_fraction,
+                    });
+                }
+                dt
+            }
+            None => sim.settings.step_fraction * crit.dt,
+        };
+        sim.dt = dt;
+        sim.critical = Some(crit);
+        Ok(sim)
+    }
+
+    /// Build without computing the critical step (used by the critical-step probe itself).
+    pub(crate) fn unchecked(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        settings.validate()?;
+        for m in &scene.materials {
+            Material::from_k_g(&m.name, m.bulk, m.shear, m.density)?;
+        }
+        let n = scene.sites.len();
+        let plane = scene.plane;
+        let coeffs: Vec<LawCoefficients> = scene
+            .materials
+            .iter()
+            .map(|m| LawCoefficients::new(m, D::N, plane))
+            .collect();
+        let mut x = Vec::with_capacity(n);
+        let mut mass = Vec::with_capacity(n);
+        let mut inertia = Vec::with_capacity(n);
+        for s in &scene.sites {
+            x.push(D::vec(s.x));
+            let m = scene.materials[s.material.0 as usize].density * s.volume;
+            mass.push(m);
+            inertia.push(s.inertia_factor * m * s.diameter * s.diameter);
+        }
+        let track_zz = D::N == 2 && plane == PlaneMode::Strain;
+        let pool = match settings.parallelism {
+            Parallelism::Sequential => None,
+            Parallelism::Threads(t) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(|e| McaError::Invalid(format!("cannot start {t} threads: {e}")))?,
+            ),
+        };
+        let mut sim = Simulation {
+            materials: scene.materials.clone(),
+            coeffs,
+            bodies: scene.bodies.clone(),
+            groups: scene.groups.clone(),
+            periodic: scene.periodic,
+            plane,
+            thickness: scene.thickness,
+            settings,
+            x_ref: x.clone(),
+            x_build: x.clone(),
+            x,
+            v: vec![D::zero(); n],
+            f: vec![D::zero(); n],
+            rot: vec![D::rot_identity(); n],
+            w: vec![D::Angular::default(); n],
+            torque: vec![D::Angular::default(); n],
+            inv_mass: mass.iter().map(|m| 1.0 / m).collect(),
+            mass,
+            inertia,
+            volume: scene.sites.iter().map(|s| s.volume).collect(),
+            diameter: scene.sites.iter().map(|s| s.diameter).collect(),
+            face_area: scene.sites.iter().map(|s| s.face_area).collect(),
+            packing: scene.sites.iter().map(|s| s.packing).collect(),
+            material: scene.sites.iter().map(|s| s.material.0).collect(),
+            body: scene.sites.iter().map(|s| s.body.0).collect(),
+            stress: vec![Sym3::default(); n],
+            szz: if track_zz { vec![0.0; n] } else { Vec::new() },
+            dsm: vec![0.0; n],
+            kind: vec![FREE; n],
+            f_ext: Vec::new(),
+            pairs: Vec::new(),
+            scratch: Vec::new(),
+            adj_start: Vec::new(),
+            adj: Vec::new(),
+            grid: CellGrid::default(),
+            max_disp2: 0.0,
+            rebuilds: 0,
+            motions: Vec::new(),
+            forces: Vec::new(),
+            time: 0.0,
+            steps: 0,
+            dt: 0.0,
+            critical: None,
+            ledger: EnergyLedger::default(),
+            reaction_work: 0.0,
+            times: StageTimes::default(),
+            pool,
+        };
+        let mut pairs = Vec::with_capacity(scene.bonds.len());
+        for b in &scene.bonds {
+            let d: D::Vector = sim.separation(b.i as usize, b.j as usize);
+            let r = d.norm2().sqrt();
+            pairs.push(Pair::new(
+                b.i,
+                b.j,
+                PairKind::Bonded,
+                d * (1.0 / r),
+                r,
+                sim.diameter[b.i as usize],
+                sim.diameter[b.j as usize],
+                b.area,
+            ));
+        }
+        sim.pairs = pairs;
+        sim.rebuild_contacts();
+        Ok(sim)
+    }
+
+    // ----- geometry helpers -------------------------------------------------------------
+
+    #[inline(always)]
+    fn min_image(periodic: &[Option<PeriodicAxis>; 3], mut d: D::Vector) -> D::Vector {
+        for k in 0..D::N {
+            if let Some(p) = periodic[k] {
+                d[k] -= p.length * (d[k] / p.length).round();
+            }
+        }
+        d
+    }
+
+    /// Separation `x_j − x_i` (m), minimum image on periodic axes.
+    pub fn separation(&self, i: usize, j: usize) -> D::Vector {
+        Self::min_image(&self.periodic, self.x[j] - self.x[i])
+    }
+
+    fn skin_length(&self) -> f64 {
+        self.settings.skin * self.diameter.iter().cloned().fold(0.0, f64::max)
+    }
+
+    /// Rebuild the list of contact candidates (automata closer than the contact distance plus the
+    /// skin that are not bonded), keeping the history of contacts that persist.
+    fn rebuild_contacts(&mut self) {
+        let t0 = Instant::now();
+        let n = self.x.len();
+        let skin = self.skin_length();
+        let dmax = self.diameter.iter().cloned().fold(0.0, f64::max);
+        let pts: Vec<[f64; 3]> = self.x.iter().map(|p| D::to3(p)).collect();
+        self.grid.build(&pts, dmax + skin, D::N, &self.periodic);
+        // Bonded neighbours of each automaton, for exclusion.
+        let mut bonded: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for p in self.pairs.iter().filter(|p| p.is_bonded()) {
+            bonded[p.i as usize].push(p.j);
+        }
+        let mut fresh: Vec<Pair<D>> = Vec::new();
+        let mut row: Vec<u32> = Vec::new();
+        for i in 0..n {
+            row.clear();
+            let xi = self.x[i];
+            let di = self.diameter[i];
+            let per = self.periodic;
+            let x = &self.x;
+            let diam = &self.diameter;
+            self.grid.for_each_near(i, D::N, &per, |j| {
+                if j > i && !bonded[i].contains(&(j as u32)) {
+                    let d = Self::min_image(&per, x[j] - xi);
+                    let rc = 0.5 * (di + diam[j]) + skin;
+                    if d.norm2() < rc * rc {
+                        row.push(j as u32);
+                    }
+                }
+            });
+            row.sort_unstable();
+            for &j in &row {
+                let d = self.separation(i, j as usize);
+                let r = d.norm2().sqrt();
+                fresh.push(Pair::new(
+                    i as u32,
+                    j,
+                    PairKind::Open,
+                    d * (1.0 / r),
+                    r,
+                    di,
+                    self.diameter[j as usize],
+                    self.face_area[i].min(self.face_area[j as usize]),
+                ));
+            }
+        }
+        // Merge: bonded pairs stay; contacts that persist keep their history.
+        let old = std::mem::take(&mut self.pairs);
+        let key = |p: &Pair<D>| ((p.i as u64) << 32) | p.j as u64;
+        let mut merged = Vec::with_capacity(old.len() + fresh.len());
+        let (mut a, mut b) = (0, 0);
+        let old_kept: Vec<Pair<D>> = old;
+        while a < old_kept.len() || b < fresh.len() {
+            let ka = old_kept.get(a).map(key).unwrap_or(u64::MAX);
+            let kb = fresh.get(b).map(key).unwrap_or(u64::MAX);
+            if ka < kb {
+                if old_kept[a].is_bonded() {
+                    merged.push(old_kept[a]);
+                }
+                a += 1;
+            } else if kb < ka {
+                merged.push(fresh[b]);
+                b += 1;
+            } else {
+                merged.push(old_kept[a]);
+                a += 1;
+                b += 1;
+            }
+        }
+        self.pairs = merged;
+        self.rebuild_adjacency();
+        self.x_build.clone_from(&self.x);
+        self.max_disp2 = 0.0;
+        self.rebuilds += 1;
+        self.times.neighbours += t0.elapsed().as_secs_f64();
+    }
+
+    fn rebuild_adjacency(&mut self) {
+        let n = self.x.len();
+        let mut count = vec![0u32; n + 1];
+        for p in &self.pairs {
+            count[p.i as usize + 1] += 1;
+            count[p.j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        let mut fill = count.clone();
+        let mut adj = vec![0u32; 2 * self.pairs.len()];
+        for (k, p) in self.pairs.iter().enumerate() {
+            adj[fill[p.i as usize] as usize] = (k as u32) << 1;
+            fill[p.i as usize] += 1;
+            adj[fill[p.j as usize] as usize] = ((k as u32) << 1) | 1;
+            fill[p.j as usize] += 1;
+        }
+        self.adj_start = count;
+        self.adj = adj;
+        self.scratch
+            .resize(self.pairs.len(), PairScratch::default());
+    }
+
+    // ----- the step ----------------------------------------------------------------------
+
+    fn run<R: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+        match pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Advance one time step.
+    pub fn step(&mut self) -> Result<()> {
+        let dt = self.dt;
+        let t0 = Instant::now();
+        self.kick(0.5 * dt);
+        self.drift(dt);
+        self.times.integrate += t0.elapsed().as_secs_f64();
+        let skin = self.skin_length();
+        if self.max_disp2 > 0.25 * skin * skin {
+            self.rebuild_contacts();
+        }
+        self.compute_forces(dt);
+        let t1 = Instant::now();
+        self.finish_motions();
+        let ke = self.kick(0.5 * dt);
+        self.time += dt;
+        self.steps += 1;
+        self.ledger.kinetic = ke;
+        self.times.integrate += t1.elapsed().as_secs_f64();
+        if !ke.is_finite() {
+            return Err(self.diagnose_nonfinite());
+        }
+        let scale = self.ledger.external.abs().max(self.ledger.stored.abs());
+        if scale > 0.0 && ke > 1e3 * scale + 1e-300 {
+            let (i, v) = self.fastest();
+            return Err(McaError::Unstable {
+                step: self.steps,
+                automaton: i,
+                quantity: "speed (m/s)",
+                value: v,
+                cause: format!(
+                    "runaway kinetic energy {ke:.3e} J against {scale:.3e} J of work put in; {}",
+                    self.step_hint()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Advance `n` steps.
+    pub fn run_steps(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn step_hint(&self) -> String {
+        match &self.critical {
+            Some(c) => format!(
+                "time step {:.3e} s against the critical {:.3e} s ({})",
+                self.dt, c.dt, c.mode
+            ),
+            None => format!("time step {:.3e} s", self.dt),
+        }
+    }
+
+    fn fastest(&self) -> (usize, f64) {
+        let mut best = (0, 0.0);
+        for (i, v) in self.v.iter().enumerate() {
+            let s = v.norm2().sqrt();
+            if !(s <= best.1) {
+                best = (i, s);
+            }
+        }
+        best
+    }
+
+    fn diagnose_nonfinite(&self) -> McaError {
+        let hint = self.step_hint();
+        for i in 0..self.x.len() {
+            let (q, val) = if !self.x[i].is_finite() {
+                ("position (m)", self.x[i][0])
+            } else if !self.v[i].is_finite() {
+                ("velocity (m/s)", self.v[i].norm2().sqrt())
+            } else if !self.w[i].is_finite() {
+                ("angular velocity (rad/s)", self.w[i].norm2().sqrt())
+            } else if !self.f[i].is_finite() {
+                ("force (N)", self.f[i].norm2().sqrt())
+            } else {
+                continue;
+            };
+            return McaError::Unstable {
+                step: self.steps,
+                automaton: i,
+                quantity: q,
+                value: val,
+                cause: format!("a non-finite value appeared; {hint}"),
+            };
+        }
+        McaError::Unstable {
+            step: self.steps,
+            automaton: 0,
+            quantity: "kinetic energy (J)",
+            value: f64::NAN,
+            cause: hint,
+        }
+    }
+
+    /// Half kick of the free automata by `h` (s); returns the kinetic energy after it (J).
+    fn kick(&mut self, h: f64) -> f64 {
+        let ld = self.settings.local_damping;
+        let has_ext = !self.f_ext.is_empty();
+        let mut w_ext = 0.0;
+        let mut w_num = 0.0;
+        let mut ke = 0.0;
+        for i in 0..self.x.len() {
+            if self.kind[i] == FREE {
+                let mut ft = self.f[i];
+                if has_ext {
+                    ft += self.f_ext[i];
+                }
+                let v0 = self.v[i];
+                let mut fd = D::zero();
+                if ld > 0.0 {
+                    for k in 0..D::N {
+                        fd[k] = -ld * ft[k].abs() * v0[k].signum() * (v0[k] != 0.0) as u8 as f64;
+                    }
+                }
+                let v1 = v0 + (ft + fd) * (self.inv_mass[i] * h);
+                let va = (v0 + v1) * 0.5;
+                if has_ext {
+                    w_ext += self.f_ext[i].dot(&va) * h;
+                }
+                if ld > 0.0 {
+                    w_num -= fd.dot(&va) * h;
+                }
+                self.v[i] = v1;
+                let tq = self.torque[i];
+                let w0 = self.w[i];
+                let mut td = D::Angular::default();
+                if ld > 0.0 {
+                    // Damp the spin the same way, on the torque's magnitude.
+                    let tn = tq.norm2().sqrt();
+                    let wn = w0.norm2().sqrt();
+                    if wn > 0.0 {
+                        td = w0 * (-ld * tn / wn);
+                    }
+                }
+                let w1 = w0 + (tq + td) * (h / self.inertia[i]);
+                if ld > 0.0 {
+                    w_num -= td.dot(&((w0 + w1) * 0.5)) * h;
+                }
+                self.w[i] = w1;
+            }
+            ke += 0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+        }
+        self.ledger.external += w_ext;
+        self.ledger.numerical += w_num;
+        ke
+    }
+
+    fn drift(&mut self, dt: f64) {
+        let mut maxd2: f64 = self.max_disp2;
+        for i in 0..self.x.len() {
+            if self.kind[i] == FREE {
+                self.x[i] += self.v[i] * dt;
+                self.rot[i] = D::rot_advance(&self.rot[i], &(self.w[i] * dt));
+                let dd = (self.x[i] - self.x_build[i]).norm2();
+                if dd > maxd2 {
+                    maxd2 = dd;
+                }
+            }
+        }
+        let t1 = self.time + dt;
+        let mut react = 0.0;
+        for g in &mut self.motions {
+            let tau = t1 - g.t_start;
+            let m = g.motion;
+            for (k, &iu) in g.members.iter().enumerate() {
+                let i = iu as usize;
+                let rel = D::rotate(&(g.x_ref[k] - m.center), &(m.angular_velocity * tau));
+                let xn = m.center + m.velocity * tau + rel;
+                let dx = xn - self.x[i];
+                let ke0 = 0.5
+                    * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+                react -= 0.5 * (self.f[i].dot(&dx) + self.torque[i].dot(&(m.angular_velocity * dt)));
+                g.dx[k] = dx;
+                self.x[i] = xn;
+                self.v[i] = m.velocity + D::cross_wa(&m.angular_velocity, &rel);
+                self.w[i] = m.angular_velocity;
+                self.rot[i] = D::rot_advance(&self.rot[i], &(m.angular_velocity * dt));
+                let ke1 = 0.5
+                    * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+                react += ke1 - ke0;
+                let dd = (self.x[i] - self.x_build[i]).norm2();
+                if dd > maxd2 {
+                    maxd2 = dd;
+                }
+            }
+        }
+        self.reaction_work = react;
+        self.max_disp2 = maxd2;
+    }
+
+    fn finish_motions(&mut self) {
+        let dt = self.dt;
+        let mut react = self.reaction_work;
+        for g in &self.motions {
+            for (k, &iu) in g.members.iter().enumerate() {
+                let i = iu as usize;
+                react -= 0.5
+                    * (self.f[i].dot(&g.dx[k])
+                        + self.torque[i].dot(&(g.motion.angular_velocity * dt)));
+            }
+        }
+        self.ledger.external += react;
+        self.reaction_work = 0.0;
+    }
+
+    /// Steps 4–6 of the pipeline: pair geometry, mean-stress predictor, pair law, gather.
+    fn compute_forces(&mut self, dt: f64) {
+        let t0 = Instant::now();
+        let per = self.periodic;
+        let x = &self.x;
+        let diam = &self.diameter;
+        let par = self.pool.is_some();
+        // 4a. geometry per pair.
+        {
+            let pairs = &mut self.pairs;
+            let scratch = &mut self.scratch;
+            let body = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
+                let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
+                s.d1 = d1;
+                let r1 = d1.norm2().sqrt();
+                if p.kind == PairKind::Open {
+                    let rc = 0.5 * (diam[p.i as usize] + diam[p.j as usize]);
+                    if r1 < rc {
+                        // A new contact: stress-free at the contact distance, so the overlap of
+                        // this step is not lost.
+                        p.kind = PairKind::Contact;
+                        p.reset_stress();
+                        p.n = d1 * (1.0 / r1);
+                        p.r = rc;
+                        let di = diam[p.i as usize];
+                        p.q_ij = rc * di / (di + diam[p.j as usize]);
+                        p.q_ji = rc - p.q_ij;
+                    } else {
+                        s.dr_r = 0.0;
+                        return;
+                    }
+                }
+                s.dr_r = p.area * (r1 - p.r) / p.r;
+            };
+            Self::run(&self.pool, || {
+                if par {
+                    pairs.par_iter_mut().zip(scratch.par_iter_mut()).for_each(body)
+                } else {
+                    pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
+                }
+            });
+        }
+        // 4b. mean-stress predictor per automaton: Δσ_m = k_m Δθ, Δθ = Σ q S Δr/r / Ω.
+        {
+            let pairs = &self.pairs;
+            let scratch = &self.scratch;
+            let adj = &self.adj;
+            let start = &self.adj_start;
+            let vol = &self.volume;
+            let mat = &self.material;
+            let coeffs = &self.coeffs;
+            let body = |(i, dsm): (usize, &mut f64)| {
+                let mut s = 0.0;
+                for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                    let p = &pairs[(e >> 1) as usize];
+                    let q = if e & 1 == 0 { p.q_ij } else { p.q_ji };
+                    s += q * scratch[(e >> 1) as usize].dr_r;
+                }
+                *dsm = coeffs[mat[i] as usize].k_m * s / vol[i];
+            };
+            let dsm = &mut self.dsm;
+            Self::run(&self.pool, || {
+                if par {
+                    dsm.par_iter_mut().enumerate().for_each(body)
+                } else {
+                    dsm.iter_mut().enumerate().for_each(body)
+                }
+            });
+        }
+        let t1 = Instant::now();
+        self.times.geometry += (t1 - t0).as_secs_f64();
+        // 5. pair law.
+        {
+            let law = LawSettings {
+                dt,
+                friction: self.settings.friction,
+                rotational_resistance: self.settings.rotational_resistance,
+                thickness_2d: if D::N == 2 { self.thickness } else { 0.0 },
+                damping: self.settings.pair_damping,
+            };
+            let coeffs = &self.coeffs;
+            let mats = &self.materials;
+            let mat = &self.material;
+            let dsm = &self.dsm;
+            let w = &self.w;
+            let mass = &self.mass;
+            let side = |i: usize| {
+                let c = &coeffs[mat[i] as usize];
+                Side::<D> {
+                    g: c.g,
+                    d: c.d,
+                    dsm: dsm[i],
+                    pm: mats[mat[i] as usize].p_modulus(),
+                    w: w[i],
+                }
+            };
+            let body = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
+                if p.kind == PairKind::Open {
+                    s.out = PairOutput::default();
+                    return;
+                }
+                let (i, j) = (p.i as usize, p.j as usize);
+                let mr = mass[i] * mass[j] / (mass[i] + mass[j]);
+                s.out = update_pair(p, s.d1, &side(i), &side(j), mr, &law);
+                if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
+                    // Separated: back to a candidate.
+                    p.kind = PairKind::Open;
+                }
+            };
+            let pairs = &mut self.pairs;
+            let scratch = &mut self.scratch;
+            Self::run(&self.pool, || {
+                if par {
+                    pairs.par_iter_mut().zip(scratch.par_iter_mut()).for_each(body)
+                } else {
+                    pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
+                }
+            });
+        }
+        // Energy accounts, summed in pair order (deterministic).
+        let (mut st, mut dm, mut sl) = (0.0, 0.0, 0.0);
+        for s in &self.scratch {
+            st += s.out.stored;
+            dm += s.out.damped;
+            sl += s.out.slip;
+        }
+        self.ledger.stored += st;
+        self.ledger.damping += dm;
+        self.ledger.friction += sl;
+        let t2 = Instant::now();
+        self.times.pairs += (t2 - t1).as_secs_f64();
+        // 6. gather per automaton.
+        {
+            let pairs = &self.pairs;
+            let scratch = &self.scratch;
+            let adj = &self.adj;
+            let start = &self.adj_start;
+            let vol = &self.volume;
+            let body = |(i, ((f, t), s)): (
+                usize,
+                ((&mut D::Vector, &mut D::Angular), &mut Sym3),
+            )| {
+                let mut fi = D::zero();
+                let mut ti = D::Angular::default();
+                let mut si = Sym3::default();
+                for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                    let k = (e >> 1) as usize;
+                    let p = &pairs[k];
+                    if p.kind == PairKind::Open {
+                        continue;
+                    }
+                    let o = &scratch[k].out;
+                    if e & 1 == 0 {
+                        fi += o.force;
+                        ti += o.arm * p.q_ij + p.moment;
+                        let tr = p.n * p.sig_i + p.tau_i;
+                        D::add_sym_outer(&mut si, p.q_ij * p.area, &p.n, &tr);
+                    } else {
+                        fi -= o.force;
+                        ti += o.arm * p.q_ji - p.moment;
+                        let tr = p.n * p.sig_j + p.tau_j;
+                        D::add_sym_outer(&mut si, p.q_ji * p.area, &p.n, &tr);
+                    }
+                }
+                *f = fi;
+                *t = ti;
+                *s = si.scale(1.0 / vol[i]);
+            };
+            let f = &mut self.f;
+            let torque = &mut self.torque;
+            let stress = &mut self.stress;
+            Self::run(&self.pool, || {
+                if par {
+                    f.par_iter_mut()
+                        .zip(torque.par_iter_mut())
+                        .zip(stress.par_iter_mut())
+                        .enumerate()
+                        .for_each(body)
+                } else {
+                    f.iter_mut()
+                        .zip(torque.iter_mut())
+                        .zip(stress.iter_mut())
+                        .enumerate()
+                        .for_each(body)
+                }
+            });
+        }
+        // Plane strain: σ_zz follows Δσ_zz = D Δσ_m.
+        if !self.szz.is_empty() {
+            for i in 0..self.x.len() {
+                let c = &self.coeffs[self.material[i] as usize];
+                self.szz[i] += c.d * self.dsm[i];
+                self.stress[i].zz = self.szz[i];
+            }
+        }
+        self.times.gather += t2.elapsed().as_secs_f64();
+    }
+
+    // ----- boundary conditions -------------------------------------------------------------
+
+    fn members(&self, g: GroupId) -> Result<Vec<u32>> {
+        self.groups
+            .get(g.0)
+            .map(|m| m.1.clone())
+            .ok_or(McaError::BadIndex {
+                what: "group",
+                index: g.0,
+                len: self.groups.len(),
+            })
+    }
+
+    fn release_members(&mut self, members: &[u32]) {
+        for g in &mut self.motions {
+            let keep: Vec<bool> = g.members.iter().map(|m| !members.contains(m)).collect();
+            let mut k = 0;
+            g.members.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+            let mut k = 0;
+            g.x_ref.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+            g.dx.truncate(g.members.len());
+        }
+        self.motions.retain(|g| !g.members.is_empty());
+        for &i in members {
+            self.kind[i as usize] = FREE;
+        }
+    }
+
+    /// Fix a group in place (zero velocity and spin).
+    pub fn fix(&mut self, g: GroupId) -> Result<()> {
+        let m = self.members(g)?;
+        self.release_members(&m);
+        for &i in &m {
+            let i = i as usize;
+            self.kind[i] = FIXED;
+            self.ledger.external -= 0.5
+                * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+            self.v[i] = D::zero();
+            self.w[i] = D::Angular::default();
+        }
+        Ok(())
+    }
+
+    /// Prescribe a rigid motion for a group from now on (positions, velocities and spins are set
+    /// every step; the work the grip does is counted as external work).
+    pub fn prescribe(&mut self, g: GroupId, motion: Motion<D>) -> Result<()> {
+        if !(motion.velocity.is_finite()
+            && motion.angular_velocity.is_finite()
+            && motion.center.is_finite())
+        {
+            return Err(McaError::Invalid(format!(
+                "prescribed motion has a non-finite component: {motion:?}"
+            )));
+        }
+        let m = self.members(g)?;
+        self.release_members(&m);
+        let x_ref = m.iter().map(|&i| self.x[i as usize]).collect();
+        for &i in &m {
+            self.kind[i as usize] = MOVED;
+        }
+        self.motions.push(MotionGroup {
+            dx: vec![D::zero(); m.len()],
+            members: m,
+            x_ref,
+            motion,
+            t_start: self.time,
+        });
+        Ok(())
+    }
+
+    /// Release a group: its automata move freely again.
+    pub fn release(&mut self, g: GroupId) -> Result<()> {
+        let m = self.members(g)?;
+        self.release_members(&m);
+        Ok(())
+    }
+
+    /// Apply a total force `force` (N), shared equally by the automata of a group, from now on
+    /// (replacing an earlier force on the same group).
+    pub fn apply_force(&mut self, g: GroupId, force: D::Vector) -> Result<()> {
+        if !force.is_finite() {
+            return Err(McaError::Invalid(format!("applied force {force:?} is not finite")));
+        }
+        let m = self.members(g)?;
+        if self.f_ext.is_empty() {
+            self.f_ext = vec![D::zero(); self.x.len()];
+        }
+        if let Some(k) = self.forces.iter().position(|(mm, _)| *mm == m) {
+            let old = self.forces[k].1 * (1.0 / m.len() as f64);
+            for &i in &m {
+                self.f_ext[i as usize] -= old;
+            }
+            self.forces.remove(k);
+        }
+        let per = force * (1.0 / m.len() as f64);
+        for &i in &m {
+            self.f_ext[i as usize] += per;
+        }
+        self.forces.push((m, force));
+        Ok(())
+    }
+
+    /// Apply a traction `t` (Pa) over an area `area` (m²) to a group: a total force `t·area`.
+    pub fn apply_traction(&mut self, g: GroupId, traction: D::Vector, area: f64) -> Result<()> {
+        positive("traction area (m²)", area)?;
+        self.apply_force(g, traction * area)
+    }
+
+    /// Stretch a periodic axis by `strain` (dimensionless): the cell length and every automaton's
+    /// coordinate along it are scaled by `1 + strain` about the cell origin (an affine remap).
+    pub fn deform_periodic(&mut self, axis: usize, strain: f64) -> Result<()> {
+        let p = self
+            .periodic
+            .get(axis)
+            .copied()
+            .flatten()
+            .ok_or_else(|| McaError::Invalid(format!("axis {axis} is not periodic")))?;
+        if !(strain.is_finite() && strain > -0.5 && strain < 0.5) {
+            return Err(McaError::OutOfRange {
+                name: "periodic strain increment",
+                value: strain,
+                allowed: "−0.5 < ε < 0.5",
+            });
+        }
+        let s = 1.0 + strain;
+        for x in &mut self.x {
+            x[axis] = p.origin + (x[axis] - p.origin) * s;
+        }
+        for g in &mut self.motions {
+            for x in &mut g.x_ref {
+                x[axis] = p.origin + (x[axis] - p.origin) * s;
+            }
+        }
+        self.periodic[axis] = Some(PeriodicAxis {
+            origin: p.origin,
+            length: p.length * s,
+        });
+        Ok(())
+    }
+
+    // ----- state access ----------------------------------------------------------------------
+
+    /// Number of automata.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// Whether there are no automata.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+    /// Time step Δt (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// The critical step of the scene and what sets it.
+    pub fn critical_step(&self) -> Option<&CriticalStep> {
+        self.critical.as_ref()
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Positions (m).
+    pub fn positions(&self) -> &[D::Vector] {
+        &self.x
+    }
+    /// Positions at creation (m).
+    pub fn reference_positions(&self) -> &[D::Vector] {
+        &self.x_ref
+    }
+    /// Velocities (m/s).
+    pub fn velocities(&self) -> &[D::Vector] {
+        &self.v
+    }
+    /// Angular velocities (rad/s; a scalar about z in 2D).
+    pub fn angular_velocities(&self) -> &[D::Angular] {
+        &self.w
+    }
+    /// Orientations (rad in 2D; unit quaternions in 3D).
+    pub fn orientations(&self) -> &[D::Rotation] {
+        &self.rot
+    }
+    /// Internal forces (N) from the last step.
+    pub fn forces(&self) -> &[D::Vector] {
+        &self.f
+    }
+    /// Torques (N·m) from the last step.
+    pub fn torques(&self) -> &[D::Angular] {
+        &self.torque
+    }
+    /// Stress tensors (Pa), homogenized from the pairs (formulation §3); in 2D plane strain with
+    /// the tracked σ_zz.
+    pub fn stresses(&self) -> &[Sym3] {
+        &self.stress
+    }
+    /// Mean stress `tr σ/3` of automaton `i` (Pa); in plane stress `(σ_xx + σ_yy)/2`.
+    pub fn mean_stress(&self, i: usize) -> f64 {
+        let s = &self.stress[i];
+        if D::N == 2 && self.plane == PlaneMode::Stress {
+            0.5 * (s.xx + s.yy)
+        } else {
+            s.mean()
+        }
+    }
+    /// Von Mises stress of automaton `i` (Pa).
+    pub fn von_mises(&self, i: usize) -> f64 {
+        self.stress[i].von_mises()
+    }
+    /// Masses (kg).
+    pub fn masses(&self) -> &[f64] {
+        &self.mass
+    }
+    /// Moments of inertia (kg·m²).
+    pub fn inertias(&self) -> &[f64] {
+        &self.inertia
+    }
+    /// Volumes Ω (m³).
+    pub fn volumes(&self) -> &[f64] {
+        &self.volume
+    }
+    /// Diameters d (m).
+    pub fn diameters(&self) -> &[f64] {
+        &self.diameter
+    }
+    /// Packing each automaton was cut from.
+    pub fn packings(&self) -> &[crate::packing::Packing] {
+        &self.packing
+    }
+    /// Body of automaton `i`.
+    pub fn body_of(&self, i: usize) -> BodyId {
+        BodyId(self.body[i])
+    }
+    /// Body names.
+    pub fn body_names(&self) -> &[String] {
+        &self.bodies
+    }
+    /// Materials.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+    /// Material index of each automaton.
+    pub fn material_of(&self, i: usize) -> usize {
+        self.material[i] as usize
+    }
+    /// Members of a group.
+    pub fn group(&self, g: GroupId) -> Result<&[u32]> {
+        self.groups
+            .get(g.0)
+            .map(|m| m.1.as_slice())
+            .ok_or(McaError::BadIndex {
+                what: "group",
+                index: g.0,
+                len: self.groups.len(),
+            })
+    }
+    /// The group with this name.
+    pub fn group_id(&self, name: &str) -> Option<GroupId> {
+        self.groups.iter().position(|g| g.0 == name).map(GroupId)
+    }
+    /// All pairs (bonded, in contact, and open candidates).
+    pub fn pairs(&self) -> &[Pair<D>] {
+        &self.pairs
+    }
+    /// Number of bonded pairs.
+    pub fn bonded_count(&self) -> usize {
+        self.pairs.iter().filter(|p| p.is_bonded()).count()
+    }
+    /// Number of bonded pairs of each automaton.
+    pub fn bond_counts(&self) -> Vec<u32> {
+        let mut c = vec![0u32; self.x.len()];
+        for p in self.pairs.iter().filter(|p| p.is_bonded()) {
+            c[p.i as usize] += 1;
+            c[p.j as usize] += 1;
+        }
+        c
+    }
+    /// The energy ledger (J).
+    pub fn energy(&self) -> EnergyLedger {
+        self.ledger
+    }
+    /// Kinetic energy now (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        self.ledger.kinetic
+    }
+    /// Total linear momentum (kg·m/s).
+    pub fn momentum(&self) -> D::Vector {
+        let mut p = D::zero();
+        for i in 0..self.x.len() {
+            p += self.v[i] * self.mass[i];
+        }
+        p
+    }
+    /// Total internal force on a group (N): minus the reaction of a grip holding it.
+    pub fn group_force(&self, g: GroupId) -> Result<D::Vector> {
+        let mut f = D::zero();
+        for &i in self.group(g)? {
+            f += self.f[i as usize];
+        }
+        Ok(f)
+    }
+    /// Force (N) that the material above the plane `x[axis] = at` (m) exerts on the material
+    /// below it, summed over the pairs that cross the plane.
+    pub fn force_across(&self, axis: usize, at: f64) -> D::Vector {
+        let mut f = D::zero();
+        for p in self.pairs.iter().filter(|p| p.is_active()) {
+            let (i, j) = (p.i as usize, p.j as usize);
+            let xi = self.x[i][axis];
+            let xj = xi + self.separation(i, j)[axis];
+            let wrap = |x: f64| match self.periodic.get(axis).copied().flatten() {
+                Some(pa) => pa.origin + (x - pa.origin).rem_euclid(pa.length),
+                None => x,
+            };
+            let at_w = wrap(at);
+            // Bring the plane next to i's image.
+            let mut plane = at_w;
+            if let Some(pa) = self.periodic.get(axis).copied().flatten() {
+                plane += pa.length * ((xi - at_w) / pa.length).round();
+            }
+            if xi < plane && xj >= plane {
+                f += p.force();
+            } else if xj < plane && xi >= plane {
+                f -= p.force();
+            }
+        }
+        f
+    }
+    /// Periodic axes now.
+    pub fn periodic(&self) -> &[Option<PeriodicAxis>; 3] {
+        &self.periodic
+    }
+    /// Wall-clock time spent per stage (s).
+    pub fn stage_times(&self) -> StageTimes {
+        self.times
+    }
+    /// Number of neighbour-list builds so far.
+    pub fn neighbour_builds(&self) -> u64 {
+        self.rebuilds
+    }
+    /// 2D plane mode.
+    pub fn plane_mode(&self) -> PlaneMode {
+        self.plane
+    }
+    /// 2D thickness h (m); 1 in 3D.
+    pub fn thickness(&self) -> f64 {
+        self.thickness
+    }
+    /// The settings in use.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// Set the velocity of automaton `i` (m/s). The kinetic energy given is booked as external work.
+    pub fn set_velocity(&mut self, i: usize, v: D::Vector) -> Result<()> {
+        self.check_index(i)?;
+        if !v.is_finite() {
+            return Err(McaError::Invalid(format!("velocity {v:?} is not finite")));
+        }
+        let m = self.mass[i];
+        self.ledger.external += 0.5 * m * (v.norm2() - self.v[i].norm2());
+        self.ledger.kinetic += 0.5 * m * (v.norm2() - self.v[i].norm2());
+        self.v[i] = v;
+        Ok(())
+    }
+    /// Set the angular velocity of automaton `i` (rad/s); booked as external work.
+    pub fn set_angular_velocity(&mut self, i: usize, w: D::Angular) -> Result<()> {
+        self.check_index(i)?;
+        if !w.is_finite() {
+            return Err(McaError::Invalid(format!(
+                "angular velocity {w:?} is not finite"
+            )));
+        }
+        let j = self.inertia[i];
+        self.ledger.external += 0.5 * j * (w.norm2() - self.w[i].norm2());
+        self.ledger.kinetic += 0.5 * j * (w.norm2() - self.w[i].norm2());
+        self.w[i] = w;
+        Ok(())
+    }
+    /// Overwrite the position of automaton `i` (m) without booking energy (for tests of the
+    /// stability guard and for corrupt-state experiments).
+    pub fn set_position_raw(&mut self, i: usize, x: D::Vector) -> Result<()> {
+        self.check_index(i)?;
+        self.x[i] = x;
+        Ok(())
+    }
+    /// Overwrite the velocity of automaton `i` (m/s) without booking energy (fault injection).
+    pub fn set_velocity_raw(&mut self, i: usize, v: D::Vector) -> Result<()> {
+        self.check_index(i)?;
+        self.v[i] = v;
+        Ok(())
+    }
+    fn check_index(&self, i: usize) -> Result<()> {
+        if i < self.x.len() {
+            Ok(())
+        } else {
+            Err(McaError::BadIndex {
+                what: "automaton",
+                index: i,
+                len: self.x.len(),
+            })
+        }
+    }
+
+    // ----- linear probe for the critical step -------------------------------------------------
+
+    /// Forces and torques after displacing every automaton by `u` (m) and turning it by `phi`
+    /// (rad) from the stress-free reference state, with all history reset. Linear in small `u`.
+    pub(crate) fn probe(
+        &mut self,
+        u: &[D::Vector],
+        phi: &[D::Angular],
+    ) -> (Vec<D::Vector>, Vec<D::Angular>) {
+        for (k, p) in self.pairs.iter_mut().enumerate() {
+            let d = Self::min_image(&self.periodic, self.x_ref[p.j as usize] - self.x_ref[p.i as usize]);
+            let r = d.norm2().sqrt();
+            let (di, dj) = (self.diameter[p.i as usize], self.diameter[p.j as usize]);
+            *p = Pair::new(p.i, p.j, p.kind, d * (1.0 / r), r, di, dj, p.area);
+            let _ = k;
+        }
+        for i in 0..self.x.len() {
+            self.x[i] = self.x_ref[i] + u[i];
+            self.w[i] = phi[i];
+        }
+        if !self.szz.is_empty() {
+            self.szz.iter_mut().for_each(|z| *z = 0.0);
+        }
+        self.compute_forces(1.0);
+        (self.f.clone(), self.torque.clone())
+    }
+}
