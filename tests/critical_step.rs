@@ -7,13 +7,17 @@ use mca::prelude::*;
 fn case<D: Dim>(nu: f64, want_over_dcp: f64) {
     let m = Material::from_e_nu("m", 72e9, nu, 2780.0).unwrap();
     let d = 1e-3;
-    let c = mca::lattice_critical_step::<D>(&m, common::packing::<D>(), d, PlaneMode::Strain, true).unwrap();
+    let c = mca::lattice_critical_step::<D>(&m, common::packing::<D>(), d, PlaneMode::Strain, true)
+        .unwrap();
     let ratio = c.dt / c.sound;
     println!(
         "{} ν = {nu}: Δt_crit = {:.4e} s = {ratio:.3} d/c_p (table {want_over_dcp}), spin limit {:.4e} s; {}",
         common::name::<D>(), c.dt, c.spin, c.mode
     );
-    assert!((ratio / want_over_dcp - 1.0).abs() < 0.02, "{ratio} vs {want_over_dcp}");
+    assert!(
+        (ratio / want_over_dcp - 1.0).abs() < 0.02,
+        "{ratio} vs {want_over_dcp}"
+    );
 }
 
 #[test]

@@ -5,7 +5,11 @@ use mca::prelude::*;
 fn case<D: Dim>(packing: Packing) {
     let d = 1e-3;
     let m = Material::duralumin_d16();
-    let sim = Simulation::new(common::block::<D>(m, packing, d, [7.0; 3]).build().unwrap(), Settings::default()).unwrap();
+    let sim = Simulation::new(
+        common::block::<D>(m, packing, d, [7.0; 3]).build().unwrap(),
+        Settings::default(),
+    )
+    .unwrap();
     let inner = common::interior(&sim, packing.coordination());
     assert!(!inner.is_empty());
     let mut worst: f64 = 0.0;
@@ -29,7 +33,11 @@ fn case<D: Dim>(packing: Packing) {
             }
         }
     }
-    println!("E1 {} {packing:?}: {} interior automata, max |Σ qS n⊗n − Ω I|/Ω = {worst:.2e}", common::name::<D>(), inner.len());
+    println!(
+        "E1 {} {packing:?}: {} interior automata, max |Σ qS n⊗n − Ω I|/Ω = {worst:.2e}",
+        common::name::<D>(),
+        inner.len()
+    );
     assert!(worst < 1e-12, "{worst}");
 }
 

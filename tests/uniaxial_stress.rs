@@ -25,11 +25,16 @@ fn case<D: Dim>(plane: PlaneMode) {
             common::name::<D>(), r.n, r.e_interior / 1e9, et / 1e9, 100.0 * ee, r.nu_interior, nut, en,
             r.e_block / 1e9, 100.0 * (r.e_block / et - 1.0)
         );
-        worst = worst.max(ee.abs()).max((en / nut.max(0.01)).abs().min(en.abs() / 0.01));
+        worst = worst
+            .max(ee.abs())
+            .max((en / nut.max(0.01)).abs().min(en.abs() / 0.01));
         assert!(ee.abs() < 0.01, "E error {ee}");
         assert!(en.abs() < 0.01 * nut.max(0.1), "ν error {en}");
     }
-    println!("E2 {} {plane:?}: worst relative error {worst:.2e}", common::name::<D>());
+    println!(
+        "E2 {} {plane:?}: worst relative error {worst:.2e}",
+        common::name::<D>()
+    );
 }
 
 #[test]

@@ -98,8 +98,12 @@ pub fn uniaxial<D: Dim>(
     let mut sim = Simulation::new(scene, settings).unwrap();
     let n = sim.len();
     let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-    let (ymin, ymax) = x0.iter().fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[1]), a.1.max(p[1])));
-    let (zmin, zmax) = x0.iter().fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[2]), a.1.max(p[2])));
+    let (ymin, ymax) = x0
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[1]), a.1.max(p[1])));
+    let (zmin, zmax) = x0
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[2]), a.1.max(p[2])));
     let margin = 3.0 * d;
     let inner: Vec<usize> = (0..n)
         .filter(|&i| {
@@ -113,7 +117,8 @@ pub fn uniaxial<D: Dim>(
     let incr = 10;
     let mut last = 0.0;
     for k in 0..incr {
-        sim.deform_periodic(0, (1.0 + strain).powf(1.0 / incr as f64) - 1.0).unwrap();
+        sim.deform_periodic(0, (1.0 + strain).powf(1.0 / incr as f64) - 1.0)
+            .unwrap();
         for _ in 0..200 {
             sim.step().unwrap();
         }

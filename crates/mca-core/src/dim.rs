@@ -341,9 +341,11 @@ impl Dim for D3 {
     }
     #[inline(always)]
     fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> Self::Vector {
-        // Minimal rotation taking n0 to n1 (formulation §2), then the twist about n1.
-        let s = n0 + n1;
-        let w = v - s * (v.dot(n1) / (1.0 + n0.dot(n1)));
+        // Minimal rotation taking n0 to n1 (about a = n0 × n1), valid for any vector, then the
+        // twist about n1: R v = c v + a × v + a (a·v)/(1 + c), c = n0·n1.
+        let a = n0.cross(n1);
+        let c = n0.dot(n1);
+        let w = v * c + a.cross(v) + a * (a.dot(v) / (1.0 + c));
         if twist == 0.0 {
             w
         } else {

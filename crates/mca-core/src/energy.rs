@@ -20,13 +20,24 @@ pub struct EnergyLedger {
     pub friction: f64,
     /// Removed by local numerical damping (not heat; relaxation stages only).
     pub numerical: f64,
+    /// The velocity-Verlet term `−Σ Δt² (|F|²/m + |T|²/J)/8` (J), which turns the kinetic energy
+    /// into the leapfrog form `½ m v_{n−½}·v_{n+½}`: the kinetic energy that the trapezoidal work
+    /// of the forces changes exactly. It is O(Δt²) and bounded; without it the balance carries a
+    /// bounded oscillation of that size.
+    pub verlet: f64,
 }
 
 impl EnergyLedger {
     /// `external − (kinetic + stored + damping + friction + numerical)` (J): zero for a closed
     /// ledger.
     pub fn imbalance(&self) -> f64 {
-        self.external - (self.kinetic + self.stored + self.damping + self.friction + self.numerical)
+        self.external
+            - (self.kinetic
+                + self.verlet
+                + self.stored
+                + self.damping
+                + self.friction
+                + self.numerical)
     }
     /// Imbalance relative to the largest account (dimensionless).
     pub fn relative_imbalance(&self) -> f64 {

@@ -36,7 +36,10 @@ impl CellGrid {
                 hi[k] = p.origin + p.length;
             } else {
                 lo[k] = points.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
-                hi[k] = points.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+                hi[k] = points
+                    .iter()
+                    .map(|p| p[k])
+                    .fold(f64::NEG_INFINITY, f64::max);
             }
         }
         let mut dims = [1usize; 3];
@@ -209,7 +212,9 @@ mod tests {
         let mut pts = Vec::new();
         let mut s = 12345u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..400 {

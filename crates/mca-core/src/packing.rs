@@ -166,7 +166,9 @@ impl Lattice {
         let (cell, basis) = self.packing.cell();
         let d = self.spacing;
         // Bounding sphere of the box in lattice coordinates (the rotation is orthogonal).
-        let c: Vec<f64> = (0..3).map(|k| 0.5 * (lo[k] + hi[k]) - self.origin[k]).collect();
+        let c: Vec<f64> = (0..3)
+            .map(|k| 0.5 * (lo[k] + hi[k]) - self.origin[k])
+            .collect();
         let half: f64 = (0..dim)
             .map(|k| (0.5 * (hi[k] - lo[k])).powi(2))
             .sum::<f64>()
@@ -234,7 +236,10 @@ mod tests {
                 .count() as f64;
             let vol = n.powi(p.dim() as i32);
             let expect = vol / p.cell_volume(1.0, 1.0);
-            assert!((inside / expect - 1.0).abs() < 0.08, "{p:?}: {inside} vs {expect}");
+            assert!(
+                (inside / expect - 1.0).abs() < 0.08,
+                "{p:?}: {inside} vs {expect}"
+            );
         }
     }
 }

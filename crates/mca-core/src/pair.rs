@@ -256,9 +256,8 @@ pub fn update_pair<D: Dim>(
 
     let sig1 = p.sigma_mean();
     let tau1 = p.tau_mean();
-    let stored = p.area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(&du_t))
-        + stored_rot
-        - slip;
+    let stored =
+        p.area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(&du_t)) + stored_rot - slip;
     let mut force = (n1 * sig1 + tau1) * p.area;
     let mut damped = 0.0;
     if law.damping > 0.0 && p.kind != PairKind::Open {

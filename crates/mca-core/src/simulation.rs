@@ -56,6 +56,9 @@ pub struct Settings {
     pub local_damping: f64,
     /// Parallelism of the step.
     pub parallelism: Parallelism,
+    /// Accept a user step above the critical one (stability studies only; default false, when
+    /// such a step is refused with [`McaError::StepTooLarge`]).
+    pub allow_supercritical: bool,
 }
 
 impl Default for Settings {
@@ -69,6 +72,7 @@ impl Default for Settings {
             pair_damping: 0.0,
             local_damping: 0.0,
             parallelism: Parallelism::Sequential,
+            allow_supercritical: false,
         }
     }
 }
@@ -225,6 +229,7 @@ pub struct Simulation<D: Dim> {
     critical: Option<CriticalStep>,
     ledger: EnergyLedger,
     reaction_work: f64,
+    cell_deformed: bool,
     times: StageTimes,
     pool: Option<rayon::ThreadPool>,
 }
@@ -237,7 +242,7 @@ impl<D: Dim> Simulation<D> {
         let crit = crate::timestep::scene_critical_step(&sim)?;
         let dt = match sim.settings.dt {
             Some(dt) => {
-                if dt > crit.dt {
+                if dt > crit.dt && !sim.settings.allow_supercritical {
                     return Err(McaError::StepTooLarge {
                         dt,
                         critical: crit.dt,
@@ -332,6 +337,7 @@ impl<D: Dim> Simulation<D> {
             critical: None,
             ledger: EnergyLedger::default(),
             reaction_work: 0.0,
+            cell_deformed: false,
             times: StageTimes::default(),
             pool,
         };
@@ -503,6 +509,7 @@ impl<D: Dim> Simulation<D> {
         let t1 = Instant::now();
         self.finish_motions();
         let ke = self.kick(0.5 * dt);
+        self.ledger.verlet = -0.125 * dt * dt * self.force_norm2();
         self.time += dt;
         self.steps += 1;
         self.ledger.kinetic = ke;
@@ -510,8 +517,8 @@ impl<D: Dim> Simulation<D> {
         if !ke.is_finite() {
             return Err(self.diagnose_nonfinite());
         }
-        let scale = self.ledger.external.abs().max(self.ledger.stored.abs());
-        if scale > 0.0 && ke > 1e3 * scale + 1e-300 {
+        let scale = self.ledger.external.abs();
+        if !self.cell_deformed && scale > 0.0 && ke > 1e2 * scale {
             let (i, v) = self.fastest();
             return Err(McaError::Unstable {
                 step: self.steps,
@@ -585,6 +592,18 @@ impl<D: Dim> Simulation<D> {
             value: f64::NAN,
             cause: hint,
         }
+    }
+
+    /// `Σ |F|²/m + |T|²/J` over free automata (W/s... in J/s²).
+    fn force_norm2(&self) -> f64 {
+        let mut s = 0.0;
+        for i in 0..self.x.len() {
+            if self.kind[i] == FREE {
+                s +=
+                    self.f[i].norm2() * self.inv_mass[i] + self.torque[i].norm2() / self.inertia[i];
+            }
+        }
+        s
     }
 
     /// Half kick of the free automata by `h` (s); returns the kinetic energy after it (J).
@@ -662,16 +681,17 @@ impl<D: Dim> Simulation<D> {
                 let rel = D::rotate(&(g.x_ref[k] - m.center), &(m.angular_velocity * tau));
                 let xn = m.center + m.velocity * tau + rel;
                 let dx = xn - self.x[i];
-                let ke0 = 0.5
-                    * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
-                react -= 0.5 * (self.f[i].dot(&dx) + self.torque[i].dot(&(m.angular_velocity * dt)));
+                let ke0 =
+                    0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+                react -=
+                    0.5 * (self.f[i].dot(&dx) + self.torque[i].dot(&(m.angular_velocity * dt)));
                 g.dx[k] = dx;
                 self.x[i] = xn;
                 self.v[i] = m.velocity + D::cross_wa(&m.angular_velocity, &rel);
                 self.w[i] = m.angular_velocity;
                 self.rot[i] = D::rot_advance(&self.rot[i], &(m.angular_velocity * dt));
-                let ke1 = 0.5
-                    * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+                let ke1 =
+                    0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
                 react += ke1 - ke0;
                 let dd = (self.x[i] - self.x_build[i]).norm2();
                 if dd > maxd2 {
@@ -734,7 +754,10 @@ impl<D: Dim> Simulation<D> {
             };
             Self::run(&self.pool, || {
                 if par {
-                    pairs.par_iter_mut().zip(scratch.par_iter_mut()).for_each(body)
+                    pairs
+                        .par_iter_mut()
+                        .zip(scratch.par_iter_mut())
+                        .for_each(body)
                 } else {
                     pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
                 }
@@ -811,7 +834,10 @@ impl<D: Dim> Simulation<D> {
             let scratch = &mut self.scratch;
             Self::run(&self.pool, || {
                 if par {
-                    pairs.par_iter_mut().zip(scratch.par_iter_mut()).for_each(body)
+                    pairs
+                        .par_iter_mut()
+                        .zip(scratch.par_iter_mut())
+                        .for_each(body)
                 } else {
                     pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
                 }
@@ -836,36 +862,34 @@ impl<D: Dim> Simulation<D> {
             let adj = &self.adj;
             let start = &self.adj_start;
             let vol = &self.volume;
-            let body = |(i, ((f, t), s)): (
-                usize,
-                ((&mut D::Vector, &mut D::Angular), &mut Sym3),
-            )| {
-                let mut fi = D::zero();
-                let mut ti = D::Angular::default();
-                let mut si = Sym3::default();
-                for &e in &adj[start[i] as usize..start[i + 1] as usize] {
-                    let k = (e >> 1) as usize;
-                    let p = &pairs[k];
-                    if p.kind == PairKind::Open {
-                        continue;
+            let body =
+                |(i, ((f, t), s)): (usize, ((&mut D::Vector, &mut D::Angular), &mut Sym3))| {
+                    let mut fi = D::zero();
+                    let mut ti = D::Angular::default();
+                    let mut si = Sym3::default();
+                    for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                        let k = (e >> 1) as usize;
+                        let p = &pairs[k];
+                        if p.kind == PairKind::Open {
+                            continue;
+                        }
+                        let o = &scratch[k].out;
+                        if e & 1 == 0 {
+                            fi += o.force;
+                            ti += o.arm * p.q_ij + p.moment;
+                            let tr = p.n * p.sig_i + p.tau_i;
+                            D::add_sym_outer(&mut si, p.q_ij * p.area, &p.n, &tr);
+                        } else {
+                            fi -= o.force;
+                            ti += o.arm * p.q_ji - p.moment;
+                            let tr = p.n * p.sig_j + p.tau_j;
+                            D::add_sym_outer(&mut si, p.q_ji * p.area, &p.n, &tr);
+                        }
                     }
-                    let o = &scratch[k].out;
-                    if e & 1 == 0 {
-                        fi += o.force;
-                        ti += o.arm * p.q_ij + p.moment;
-                        let tr = p.n * p.sig_i + p.tau_i;
-                        D::add_sym_outer(&mut si, p.q_ij * p.area, &p.n, &tr);
-                    } else {
-                        fi -= o.force;
-                        ti += o.arm * p.q_ji - p.moment;
-                        let tr = p.n * p.sig_j + p.tau_j;
-                        D::add_sym_outer(&mut si, p.q_ji * p.area, &p.n, &tr);
-                    }
-                }
-                *f = fi;
-                *t = ti;
-                *s = si.scale(1.0 / vol[i]);
-            };
+                    *f = fi;
+                    *t = ti;
+                    *s = si.scale(1.0 / vol[i]);
+                };
             let f = &mut self.f;
             let torque = &mut self.torque;
             let stress = &mut self.stress;
@@ -937,8 +961,8 @@ impl<D: Dim> Simulation<D> {
         for &i in &m {
             let i = i as usize;
             self.kind[i] = FIXED;
-            self.ledger.external -= 0.5
-                * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+            self.ledger.external -=
+                0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
             self.v[i] = D::zero();
             self.w[i] = D::Angular::default();
         }
@@ -983,7 +1007,9 @@ impl<D: Dim> Simulation<D> {
     /// (replacing an earlier force on the same group).
     pub fn apply_force(&mut self, g: GroupId, force: D::Vector) -> Result<()> {
         if !force.is_finite() {
-            return Err(McaError::Invalid(format!("applied force {force:?} is not finite")));
+            return Err(McaError::Invalid(format!(
+                "applied force {force:?} is not finite"
+            )));
         }
         let m = self.members(g)?;
         if self.f_ext.is_empty() {
@@ -1027,6 +1053,7 @@ impl<D: Dim> Simulation<D> {
             });
         }
         let s = 1.0 + strain;
+        self.cell_deformed = true;
         for x in &mut self.x {
             x[axis] = p.origin + (x[axis] - p.origin) * s;
         }
@@ -1318,7 +1345,10 @@ impl<D: Dim> Simulation<D> {
         phi: &[D::Angular],
     ) -> (Vec<D::Vector>, Vec<D::Angular>) {
         for (k, p) in self.pairs.iter_mut().enumerate() {
-            let d = Self::min_image(&self.periodic, self.x_ref[p.j as usize] - self.x_ref[p.i as usize]);
+            let d = Self::min_image(
+                &self.periodic,
+                self.x_ref[p.j as usize] - self.x_ref[p.i as usize],
+            );
             let r = d.norm2().sqrt();
             let (di, dj) = (self.diameter[p.i as usize], self.diameter[p.j as usize]);
             *p = Pair::new(p.i, p.j, p.kind, d * (1.0 / r), r, di, dj, p.area);

@@ -130,7 +130,8 @@ fn lanczos_max<D: Dim>(sim: &mut Simulation<D>, d: f64) -> f64 {
             }
             let ti = D::ang3(&t[i]);
             for k in 0..na {
-                out[i * per + D::N + k] = -ti[if na == 1 { 2 } else { k }] / inertia[i].sqrt() * back;
+                out[i * per + D::N + k] =
+                    -ti[if na == 1 { 2 } else { k }] / inertia[i].sqrt() * back;
             }
         }
         out

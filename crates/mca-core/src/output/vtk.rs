@@ -51,7 +51,10 @@ pub fn vtu_string<D: Dim>(sim: &Simulation<D>, with_bonds: bool) -> String {
     let ncell = n + bonds.len();
     let mut s = String::with_capacity(n * 300);
     s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
-    let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{ncell}\">");
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{ncell}\">"
+    );
     s.push_str("<Points>\n");
     data_array(
         &mut s,
@@ -60,7 +63,12 @@ pub fn vtu_string<D: Dim>(sim: &Simulation<D>, with_bonds: bool) -> String {
         sim.positions().iter().flat_map(|x| D::to3(x)),
     );
     s.push_str("</Points>\n<PointData Scalars=\"von_mises\" Vectors=\"velocity\">\n");
-    data_array(&mut s, "velocity", 3, sim.velocities().iter().flat_map(|v| D::to3(v)));
+    data_array(
+        &mut s,
+        "velocity",
+        3,
+        sim.velocities().iter().flat_map(|v| D::to3(v)),
+    );
     data_array(
         &mut s,
         "displacement",
@@ -76,18 +84,30 @@ pub fn vtu_string<D: Dim>(sim: &Simulation<D>, with_bonds: bool) -> String {
         3,
         sim.angular_velocities().iter().flat_map(|w| D::ang3(w)),
     );
-    data_array(&mut s, "stress", 6, sim.stresses().iter().flat_map(|t| t.to_array()));
+    data_array(
+        &mut s,
+        "stress",
+        6,
+        sim.stresses().iter().flat_map(|t| t.to_array()),
+    );
     data_array(&mut s, "mean_stress", 1, (0..n).map(|i| sim.mean_stress(i)));
     data_array(&mut s, "von_mises", 1, (0..n).map(|i| sim.von_mises(i)));
     data_array(&mut s, "body", 1, (0..n).map(|i| sim.body_of(i).0 as f64));
-    data_array(&mut s, "bonds", 1, sim.bond_counts().into_iter().map(|c| c as f64));
+    data_array(
+        &mut s,
+        "bonds",
+        1,
+        sim.bond_counts().into_iter().map(|c| c as f64),
+    );
     data_array(&mut s, "diameter", 1, sim.diameters().iter().cloned());
     s.push_str("</PointData>\n<CellData>\n");
     data_array(
         &mut s,
         "normal_stress",
         1,
-        (0..n).map(|_| 0.0).chain(bonds.iter().map(|p| p.sigma_mean())),
+        (0..n)
+            .map(|_| 0.0)
+            .chain(bonds.iter().map(|p| p.sigma_mean())),
     );
     data_array(
         &mut s,
@@ -97,7 +117,9 @@ pub fn vtu_string<D: Dim>(sim: &Simulation<D>, with_bonds: bool) -> String {
             .map(|_| 0.0)
             .chain(bonds.iter().map(|p| p.tau_mean().norm2().sqrt())),
     );
-    s.push_str("</CellData>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">");
+    s.push_str(
+        "</CellData>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">",
+    );
     for i in 0..n {
         let _ = write!(s, "{i} ");
     }
