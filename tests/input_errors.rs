@@ -1,0 +1,147 @@
+//! Bad input gets a typed error naming the bad value and the allowed range; never a panic.
+use mca::prelude::*;
+
+fn msg<T>(r: Result<T>) -> String {
+    match r {
+        Ok(_) => panic!("bad input was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn materials() {
+    for (e, nu, rho, want) in [
+        (72e9, 0.5, 2700.0, "−1 < ν < 0.5"),
+        (72e9, -1.2, 2700.0, "−1 < ν < 0.5"),
+        (-1.0, 0.3, 2700.0, "Young's modulus"),
+        (72e9, 0.3, 0.0, "density"),
+        (f64::NAN, 0.3, 2700.0, "NaN"),
+    ] {
+        let m = msg(Material::from_e_nu("x", e, nu, rho));
+        println!("{m}");
+        assert!(m.contains(want), "{m}");
+    }
+    assert!(msg(Material::from_k_g("x", 1e9, -2.0, 1.0)).contains("shear modulus"));
+}
+
+#[test]
+fn scene_builder() {
+    assert!(msg(Lattice::new(Packing::Fcc, 0.0)).contains("spacing"));
+    assert!(msg(Lattice::new(Packing::Fcc, f64::NAN)).contains("NaN"));
+    let mut b = SceneBuilder::<D2>::new();
+    assert!(b.plane(PlaneMode::Stress, -1.0).is_err());
+    let m = b.material(Material::duralumin_d16());
+    let lat3 = Lattice::new(Packing::Fcc, 1e-3).unwrap();
+    assert!(msg(b.body("a", &Region::rect(0.0, 0.0, 1e-2, 1e-2), &lat3, m)).contains("3D"));
+    let lat = Lattice::new(Packing::Hexagonal, 1e-3).unwrap();
+    assert!(msg(b.body(
+        "a",
+        &Region::rect(0.0, 0.0, 1e-2, 1e-2),
+        &lat,
+        MaterialId(7)
+    ))
+    .contains("material index 7"));
+    // An empty region.
+    b.body(
+        "tiny",
+        &Region::rect(0.2e-3, 0.2e-3, 0.3e-3, 0.3e-3),
+        &lat,
+        m,
+    )
+    .unwrap();
+    let e = msg(b.build());
+    println!("{e}");
+    assert!(e.contains("tiny"));
+    // Overlapping bodies.
+    let mut b = SceneBuilder::<D2>::new();
+    let m = b.material(Material::duralumin_d16());
+    b.body("a", &Region::rect(0.0, 0.0, 5e-3, 5e-3), &lat, m)
+        .unwrap();
+    b.body(
+        "b",
+        &Region::rect(0.0, 0.0, 5e-3, 5e-3),
+        &lat.clone().with_origin([0.1e-3, 0.0, 0.0]),
+        m,
+    )
+    .unwrap();
+    let e = msg(b.build());
+    println!("{e}");
+    assert!(e.contains("overlap"));
+    // NaN in a region makes an empty or unbounded body, never a panic.
+    let mut b = SceneBuilder::<D2>::new();
+    let m = b.material(Material::duralumin_d16());
+    assert!(
+        b.body("n", &Region::rect(0.0, 0.0, f64::NAN, 1e-3), &lat, m)
+            .is_err()
+            || b.build().is_err()
+    );
+    // A material with fields set by hand is validated at simulation start.
+    let mut b = SceneBuilder::<D2>::new();
+    let m = b.material(Material {
+        name: "bad".into(),
+        bulk: 1e9,
+        shear: -1.0,
+        density: 1.0,
+    });
+    b.body("a", &Region::rect(0.0, 0.0, 5e-3, 5e-3), &lat, m)
+        .unwrap();
+    assert!(msg(Simulation::new(b.build().unwrap(), Settings::default())).contains("shear"));
+}
+
+#[test]
+fn settings_and_boundary_conditions() {
+    let lat = Lattice::new(Packing::Hexagonal, 1e-3).unwrap();
+    let build = || {
+        let mut b = SceneBuilder::<D2>::new();
+        let m = b.material(Material::duralumin_d16());
+        b.body("a", &Region::rect(0.0, 0.0, 5e-3, 5e-3), &lat, m)
+            .unwrap();
+        b.group("left", &Region::rect(-1.0, -1.0, 1e-3, 1.0));
+        b.build().unwrap()
+    };
+    for s in [
+        Settings {
+            dt: Some(-1.0),
+            ..Settings::default()
+        },
+        Settings {
+            dt: Some(f64::NAN),
+            ..Settings::default()
+        },
+        Settings {
+            step_fraction: 1.5,
+            ..Settings::default()
+        },
+        Settings {
+            friction: -0.1,
+            ..Settings::default()
+        },
+        Settings {
+            pair_damping: 1.0,
+            ..Settings::default()
+        },
+        Settings {
+            local_damping: -0.1,
+            ..Settings::default()
+        },
+        Settings {
+            parallelism: Parallelism::Threads(0),
+            ..Settings::default()
+        },
+        Settings {
+            dt: Some(1.0),
+            ..Settings::default()
+        },
+    ] {
+        let e = msg(Simulation::new(build(), s));
+        println!("{e}");
+    }
+    let mut sim = Simulation::new(build(), Settings::default()).unwrap();
+    assert!(msg(sim.fix(GroupId(9))).contains("group index 9"));
+    let g = sim.group_id("left").unwrap();
+    assert!(sim
+        .apply_force(g, mca::core::dim::D2::vec([f64::INFINITY, 0.0, 0.0]))
+        .is_err());
+    assert!(sim.set_velocity(10_000, D2::zero()).is_err());
+    assert!(sim.deform_periodic(0, 0.1).is_err());
+}
