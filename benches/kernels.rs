@@ -1,1 +1,136 @@
-fn main() {}
+//! Criterion benchmarks of the contact kernels, in 2D and 3D: the pair update (normal +
+//! tangential + rotation), and the stages of a full step on a bonded block (geometry and
+//! mean-stress predictor, pair law, force/stress gather), plus the neighbour rebuild.
+//!
+//! `cargo bench --bench kernels`
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use mca::core::pair::{update_pair, LawSettings, Pair, PairKind, Side};
+use mca::prelude::*;
+use std::hint::black_box;
+
+fn pair_update<D: Dim>(c: &mut Criterion) {
+    let d = 1e-3;
+    let mut n = [0.0; 3];
+    n[0] = 0.8;
+    n[1] = 0.6;
+    let n0 = D::vec(n);
+    let p0 = Pair::<D>::new(0, 1, PairKind::Bonded, n0, d, d, d, 0.35 * d * d);
+    let mut e = [0.0; 3];
+    e[0] = 1e-7;
+    e[1] = -2e-7;
+    e[2] = 0.5e-7;
+    let d1 = n0 * d + D::vec(e);
+    let r1 = d1.norm2().sqrt();
+    let side = Side::<D> {
+        g: 27e9,
+        d: 0.6,
+        dsm: 1e5,
+        pm: 100e9,
+        w: D::ang([10.0, -20.0, 30.0]),
+    };
+    let law = LawSettings {
+        dt: 1e-8,
+        friction: 0.3,
+        rotational_resistance: true,
+        thickness_2d: if D::N == 2 { d } else { 0.0 },
+        damping: 0.0,
+    };
+    let name = format!("pair_update_{}d_x1000", D::N);
+    c.bench_function(&name, |b| {
+        b.iter_batched_ref(
+            || vec![p0; 1000],
+            |ps| {
+                for p in ps.iter_mut() {
+                    black_box(update_pair(
+                        p,
+                        black_box(d1),
+                        r1,
+                        &side,
+                        &side,
+                        || 1.0,
+                        &law,
+                    ));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+}
+
+fn block<D: Dim>(n: usize) -> Simulation<D> {
+    let d = 1e-4;
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    let side = (n as f64 * packing.cell_volume(d, 1.0)).powf(1.0 / D::N as f64);
+    let mut b = SceneBuilder::<D>::new();
+    let m = b.material(Material::duralumin_d16());
+    b.body(
+        "block",
+        &Region::cuboid([0.0; 3], [side; 3]),
+        &Lattice::new(packing, d).unwrap(),
+        m,
+    )
+    .unwrap();
+    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    for i in 0..sim.len() {
+        let x = D::to3(&sim.positions()[i]);
+        sim.set_velocity(
+            i,
+            D::vec([(x[1] / side * 6.0).sin(), (x[0] / side * 5.0).cos(), 0.3]) * 0.1,
+        )
+        .unwrap();
+    }
+    sim.run_steps(3).unwrap();
+    sim
+}
+
+fn full_step<D: Dim>(c: &mut Criterion) {
+    let mut sim = block::<D>(10_000);
+    let n = sim.len();
+    let name = format!("step_{}d_n{}", D::N, n);
+    c.bench_function(&name, |b| b.iter(|| sim.step().unwrap()));
+    let t = sim.stage_times();
+    let tot = t.total();
+    println!(
+        "{name}: share of the step — integrate {:.1} %, neighbours {:.1} %, geometry {:.1} %, pairs {:.1} %, gather {:.1} %",
+        100.0 * t.integrate / tot, 100.0 * t.neighbours / tot, 100.0 * t.geometry / tot, 100.0 * t.pairs / tot, 100.0 * t.gather / tot
+    );
+}
+
+fn neighbour_rebuild<D: Dim>(c: &mut Criterion) {
+    let d = 1e-4;
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    let side = (10_000f64 * packing.cell_volume(d, 1.0)).powf(1.0 / D::N as f64);
+    let pts: Vec<[f64; 3]> = Lattice::new(packing, d)
+        .unwrap()
+        .sites_in_box([0.0; 3], [side; 3]);
+    let name = format!("neighbour_pairs_{}d_n{}", D::N, pts.len());
+    c.bench_function(&name, |b| {
+        b.iter(|| {
+            black_box(mca::core::neighbor::all_pairs_within::<D>(&pts, 1.2 * d, &[None; 3]).len())
+        })
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    pair_update::<D2>(c);
+    pair_update::<D3>(c);
+    full_step::<D2>(c);
+    full_step::<D3>(c);
+    neighbour_rebuild::<D2>(c);
+    neighbour_rebuild::<D3>(c);
+}
+
+criterion_group! {
+    name = kernels;
+    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(3));
+    targets = benches
+}
+criterion_main!(kernels);

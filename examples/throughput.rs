@@ -1,1 +1,149 @@
-fn main() {}
+//! Throughput of the elastic MCA step: a bonded block of N automata stepped for a while, printing
+//! automaton-steps per second, bytes per automaton and the share of each stage.
+//!
+//! ```text
+//! cargo run --release --example throughput                      # default: N = 1e5, 2D and 3D (~1 min)
+//! cargo run --release --example throughput -- --dim 3 --n 10000,100000,1000000 --threads 1
+//! ```
+use mca::prelude::*;
+use std::time::Instant;
+
+struct Args {
+    dims: Vec<usize>,
+    ns: Vec<usize>,
+    threads: usize,
+    seconds: f64,
+}
+
+fn parse() -> std::result::Result<Args, String> {
+    let mut a = Args {
+        dims: vec![2, 3],
+        ns: vec![100_000],
+        threads: 1,
+        seconds: 8.0,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(k) = it.next() {
+        let mut val = || it.next().ok_or(format!("{k} needs a value"));
+        match k.as_str() {
+            "--dim" => a.dims = vec![val()?.parse().map_err(|e| format!("--dim: {e}"))?],
+            "--n" => {
+                a.ns = val()?
+                    .split(',')
+                    .map(|s| s.trim().parse::<f64>().map(|x| x as usize))
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|e| format!("--n: {e}"))?
+            }
+            "--threads" => a.threads = val()?.parse().map_err(|e| format!("--threads: {e}"))?,
+            "--seconds" => a.seconds = val()?.parse().map_err(|e| format!("--seconds: {e}"))?,
+            "-h" | "--help" => {
+                println!(
+                    "throughput [--dim 2|3] [--n N1,N2,...] [--threads T] [--seconds S per size]"
+                );
+                std::process::exit(0);
+            }
+            _ => return Err(format!("unknown argument {k}")),
+        }
+    }
+    if a.dims.iter().any(|&d| d != 2 && d != 3) {
+        return Err("--dim must be 2 or 3".into());
+    }
+    Ok(a)
+}
+
+fn block<D: Dim>(n: usize, threads: usize) -> Result<Simulation<D>> {
+    let d = 1e-4;
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    let per_site = packing.cell_volume(d, 1.0);
+    let side = (n as f64 * per_site).powf(1.0 / D::N as f64);
+    let mut b = SceneBuilder::<D>::new();
+    let m = b.material(Material::duralumin_d16());
+    b.body(
+        "block",
+        &Region::cuboid([0.0; 3], [side, side, side]),
+        &Lattice::new(packing, d)?,
+        m,
+    )?;
+    let par = if threads <= 1 {
+        Parallelism::Sequential
+    } else {
+        Parallelism::Threads(threads)
+    };
+    let mut sim = Simulation::new(
+        b.build()?,
+        Settings {
+            parallelism: par,
+            ..Settings::default()
+        },
+    )?;
+    // A smooth initial velocity field so that every pair carries load.
+    for i in 0..sim.len() {
+        let x = D::to3(&sim.positions()[i]);
+        let v = D::vec([
+            (x[1] / side * 6.0).sin(),
+            (x[0] / side * 5.0).cos(),
+            (x[0] / side * 4.0).sin(),
+        ]);
+        sim.set_velocity(i, v * 0.1)?;
+    }
+    Ok(sim)
+}
+
+fn measure<D: Dim>(n: usize, threads: usize, seconds: f64) -> Result<()> {
+    let t_build = Instant::now();
+    let mut sim = block::<D>(n, threads)?;
+    let build = t_build.elapsed().as_secs_f64();
+    sim.run_steps(5)?;
+    let t0 = sim.stage_times();
+    let start = Instant::now();
+    let mut steps = 0u64;
+    while start.elapsed().as_secs_f64() < seconds || steps < 10 {
+        sim.run_steps(5)?;
+        steps += 5;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let t1 = sim.stage_times();
+    let share = |a: f64, b: f64| 100.0 * (a - b) / (t1.total() - t0.total());
+    println!(
+        "{}D {:>8} automata, {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
+         integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s",
+        D::N, sim.len(), threads, steps, wall, sim.len() as f64 * steps as f64 / wall,
+        sim.memory_bytes() as f64 / sim.len() as f64,
+        share(t1.integrate, t0.integrate), share(t1.neighbours, t0.neighbours), share(t1.geometry, t0.geometry),
+        share(t1.pairs, t0.pairs), share(t1.gather, t0.gather), build
+    );
+    Ok(())
+}
+
+fn main() {
+    let args = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
+    };
+    println!(
+        "machine: {} logical cores; elastic bonded block, default settings (Δt = 0.5 Δt_crit)",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    );
+    for &dim in &args.dims {
+        for &n in &args.ns {
+            let r = if dim == 2 {
+                measure::<D2>(n, args.threads, args.seconds)
+            } else {
+                measure::<D3>(n, args.threads, args.seconds)
+            };
+            if let Err(e) = r {
+                eprintln!("error: {e}");
+                std::process::exit(1);
+            }
+        }
+    }
+}

@@ -207,16 +207,23 @@ pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + '
     /// Component of an angular quantity along a unit vector `n` (the twist about a pair axis;
     /// always 0 in 2D, where no rotation turns about an in-plane axis).
     fn twist_about(a: &Self::Angular, n: &Self::Vector) -> f64;
+    /// The rotation carried by a pair in one step: its axis turned from `n0` to `n1` (minimal
+    /// rotation) and twisted by `twist` (rad) about `n1`. Identity-cheap in 2D.
+    type PairRotation: Copy;
+    /// Build the rotation of a pair whose axis turned from `n0` to `n1` and twisted by `twist`.
+    fn pair_rotation(n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> Self::PairRotation;
+    /// Apply a pair rotation to a vector.
+    fn rotate_vector(r: &Self::PairRotation, v: &Self::Vector) -> Self::Vector;
+    /// Apply a pair rotation to an angular quantity (identity in 2D).
+    fn rotate_angular(r: &Self::PairRotation, a: &Self::Angular) -> Self::Angular;
+    /// Apply a pair rotation to a vector perpendicular to the old axis `n0` (a tangential force):
+    /// the cheaper form `τ − (τ·n1)/(1 + n0·n1) (n0 + n1)` of the minimal rotation, then the twist.
+    fn rotate_tangent(r: &Self::PairRotation, t: &Self::Vector) -> Self::Vector;
     /// Rotate a vector `v` carried by a pair whose axis turned from `n0` to `n1` and twisted by
-    /// `twist` (rad) about `n1`: the minimal rotation taking `n0` to `n1`, then the twist.
-    fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> Self::Vector;
-    /// The same rotation applied to an angular quantity (identity in 2D).
-    fn carry_angular(
-        a: &Self::Angular,
-        n0: &Self::Vector,
-        n1: &Self::Vector,
-        twist: f64,
-    ) -> Self::Angular;
+    /// `twist` (rad) about `n1`.
+    fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> Self::Vector {
+        Self::rotate_vector(&Self::pair_rotation(n0, n1, twist), v)
+    }
     /// Identity orientation.
     fn rot_identity() -> Self::Rotation;
     /// Advance an orientation by the rotation vector `w dt` (rad).
@@ -268,16 +275,24 @@ impl Dim for D2 {
     fn twist_about(_a: &f64, _n: &Self::Vector) -> f64 {
         0.0
     }
+    type PairRotation = (f64, f64);
     #[inline(always)]
-    fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, _twist: f64) -> Self::Vector {
-        // Minimal rotation n0 -> n1 in the plane: cosine c = n0·n1, sine s = n0 × n1.
-        let c = n0.x * n1.x + n0.y * n1.y;
-        let s = n0.x * n1.y - n0.y * n1.x;
+    fn pair_rotation(n0: &Self::Vector, n1: &Self::Vector, _twist: f64) -> (f64, f64) {
+        // Minimal rotation n0 -> n1 in the plane: cosine n0·n1, sine n0 × n1.
+        (n0.x * n1.x + n0.y * n1.y, n0.x * n1.y - n0.y * n1.x)
+    }
+    #[inline(always)]
+    fn rotate_vector(r: &(f64, f64), v: &Self::Vector) -> Self::Vector {
+        let (c, s) = *r;
         Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
     }
     #[inline(always)]
-    fn carry_angular(a: &f64, _n0: &Self::Vector, _n1: &Self::Vector, _twist: f64) -> f64 {
+    fn rotate_angular(_r: &(f64, f64), a: &f64) -> f64 {
         *a
+    }
+    #[inline(always)]
+    fn rotate_tangent(r: &(f64, f64), t: &Self::Vector) -> Self::Vector {
+        Self::rotate_vector(r, t)
     }
     fn rot_identity() -> f64 {
         0.0
@@ -300,6 +315,56 @@ impl Dim for D2 {
     }
     fn tensor_dot(t: &Sym3, n: &Self::Vector) -> Self::Vector {
         Vector2::new(t.xx * n.x + t.xy * n.y, t.xy * n.x + t.yy * n.y)
+    }
+}
+
+/// The 3D pair rotation: minimal rotation `n0 → n1` (axis `a = n0 × n1`, cosine `c`,
+/// `k = 1/(1 + c)`) followed by a twist of sine `st`, cosine `ct` about `n1`.
+#[derive(Clone, Copy, Debug)]
+pub struct PairRotation3 {
+    a: Vector3<f64>,
+    c: f64,
+    k: f64,
+    n1: Vector3<f64>,
+    s: Vector3<f64>,
+    st: f64,
+    ct: f64,
+}
+
+/// For the cosine `c = n0·n1` of the angle a pair axis turned in one step: `(1/(1 + c),
+/// 1/√(2 + 2c))`, the factors of the minimal rotation and of the mid-step normal
+/// `n_h = (n0 + n1)/|n0 + n1|`. By series in `u = (1 − c)/2` for the tiny angles of a step
+/// (error below 1e-17 for u < 1e-4), exactly otherwise.
+#[inline(always)]
+pub fn half_angle(c: f64) -> (f64, f64) {
+    let u = 0.5 * (1.0 - c);
+    if u < 1e-4 {
+        (
+            0.5 * (1.0 + u * (1.0 + u * (1.0 + u))),
+            0.5 * (1.0 + u * (0.5 + u * (0.375 + u * 0.3125))),
+        )
+    } else {
+        (1.0 / (1.0 + c), 1.0 / (2.0 + 2.0 * c).sqrt())
+    }
+}
+
+/// `(sin θ, cos θ)`, by Taylor series for the small angles of one step (error < 1e-16 for
+/// |θ| < 1e-2), by the library function otherwise.
+#[inline(always)]
+fn small_sin_cos(t: f64) -> (f64, f64) {
+    if t.abs() < 1e-2 {
+        let t2 = t * t;
+        const S3: f64 = 1.0 / 6.0;
+        const S5: f64 = 1.0 / 20.0;
+        const S7: f64 = 1.0 / 42.0;
+        const C4: f64 = 1.0 / 12.0;
+        const C6: f64 = 1.0 / 30.0;
+        (
+            t * (1.0 - t2 * S3 * (1.0 - t2 * S5 * (1.0 - t2 * S7))),
+            1.0 - 0.5 * t2 * (1.0 - t2 * C4 * (1.0 - t2 * C6)),
+        )
+    } else {
+        t.sin_cos()
     }
 }
 
@@ -339,27 +404,45 @@ impl Dim for D3 {
     fn twist_about(a: &Self::Angular, n: &Self::Vector) -> f64 {
         a.dot(n)
     }
+    type PairRotation = PairRotation3;
     #[inline(always)]
-    fn carry(v: &Self::Vector, n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> Self::Vector {
-        // Minimal rotation taking n0 to n1 (about a = n0 × n1), valid for any vector, then the
-        // twist about n1: R v = c v + a × v + a (a·v)/(1 + c), c = n0·n1.
-        let a = n0.cross(n1);
+    fn pair_rotation(n0: &Self::Vector, n1: &Self::Vector, twist: f64) -> PairRotation3 {
+        let (st, ct) = small_sin_cos(twist);
         let c = n0.dot(n1);
-        let w = v * c + a.cross(v) + a * (a.dot(v) / (1.0 + c));
-        if twist == 0.0 {
-            w
-        } else {
-            rodrigues(&w, n1, twist)
+        PairRotation3 {
+            a: n0.cross(n1),
+            c,
+            k: half_angle(c).0,
+            n1: *n1,
+            s: n0 + n1,
+            st,
+            ct,
         }
     }
     #[inline(always)]
-    fn carry_angular(
-        a: &Self::Angular,
-        n0: &Self::Vector,
-        n1: &Self::Vector,
-        twist: f64,
-    ) -> Self::Angular {
-        Self::carry(a, n0, n1, twist)
+    fn rotate_vector(r: &PairRotation3, v: &Self::Vector) -> Self::Vector {
+        // Minimal rotation taking n0 to n1 (about a = n0 × n1), valid for any vector:
+        // R v = c v + a × v + a (a·v)/(1 + c); then the twist about n1 (Rodrigues).
+        let w = v * r.c + r.a.cross(v) + r.a * (r.a.dot(v) * r.k);
+        if r.st == 0.0 {
+            w
+        } else {
+            w * r.ct + r.n1.cross(&w) * r.st + r.n1 * (r.n1.dot(&w) * (1.0 - r.ct))
+        }
+    }
+    #[inline(always)]
+    fn rotate_angular(r: &PairRotation3, a: &Self::Angular) -> Self::Angular {
+        Self::rotate_vector(r, a)
+    }
+    #[inline(always)]
+    fn rotate_tangent(r: &PairRotation3, t: &Self::Vector) -> Self::Vector {
+        // Minimal rotation of a vector ⟂ n0, then the twist of a vector ⟂ n1.
+        let w = t - r.s * (t.dot(&r.n1) * r.k);
+        if r.st == 0.0 {
+            w
+        } else {
+            w * r.ct + r.n1.cross(&w) * r.st
+        }
     }
     fn rot_identity() -> Self::Rotation {
         nalgebra::UnitQuaternion::identity()

@@ -114,6 +114,11 @@ impl CellGrid {
         }
     }
 
+    /// Bytes held by the grid.
+    pub fn memory_bytes(&self) -> usize {
+        4 * (self.start.capacity() + self.items.capacity() + self.cell_of.capacity())
+    }
+
     /// Call `f(j)` for every point `j` in the cells around point `i`'s cell (each cell once).
     pub fn for_each_near(
         &self,

@@ -144,13 +144,12 @@ pub struct LawSettings {
     pub damping: f64,
 }
 
-/// What one pair update returns beyond the pair's new state.
+/// What one pair update returns beyond the pair's new state (the force and torques follow from
+/// the state: [`Pair::force`], plus `damping_force` along `n`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct PairOutput<D: Dim> {
-    /// Force on `i` (N), including viscous damping.
-    pub force: D::Vector,
-    /// `n × S τ̄` (N): the torque on `i` is `q_ij` times this plus the moment.
-    pub arm: D::Angular,
+pub struct PairOutput {
+    /// Viscous damping force (N) on `i` along `n` (0 without damping).
+    pub damping_force: f64,
     /// Elastic energy stored in the pair in this step (J).
     pub stored: f64,
     /// Energy dissipated in the pair in this step (J): viscous damping.
@@ -159,37 +158,39 @@ pub struct PairOutput<D: Dim> {
     pub slip: f64,
 }
 
-/// Advance one pair by one step, given the new separation vector `d1 = x_j − x_i` (m), the pair's
-/// reduced mass (kg) and the two sides' constants.
+/// Advance one pair by one step, given the new separation vector `d1 = x_j − x_i` (m) and its
+/// length `r1` (m), the pair's reduced mass (kg, asked for only with damping) and the two sides'
+/// constants.
 #[inline(always)]
 pub fn update_pair<D: Dim>(
     p: &mut Pair<D>,
     d1: D::Vector,
+    r1: f64,
     si: &Side<D>,
     sj: &Side<D>,
-    reduced_mass: f64,
+    reduced_mass: impl Fn() -> f64,
     law: &LawSettings,
-) -> PairOutput<D> {
+) -> PairOutput {
     let dt = law.dt;
-    let r1 = d1.norm2().sqrt();
     let n1 = d1 * (1.0 / r1);
     let n0 = p.n;
     let r0 = p.r;
-    let mut nh = n0 + n1;
-    nh *= 1.0 / nh.norm2().sqrt();
-    // Relative displacement of the contact point of j with respect to that of i.
+    let nh = (n0 + n1) * crate::dim::half_angle(n0.dot(&n1)).1;
+    // Relative displacement of the contact point of j with respect to that of i:
+    // Δ(x_j − x_i) − (ω_i × q_ij n_h + ω_j × q_ji n_h) Δt.
     let dd = d1 - n0 * r0;
-    let du = dd - (D::cross_wa(&si.w, &(nh * p.q_ij)) + D::cross_wa(&sj.w, &(nh * p.q_ji))) * dt;
+    let du = dd - D::cross_wa(&((si.w * p.q_ij + sj.w * p.q_ji) * dt), &nh);
     let du_t = du - n1 * du.dot(&n1);
     let dr = r1 - r0;
     // Carry the tangential history and the moment with the pair.
     let wsum = si.w + sj.w;
     let twist = 0.5 * D::twist_about(&wsum, &nh) * dt;
-    let mut ti = D::carry(&p.tau_i, &n0, &n1, twist);
-    let mut tj = D::carry(&p.tau_j, &n0, &n1, twist);
+    let rot = D::pair_rotation(&n0, &n1, twist);
+    let mut ti = D::rotate_tangent(&rot, &p.tau_i);
+    let mut tj = D::rotate_tangent(&rot, &p.tau_j);
     ti -= n1 * ti.dot(&n1);
     tj -= n1 * tj.dot(&n1);
-    let m0 = D::carry_angular(&p.moment, &n0, &n1, twist);
+    let m0 = D::rotate_angular(&rot, &p.moment);
     let sig0 = p.sigma_mean();
     let tau0 = (ti + tj) * 0.5;
 
@@ -214,13 +215,14 @@ pub fn update_pair<D: Dim>(
     // k = 2 I / (q_ij/G_i + q_ji/G_j) and I = S ℓ²/12 the second moment of the contact face.
     let mut stored_rot = 0.0;
     if p.kind == PairKind::Bonded && law.rotational_resistance {
+        // 1/(q_ij/G_i + q_ji/G_j) = G_i G_j / (G_j q_ij + G_i q_ji) = 2 G_i G_j inv.
         let l2 = if law.thickness_2d > 0.0 {
             let l = p.area / law.thickness_2d;
             l * l
         } else {
             p.area
         };
-        let k = 2.0 * (p.area * l2 / 12.0) / (qi / gi + qj / gj);
+        let k = p.area * l2 * (4.0 / 12.0) * gi * gj * inv;
         let dphi = (si.w - sj.w) * dt;
         let m1 = m0 - dphi * k;
         stored_rot = -(m0 + m1).dot(&dphi) * 0.5;
@@ -258,22 +260,21 @@ pub fn update_pair<D: Dim>(
     let tau1 = p.tau_mean();
     let stored =
         p.area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(&du_t)) + stored_rot - slip;
-    let mut force = (n1 * sig1 + tau1) * p.area;
+    let mut damping_force = 0.0;
     let mut damped = 0.0;
     if law.damping > 0.0 && p.kind != PairKind::Open {
         // Pair viscous damping on the normal relative velocity: c = 2α√(k_n m_ij) with the
         // normal stiffness k_n = S/(q_ij/M_i + q_ji/M_j), M = K + 4G/3 the P-wave modulus.
         let kn = p.area / (qi / si.pm + qj / sj.pm);
-        let c = 2.0 * law.damping * (kn * reduced_mass).sqrt();
+        let c = 2.0 * law.damping * (kn * reduced_mass()).sqrt();
         let rate = dr / dt;
-        force += n1 * (c * rate);
+        damping_force = c * rate;
         damped = c * rate * dr;
     }
     p.n = n1;
     p.r = r1;
     PairOutput {
-        force,
-        arm: D::cross_ab(&n1, &(tau1 * p.area)),
+        damping_force,
         stored,
         damped,
         slip,

@@ -20,7 +20,7 @@ use crate::energy::EnergyLedger;
 use crate::error::{positive, McaError, Result};
 use crate::material::{LawCoefficients, Material, PlaneMode};
 use crate::neighbor::CellGrid;
-use crate::pair::{update_pair, LawSettings, Pair, PairKind, PairOutput, Side};
+use crate::pair::{update_pair, LawSettings, Pair, PairKind, Side};
 use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
 use crate::timestep::CriticalStep;
 use rayon::prelude::*;
@@ -169,12 +169,16 @@ const FREE: u8 = 0;
 const FIXED: u8 = 1;
 const MOVED: u8 = 2;
 
+/// Per-pair values of the current step: the new separation and the damping force.
 #[derive(Clone, Copy, Debug, Default)]
 struct PairScratch<D: Dim> {
     d1: D::Vector,
-    dr_r: f64,
-    out: PairOutput<D>,
+    r1: f64,
+    fd: f64,
 }
+
+/// Pairs per chunk of the energy reduction: fixed, so sums are the same for any thread count.
+const CHUNK: usize = 2048;
 
 /// A running simulation of a scene.
 pub struct Simulation<D: Dim> {
@@ -733,6 +737,7 @@ impl<D: Dim> Simulation<D> {
                 let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
                 s.d1 = d1;
                 let r1 = d1.norm2().sqrt();
+                s.r1 = r1;
                 if p.kind == PairKind::Open {
                     let rc = 0.5 * (diam[p.i as usize] + diam[p.j as usize]);
                     if r1 < rc {
@@ -745,12 +750,8 @@ impl<D: Dim> Simulation<D> {
                         let di = diam[p.i as usize];
                         p.q_ij = rc * di / (di + diam[p.j as usize]);
                         p.q_ji = rc - p.q_ij;
-                    } else {
-                        s.dr_r = 0.0;
-                        return;
                     }
                 }
-                s.dr_r = p.area * (r1 - p.r) / p.r;
             };
             Self::run(&self.pool, || {
                 if par {
@@ -776,8 +777,11 @@ impl<D: Dim> Simulation<D> {
                 let mut s = 0.0;
                 for &e in &adj[start[i] as usize..start[i + 1] as usize] {
                     let p = &pairs[(e >> 1) as usize];
+                    if p.kind == PairKind::Open {
+                        continue;
+                    }
                     let q = if e & 1 == 0 { p.q_ij } else { p.q_ji };
-                    s += q * scratch[(e >> 1) as usize].dr_r;
+                    s += q * p.area * (scratch[(e >> 1) as usize].r1 - p.r) / p.r;
                 }
                 *dsm = coeffs[mat[i] as usize].k_m * s / vol[i];
             };
@@ -817,42 +821,55 @@ impl<D: Dim> Simulation<D> {
                     w: w[i],
                 }
             };
-            let body = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
+            let update = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| -> [f64; 3] {
                 if p.kind == PairKind::Open {
-                    s.out = PairOutput::default();
-                    return;
+                    s.fd = 0.0;
+                    return [0.0; 3];
                 }
                 let (i, j) = (p.i as usize, p.j as usize);
-                let mr = mass[i] * mass[j] / (mass[i] + mass[j]);
-                s.out = update_pair(p, s.d1, &side(i), &side(j), mr, &law);
+                let mr = || mass[i] * mass[j] / (mass[i] + mass[j]);
+                let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, &law);
+                s.fd = o.damping_force;
                 if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
                     // Separated: back to a candidate.
                     p.kind = PairKind::Open;
                 }
+                [o.stored, o.damped, o.slip]
+            };
+            let chunk = |(pc, sc): (&mut [Pair<D>], &mut [PairScratch<D>])| -> [f64; 3] {
+                let mut acc = [0.0; 3];
+                for e in pc.iter_mut().zip(sc.iter_mut()) {
+                    let o = update(e);
+                    acc[0] += o[0];
+                    acc[1] += o[1];
+                    acc[2] += o[2];
+                }
+                acc
             };
             let pairs = &mut self.pairs;
             let scratch = &mut self.scratch;
-            Self::run(&self.pool, || {
+            let sums: Vec<[f64; 3]> = Self::run(&self.pool, || {
                 if par {
                     pairs
-                        .par_iter_mut()
-                        .zip(scratch.par_iter_mut())
-                        .for_each(body)
+                        .par_chunks_mut(CHUNK)
+                        .zip(scratch.par_chunks_mut(CHUNK))
+                        .map(chunk)
+                        .collect()
                 } else {
-                    pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
+                    pairs
+                        .chunks_mut(CHUNK)
+                        .zip(scratch.chunks_mut(CHUNK))
+                        .map(chunk)
+                        .collect()
                 }
             });
+            // Energy accounts, summed chunk by chunk in pair order (deterministic).
+            for c in sums {
+                self.ledger.stored += c[0];
+                self.ledger.damping += c[1];
+                self.ledger.friction += c[2];
+            }
         }
-        // Energy accounts, summed in pair order (deterministic).
-        let (mut st, mut dm, mut sl) = (0.0, 0.0, 0.0);
-        for s in &self.scratch {
-            st += s.out.stored;
-            dm += s.out.damped;
-            sl += s.out.slip;
-        }
-        self.ledger.stored += st;
-        self.ledger.damping += dm;
-        self.ledger.friction += sl;
         let t2 = Instant::now();
         self.times.pairs += (t2 - t1).as_secs_f64();
         // 6. gather per automaton.
@@ -873,15 +890,17 @@ impl<D: Dim> Simulation<D> {
                         if p.kind == PairKind::Open {
                             continue;
                         }
-                        let o = &scratch[k].out;
+                        let tau = p.tau_mean() * p.area;
+                        let force = p.n * (p.sigma_mean() * p.area + scratch[k].fd) + tau;
+                        let arm = D::cross_ab(&p.n, &tau);
                         if e & 1 == 0 {
-                            fi += o.force;
-                            ti += o.arm * p.q_ij + p.moment;
+                            fi += force;
+                            ti += arm * p.q_ij + p.moment;
                             let tr = p.n * p.sig_i + p.tau_i;
                             D::add_sym_outer(&mut si, p.q_ij * p.area, &p.n, &tr);
                         } else {
-                            fi -= o.force;
-                            ti += o.arm * p.q_ji - p.moment;
+                            fi -= force;
+                            ti += arm * p.q_ji - p.moment;
                             let tr = p.n * p.sig_j + p.tau_j;
                             D::add_sym_outer(&mut si, p.q_ji * p.area, &p.n, &tr);
                         }
@@ -1267,6 +1286,31 @@ impl<D: Dim> Simulation<D> {
     pub fn stage_times(&self) -> StageTimes {
         self.times
     }
+    /// Bytes of memory held by the simulation's arrays (automata, pairs, adjacency, scratch,
+    /// neighbour grid), from their capacities.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let v = size_of::<D::Vector>();
+        let a = size_of::<D::Angular>();
+        let n = self.x.capacity();
+        n * (5 * v + 2 * a + size_of::<D::Rotation>() + size_of::<Sym3>())
+            + (self.mass.capacity() + self.inv_mass.capacity() + self.inertia.capacity())
+                * size_of::<f64>()
+            + (self.volume.capacity() + self.diameter.capacity() + self.face_area.capacity())
+                * size_of::<f64>()
+            + (self.szz.capacity() + self.dsm.capacity()) * size_of::<f64>()
+            + self.material.capacity() * 2
+            + self.body.capacity() * 2
+            + self.kind.capacity()
+            + self.packing.capacity()
+            + self.f_ext.capacity() * v
+            + self.pairs.capacity() * size_of::<Pair<D>>()
+            + self.scratch.capacity() * size_of::<PairScratch<D>>()
+            + (self.adj.capacity() + self.adj_start.capacity()) * 4
+            + self.x_build.capacity() * v
+            + self.grid.memory_bytes()
+    }
+
     /// Number of neighbour-list builds so far.
     pub fn neighbour_builds(&self) -> u64 {
         self.rebuilds
