@@ -177,6 +177,15 @@ struct PairScratch<D: Dim> {
     fd: f64,
 }
 
+/// One automaton's outputs in the gather: index, force, torque, stress.
+type GatherItem<'a, D> = (
+    usize,
+    (
+        (&'a mut <D as Dim>::Vector, &'a mut <D as Dim>::Angular),
+        &'a mut Sym3,
+    ),
+);
+
 /// Pairs per chunk of the energy reduction: fixed, so sums are the same for any thread count.
 const CHUNK: usize = 2048;
 
@@ -560,7 +569,7 @@ impl<D: Dim> Simulation<D> {
         let mut best = (0, 0.0);
         for (i, v) in self.v.iter().enumerate() {
             let s = v.norm2().sqrt();
-            if !(s <= best.1) {
+            if s.is_nan() || s > best.1 {
                 best = (i, s);
             }
         }
@@ -879,36 +888,35 @@ impl<D: Dim> Simulation<D> {
             let adj = &self.adj;
             let start = &self.adj_start;
             let vol = &self.volume;
-            let body =
-                |(i, ((f, t), s)): (usize, ((&mut D::Vector, &mut D::Angular), &mut Sym3))| {
-                    let mut fi = D::zero();
-                    let mut ti = D::Angular::default();
-                    let mut si = Sym3::default();
-                    for &e in &adj[start[i] as usize..start[i + 1] as usize] {
-                        let k = (e >> 1) as usize;
-                        let p = &pairs[k];
-                        if p.kind == PairKind::Open {
-                            continue;
-                        }
-                        let tau = p.tau_mean() * p.area;
-                        let force = p.n * (p.sigma_mean() * p.area + scratch[k].fd) + tau;
-                        let arm = D::cross_ab(&p.n, &tau);
-                        if e & 1 == 0 {
-                            fi += force;
-                            ti += arm * p.q_ij + p.moment;
-                            let tr = p.n * p.sig_i + p.tau_i;
-                            D::add_sym_outer(&mut si, p.q_ij * p.area, &p.n, &tr);
-                        } else {
-                            fi -= force;
-                            ti += arm * p.q_ji - p.moment;
-                            let tr = p.n * p.sig_j + p.tau_j;
-                            D::add_sym_outer(&mut si, p.q_ji * p.area, &p.n, &tr);
-                        }
+            let body = |(i, ((f, t), s)): GatherItem<'_, D>| {
+                let mut fi = D::zero();
+                let mut ti = D::Angular::default();
+                let mut si = Sym3::default();
+                for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                    let k = (e >> 1) as usize;
+                    let p = &pairs[k];
+                    if p.kind == PairKind::Open {
+                        continue;
                     }
-                    *f = fi;
-                    *t = ti;
-                    *s = si.scale(1.0 / vol[i]);
-                };
+                    let tau = p.tau_mean() * p.area;
+                    let force = p.n * (p.sigma_mean() * p.area + scratch[k].fd) + tau;
+                    let arm = D::cross_ab(&p.n, &tau);
+                    if e & 1 == 0 {
+                        fi += force;
+                        ti += arm * p.q_ij + p.moment;
+                        let tr = p.n * p.sig_i + p.tau_i;
+                        D::add_sym_outer(&mut si, p.q_ij * p.area, &p.n, &tr);
+                    } else {
+                        fi -= force;
+                        ti += arm * p.q_ji - p.moment;
+                        let tr = p.n * p.sig_j + p.tau_j;
+                        D::add_sym_outer(&mut si, p.q_ji * p.area, &p.n, &tr);
+                    }
+                }
+                *f = fi;
+                *t = ti;
+                *s = si.scale(1.0 / vol[i]);
+            };
             let f = &mut self.f;
             let torque = &mut self.torque;
             let stress = &mut self.stress;
