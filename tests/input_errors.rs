@@ -82,10 +82,60 @@ fn scene_builder() {
         bulk: 1e9,
         shear: -1.0,
         density: 1.0,
+        plasticity: None,
     });
     b.body("a", &Region::rect(0.0, 0.0, 5e-3, 5e-3), &lat, m)
         .unwrap();
     assert!(msg(Simulation::new(b.build().unwrap(), Settings::default())).contains("shear"));
+}
+
+#[test]
+fn plastic_materials() {
+    for (h, want) in [
+        (
+            Hardening::Perfect {
+                yield_stress: -274e6,
+            },
+            "yield stress",
+        ),
+        (
+            Hardening::Bilinear {
+                yield_stress: 274e6,
+                modulus: -1.0,
+            },
+            "hardening modulus",
+        ),
+        (
+            Hardening::Table {
+                points: vec![(0.0, 274e6), (0.1, 500e6), (0.05, 600e6)],
+            },
+            "not increasing",
+        ),
+        (
+            Hardening::Table {
+                points: vec![(0.01, 274e6), (0.1, 500e6)],
+            },
+            "start at plastic strain 0",
+        ),
+    ] {
+        let e = msg(Plasticity::new(h.clone()));
+        println!("{e}");
+        assert!(e.contains(want), "{e}");
+        // Set by hand on a material: refused when the simulation starts.
+        let mut b = SceneBuilder::<D2>::new();
+        let m = b.material(Material::duralumin_d16().with_plasticity(Plasticity {
+            hardening: h,
+            temperature_factor: None,
+        }));
+        b.body(
+            "a",
+            &Region::rect(0.0, 0.0, 5e-3, 5e-3),
+            &Lattice::new(Packing::Hexagonal, 1e-3).unwrap(),
+            m,
+        )
+        .unwrap();
+        assert!(msg(Simulation::new(b.build().unwrap(), Settings::default())).contains(want));
+    }
 }
 
 #[test]

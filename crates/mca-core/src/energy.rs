@@ -18,6 +18,8 @@ pub struct EnergyLedger {
     pub damping: f64,
     /// Dissipated by friction slip at unbonded contacts (heat).
     pub friction: f64,
+    /// Dissipated by plastic flow, `Σ Ω ∫ σ_Y dε_p` (heat with β = 1).
+    pub plastic: f64,
     /// Removed by local numerical damping (not heat; relaxation stages only).
     pub numerical: f64,
     /// The velocity-Verlet term `−Σ Δt² (|F|²/m + |T|²/J)/8` (J), which turns the kinetic energy
@@ -35,6 +37,7 @@ impl EnergyLedger {
             - (self.kinetic
                 + self.verlet
                 + self.stored
+                + self.plastic
                 + self.damping
                 + self.friction
                 + self.numerical)
@@ -45,6 +48,7 @@ impl EnergyLedger {
             self.external.abs(),
             self.kinetic,
             self.stored.abs(),
+            self.plastic,
             self.damping,
             self.friction,
             self.numerical,

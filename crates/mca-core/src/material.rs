@@ -16,6 +16,8 @@ pub struct Material {
     pub shear: f64,
     /// Density ρ (kg/m³).
     pub density: f64,
+    /// Plastic behaviour (`None`: elastic).
+    pub plasticity: Option<crate::plasticity::Plasticity>,
 }
 
 impl Material {
@@ -35,6 +37,7 @@ impl Material {
             bulk: e / (3.0 * (1.0 - 2.0 * nu)),
             shear: e / (2.0 * (1.0 + nu)),
             density,
+            plasticity: None,
         })
     }
 
@@ -48,6 +51,7 @@ impl Material {
             bulk: k,
             shear: g,
             density,
+            plasticity: None,
         })
     }
 
@@ -59,7 +63,30 @@ impl Material {
             bulk: 66.67e9,
             shear: 27.27e9,
             density: 2780.0,
+            plasticity: None,
         }
+    }
+
+    /// Duralumin D16 with its plastic response function (formulation §4): yield 274 MPa, linear
+    /// hardening to σ_t = 800 MPa at total uniaxial strain 0.15, i.e. `H = 526 MPa / ε_p(σ_t)`
+    /// with `ε_p(σ_t) = 0.15 − σ_t/E ≈ 0.1389`, `H ≈ 3.79 GPa`.
+    pub fn duralumin_d16_plastic() -> Self {
+        let mut m = Self::duralumin_d16();
+        let ep_t = 0.15 - 800e6 / m.young();
+        m.plasticity = Some(crate::plasticity::Plasticity {
+            hardening: crate::plasticity::Hardening::Bilinear {
+                yield_stress: 274e6,
+                modulus: (800e6 - 274e6) / ep_t,
+            },
+            temperature_factor: None,
+        });
+        m
+    }
+
+    /// This material with plasticity.
+    pub fn with_plasticity(mut self, p: crate::plasticity::Plasticity) -> Self {
+        self.plasticity = Some(p);
+        self
     }
 
     /// Young's modulus E = 9KG/(3K + G) (Pa).
@@ -148,6 +175,30 @@ mod tests {
         assert!(Material::from_e_nu("x", 70e9, f64::NAN, 2700.0).is_err());
         assert!(Material::from_k_g("x", 1e9, 0.0, 2700.0).is_err());
         assert!(Material::from_k_g("x", 1e9, 1e9, -3.0).is_err());
+    }
+
+    #[test]
+    fn d16_plastic_terms_agree_with_the_published_curve() {
+        let m = Material::duralumin_d16_plastic();
+        let e = m.young();
+        let Some(crate::plasticity::Plasticity {
+            hardening:
+                crate::plasticity::Hardening::Bilinear {
+                    yield_stress,
+                    modulus,
+                },
+            ..
+        }) = m.plasticity
+        else {
+            panic!()
+        };
+        // Published: 274 MPa yield, 800 MPa at total strain 0.15. Derived: H, tangent modulus.
+        let total_strain_at = |s: f64| s / e + (s - yield_stress) / modulus;
+        assert!((total_strain_at(800e6) - 0.15).abs() < 1e-12);
+        assert!((modulus / 3.79e9 - 1.0).abs() < 2e-3);
+        let tangent = e * modulus / (e + modulus);
+        assert!((tangent / 3.60e9 - 1.0).abs() < 3e-3, "{tangent}");
+        assert!((0.15 - 800e6 / e - 0.1389).abs() < 1e-4);
     }
 
     #[test]

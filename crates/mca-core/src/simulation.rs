@@ -177,6 +177,22 @@ struct PairScratch<D: Dim> {
     fd: f64,
 }
 
+/// Plastic state, allocated only in scenes with a plastic material.
+#[derive(Clone, Debug)]
+struct PlasticState {
+    /// Equivalent plastic strain per automaton.
+    ep: Vec<f64>,
+    /// Accumulated plastic work density per automaton (J/m³).
+    wp: Vec<f64>,
+    /// This step's affine correction of the pair forces seen from each automaton.
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
+    /// Temperatures (K) for the temperature factor, set by a thermal model (empty: 293.15 K).
+    temperature: Vec<f64>,
+    /// Total plastic dissipation (J).
+    dissipated: f64,
+}
+
 /// One automaton's outputs in the gather: index, force, torque, stress.
 type GatherItem<'a, D> = (
     usize,
@@ -222,6 +238,7 @@ pub struct Simulation<D: Dim> {
     dsm: Vec<f64>,
     kind: Vec<u8>,
     f_ext: Vec<D::Vector>,
+    plastic: Option<PlasticState>,
     // Pairs.
     pairs: Vec<Pair<D>>,
     scratch: Vec<PairScratch<D>>,
@@ -277,6 +294,9 @@ impl<D: Dim> Simulation<D> {
         settings.validate()?;
         for m in &scene.materials {
             Material::from_k_g(&m.name, m.bulk, m.shear, m.density)?;
+            if let Some(p) = &m.plasticity {
+                p.hardening.validate()?;
+            }
         }
         let n = scene.sites.len();
         let plane = scene.plane;
@@ -335,6 +355,18 @@ impl<D: Dim> Simulation<D> {
             dsm: vec![0.0; n],
             kind: vec![FREE; n],
             f_ext: Vec::new(),
+            plastic: if scene.materials.iter().any(|m| m.plasticity.is_some()) {
+                Some(PlasticState {
+                    ep: vec![0.0; n],
+                    wp: vec![0.0; n],
+                    alpha: vec![1.0; n],
+                    beta: vec![0.0; n],
+                    temperature: Vec::new(),
+                    dissipated: 0.0,
+                })
+            } else {
+                None
+            },
             pairs: Vec::new(),
             scratch: Vec::new(),
             adj_start: Vec::new(),
@@ -881,62 +913,23 @@ impl<D: Dim> Simulation<D> {
         }
         let t2 = Instant::now();
         self.times.pairs += (t2 - t1).as_secs_f64();
-        // 6. gather per automaton.
-        {
-            let pairs = &self.pairs;
-            let scratch = &self.scratch;
-            let adj = &self.adj;
-            let start = &self.adj_start;
-            let vol = &self.volume;
-            let body = |(i, ((f, t), s)): GatherItem<'_, D>| {
-                let mut fi = D::zero();
-                let mut ti = D::Angular::default();
-                let mut si = Sym3::default();
-                for &e in &adj[start[i] as usize..start[i + 1] as usize] {
-                    let k = (e >> 1) as usize;
-                    let p = &pairs[k];
-                    if p.kind == PairKind::Open {
-                        continue;
-                    }
-                    let tau = p.tau_mean() * p.area;
-                    let force = p.n * (p.sigma_mean() * p.area + scratch[k].fd) + tau;
-                    let arm = D::cross_ab(&p.n, &tau);
-                    if e & 1 == 0 {
-                        fi += force;
-                        ti += arm * p.q_ij + p.moment;
-                        let tr = p.n * p.sig_i + p.tau_i;
-                        D::add_sym_outer(&mut si, p.q_ij * p.area, &p.n, &tr);
-                    } else {
-                        fi -= force;
-                        ti += arm * p.q_ji - p.moment;
-                        let tr = p.n * p.sig_j + p.tau_j;
-                        D::add_sym_outer(&mut si, p.q_ji * p.area, &p.n, &tr);
-                    }
-                }
-                *f = fi;
-                *t = ti;
-                *s = si.scale(1.0 / vol[i]);
-            };
-            let f = &mut self.f;
-            let torque = &mut self.torque;
-            let stress = &mut self.stress;
-            Self::run(&self.pool, || {
-                if par {
-                    f.par_iter_mut()
-                        .zip(torque.par_iter_mut())
-                        .zip(stress.par_iter_mut())
-                        .enumerate()
-                        .for_each(body)
-                } else {
-                    f.iter_mut()
-                        .zip(torque.iter_mut())
-                        .zip(stress.iter_mut())
-                        .enumerate()
-                        .for_each(body)
-                }
-            });
+        // 6. gather per automaton; with plasticity, stress first, the radial return, the
+        // correction of the pair forces, then forces.
+        if self.plastic.is_none() {
+            self.gather(true, true);
+            self.plane_strain_zz();
+        } else {
+            self.gather(false, true);
+            self.plane_strain_zz();
+            self.radial_return();
+            self.correct_pairs();
+            self.gather(true, false);
         }
-        // Plane strain: σ_zz follows Δσ_zz = D Δσ_m.
+        self.times.gather += t2.elapsed().as_secs_f64();
+    }
+
+    /// Plane strain: σ_zz follows Δσ_zz = D Δσ_m.
+    fn plane_strain_zz(&mut self) {
         if !self.szz.is_empty() {
             for i in 0..self.x.len() {
                 let c = &self.coeffs[self.material[i] as usize];
@@ -944,7 +937,168 @@ impl<D: Dim> Simulation<D> {
                 self.stress[i].zz = self.szz[i];
             }
         }
-        self.times.gather += t2.elapsed().as_secs_f64();
+    }
+
+    /// Per automaton over its pairs: the force and torque (`want_force`) and the homogenized
+    /// stress `σ_i = (1/Ω_i) Σ q S n ⊗ (σ_i n + τ_i)` (`want_stress`).
+    fn gather(&mut self, want_force: bool, want_stress: bool) {
+        let par = self.pool.is_some();
+        let pairs = &self.pairs;
+        let scratch = &self.scratch;
+        let adj = &self.adj;
+        let start = &self.adj_start;
+        let vol = &self.volume;
+        let body = |(i, ((f, t), s)): GatherItem<'_, D>| {
+            let mut fi = D::zero();
+            let mut ti = D::Angular::default();
+            let mut si = Sym3::default();
+            for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                let k = (e >> 1) as usize;
+                let p = &pairs[k];
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let side_j = e & 1 == 1;
+                if want_force {
+                    let tau = p.tau_mean() * p.area;
+                    let force = p.n * (p.sigma_mean() * p.area + scratch[k].fd) + tau;
+                    let arm = D::cross_ab(&p.n, &tau);
+                    if side_j {
+                        fi -= force;
+                        ti += arm * p.q_ji - p.moment;
+                    } else {
+                        fi += force;
+                        ti += arm * p.q_ij + p.moment;
+                    }
+                }
+                if want_stress {
+                    let (q, tr) = if side_j {
+                        (p.q_ji, p.n * p.sig_j + p.tau_j)
+                    } else {
+                        (p.q_ij, p.n * p.sig_i + p.tau_i)
+                    };
+                    D::add_sym_outer(&mut si, q * p.area, &p.n, &tr);
+                }
+            }
+            if want_force {
+                *f = fi;
+                *t = ti;
+            }
+            if want_stress {
+                *s = si.scale(1.0 / vol[i]);
+            }
+        };
+        let f = &mut self.f;
+        let torque = &mut self.torque;
+        let stress = &mut self.stress;
+        Self::run(&self.pool, || {
+            if par {
+                f.par_iter_mut()
+                    .zip(torque.par_iter_mut())
+                    .zip(stress.par_iter_mut())
+                    .enumerate()
+                    .for_each(body)
+            } else {
+                f.iter_mut()
+                    .zip(torque.iter_mut())
+                    .zip(stress.iter_mut())
+                    .enumerate()
+                    .for_each(body)
+            }
+        });
+    }
+
+    /// Wilkins' radial return of every plastic automaton (formulation §4). Sets the affine
+    /// correction `σ_side ← α σ_side + β`, `τ_side ← α τ_side` of its pair forces. In plane stress
+    /// the return is repeated with the elastic removal of the σ_zz it creates until the state is
+    /// on the yield surface with σ_zz = 0.
+    fn radial_return(&mut self) {
+        let Some(pl) = self.plastic.as_mut() else {
+            return;
+        };
+        let plane_stress = D::N == 2 && self.plane == PlaneMode::Stress;
+        let mut dissipated = 0.0;
+        for i in 0..self.x.len() {
+            let mat = &self.materials[self.material[i] as usize];
+            let Some(p) = mat.plasticity.as_ref() else {
+                pl.alpha[i] = 1.0;
+                pl.beta[i] = 0.0;
+                continue;
+            };
+            let g = mat.shear;
+            let tf = match &p.temperature_factor {
+                Some(f) => f(pl.temperature.get(i).copied().unwrap_or(293.15)),
+                None => 1.0,
+            };
+            let mut s = self.stress[i];
+            let (mut alpha, mut beta) = (1.0, 0.0);
+            let lam = mat.lame();
+            let zz_coupling = lam / (lam + 2.0 * g);
+            for _ in 0..if plane_stress { 12 } else { 1 } {
+                let r =
+                    crate::plasticity::radial_return(&p.hardening, s.von_mises(), pl.ep[i], g, tf);
+                if r.dep == 0.0 {
+                    break;
+                }
+                pl.ep[i] += r.dep;
+                pl.wp[i] += r.work;
+                dissipated += r.work * self.volume[i];
+                let m = s.mean();
+                let dev = s.deviator().scale(r.factor);
+                s = dev.add(&Sym3::iso(m));
+                alpha *= r.factor;
+                beta = beta * r.factor + m * (1.0 - r.factor);
+                if plane_stress {
+                    // Remove the σ_zz the return created by an elastic ε_zz: in-plane
+                    // Δσ = −σ_zz λ/(λ + 2G), isotropic in the plane.
+                    let c = -s.zz * zz_coupling;
+                    s.xx += c;
+                    s.yy += c;
+                    s.zz = 0.0;
+                    beta += c;
+                }
+            }
+            if !self.szz.is_empty() {
+                self.szz[i] = s.zz;
+            }
+            self.stress[i] = s;
+            pl.alpha[i] = alpha;
+            pl.beta[i] = beta;
+        }
+        pl.dissipated += dissipated;
+        self.ledger.plastic += dissipated;
+        self.ledger.stored -= dissipated;
+    }
+
+    /// Apply each automaton's radial-return correction to its side of every pair.
+    fn correct_pairs(&mut self) {
+        let Some(pl) = self.plastic.as_ref() else {
+            return;
+        };
+        let (alpha, beta) = (&pl.alpha, &pl.beta);
+        let body = |p: &mut Pair<D>| {
+            if p.kind == PairKind::Open {
+                return;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            if alpha[i] != 1.0 {
+                p.sig_i = alpha[i] * p.sig_i + beta[i];
+                p.tau_i *= alpha[i];
+            }
+            if alpha[j] != 1.0 {
+                p.sig_j = alpha[j] * p.sig_j + beta[j];
+                p.tau_j *= alpha[j];
+            }
+        };
+        let par = self.pool.is_some();
+        let pairs = &mut self.pairs;
+        Self::run(&self.pool, || {
+            if par {
+                pairs.par_iter_mut().for_each(body)
+            } else {
+                pairs.iter_mut().for_each(body)
+            }
+        });
     }
 
     // ----- boundary conditions -------------------------------------------------------------
@@ -1167,6 +1321,36 @@ impl<D: Dim> Simulation<D> {
     /// Von Mises stress of automaton `i` (Pa).
     pub fn von_mises(&self, i: usize) -> f64 {
         self.stress[i].von_mises()
+    }
+    /// Equivalent plastic strain of each automaton (empty in a scene without plasticity).
+    pub fn plastic_strain(&self) -> &[f64] {
+        self.plastic
+            .as_ref()
+            .map(|p| p.ep.as_slice())
+            .unwrap_or(&[])
+    }
+    /// Accumulated plastic work density of each automaton (J/m³; empty without plasticity).
+    pub fn plastic_work_density(&self) -> &[f64] {
+        self.plastic
+            .as_ref()
+            .map(|p| p.wp.as_slice())
+            .unwrap_or(&[])
+    }
+    /// Set the temperature (K) of every automaton for temperature-dependent yield (the thermal
+    /// crate's hook); ignored in a scene without plasticity.
+    pub fn set_temperatures(&mut self, t: &[f64]) -> Result<()> {
+        if t.len() != self.x.len() {
+            return Err(McaError::Invalid(format!(
+                "{} temperatures for {} automata",
+                t.len(),
+                self.x.len()
+            )));
+        }
+        if let Some(p) = self.plastic.as_mut() {
+            p.temperature.clear();
+            p.temperature.extend_from_slice(t);
+        }
+        Ok(())
     }
     /// Masses (kg).
     pub fn masses(&self) -> &[f64] {

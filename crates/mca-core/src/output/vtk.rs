@@ -3,7 +3,8 @@
 //!
 //! Point data written: `velocity` (m/s), `displacement` (m), `angular_velocity` (rad/s),
 //! `stress` (Pa, 6 components xx yy zz xy yz xz), `mean_stress` (Pa), `von_mises` (Pa),
-//! `body` (id), `bonds` (bonded pairs of the automaton), `diameter` (m). Cell data on bond lines:
+//! `body` (id), `bonds` (bonded pairs of the automaton), `diameter` (m), and with plasticity
+//! `plastic_strain` and `plastic_work` (J/m³). Cell data on bond lines:
 //! `normal_stress` (Pa), `shear_stress` (Pa).
 
 use crate::dim::{Dim, Linear};
@@ -100,6 +101,20 @@ pub fn vtu_string<D: Dim>(sim: &Simulation<D>, with_bonds: bool) -> String {
         sim.bond_counts().into_iter().map(|c| c as f64),
     );
     data_array(&mut s, "diameter", 1, sim.diameters().iter().cloned());
+    if !sim.plastic_strain().is_empty() {
+        data_array(
+            &mut s,
+            "plastic_strain",
+            1,
+            sim.plastic_strain().iter().cloned(),
+        );
+        data_array(
+            &mut s,
+            "plastic_work",
+            1,
+            sim.plastic_work_density().iter().cloned(),
+        );
+    }
     s.push_str("</PointData>\n<CellData>\n");
     data_array(
         &mut s,

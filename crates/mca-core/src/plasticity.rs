@@ -1,0 +1,261 @@
+//! Plasticity: the material's response function (uniaxial hardening curve `σ_Y(ε_p)`) and Wilkins'
+//! radial return in automata (formulation §4).
+//!
+//! After the elastic predictor of a step, an automaton whose von Mises stress `σ_int` exceeds
+//! `σ_Y(ε_p)` returns radially to the yield surface: `Δε_p` solves
+//! `σ_int − 3G Δε_p = σ_Y(ε_p + Δε_p)` exactly on a piecewise-linear curve (segment by segment),
+//! the deviator is scaled by `M = σ_Y(ε_p + Δε_p)/σ_int`, and so is every pair force seen from the
+//! automaton: `σ_i(j) ← σ_m + M (σ_i(j) − σ_m)`, `τ_i(j) ← M τ_i(j)` (and `σ_zz` in plane strain).
+//! The plastic work density `Δw_p = ∫ σ_Y dε_p` (J/m³) is recorded.
+
+use crate::error::{McaError, Result};
+use std::sync::Arc;
+
+/// A uniaxial hardening curve `σ_Y(ε_p)` (Pa against equivalent plastic strain).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Hardening {
+    /// Constant yield stress (Pa).
+    Perfect {
+        /// Yield stress σ_y (Pa).
+        yield_stress: f64,
+    },
+    /// `σ_Y = σ_y + H ε_p`.
+    Bilinear {
+        /// Initial yield stress σ_y (Pa).
+        yield_stress: f64,
+        /// Plastic hardening modulus H = dσ_Y/dε_p (Pa).
+        modulus: f64,
+    },
+    /// Piecewise linear through `(ε_p, σ_Y)` points, the first at `ε_p = 0`, strains strictly
+    /// increasing; beyond the last point the last segment's slope continues.
+    Table {
+        /// The points (ε_p, σ_Y in Pa).
+        points: Vec<(f64, f64)>,
+    },
+}
+
+impl Hardening {
+    /// Validate the curve: yield stress positive, hardening modulus not negative enough to reach
+    /// zero, table increasing in strain, starting at zero strain.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(McaError::OutOfRange {
+                    name,
+                    value: v,
+                    allowed: "finite and > 0",
+                })
+            }
+        };
+        match self {
+            Hardening::Perfect { yield_stress } => pos("yield stress σ_y (Pa)", *yield_stress),
+            Hardening::Bilinear {
+                yield_stress,
+                modulus,
+            } => {
+                pos("yield stress σ_y (Pa)", *yield_stress)?;
+                if !(modulus.is_finite() && *modulus >= 0.0) {
+                    return Err(McaError::OutOfRange {
+                        name: "hardening modulus H (Pa)",
+                        value: *modulus,
+                        allowed: "finite and ≥ 0",
+                    });
+                }
+                Ok(())
+            }
+            Hardening::Table { points } => {
+                if points.len() < 2 {
+                    return Err(McaError::Invalid(format!(
+                        "hardening table needs at least 2 points, got {}",
+                        points.len()
+                    )));
+                }
+                if points[0].0 != 0.0 {
+                    return Err(McaError::Invalid(format!(
+                        "hardening table must start at plastic strain 0, starts at {}",
+                        points[0].0
+                    )));
+                }
+                for (k, w) in points.windows(2).enumerate() {
+                    if !(w[1].0 > w[0].0) || !w[1].0.is_finite() {
+                        return Err(McaError::Invalid(format!(
+                            "hardening table is not increasing in strain: point {} has ε_p = {} after {}",
+                            k + 1,
+                            w[1].0,
+                            w[0].0
+                        )));
+                    }
+                }
+                for (k, p) in points.iter().enumerate() {
+                    if !(p.1.is_finite() && p.1 > 0.0) {
+                        return Err(McaError::Invalid(format!(
+                            "hardening table point {k}: yield stress {} Pa must be finite and > 0",
+                            p.1
+                        )));
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Yield stress σ_Y (Pa) at plastic strain `ep`, and the slope H (Pa) of the segment that
+    /// starts at or after `ep`, with the strain where that segment ends (∞ for the last one).
+    #[inline]
+    pub fn segment(&self, ep: f64) -> (f64, f64, f64) {
+        match self {
+            Hardening::Perfect { yield_stress } => (*yield_stress, 0.0, f64::INFINITY),
+            Hardening::Bilinear {
+                yield_stress,
+                modulus,
+            } => (yield_stress + modulus * ep, *modulus, f64::INFINITY),
+            Hardening::Table { points } => {
+                let n = points.len();
+                let mut k = 0;
+                while k + 2 < n && ep >= points[k + 1].0 {
+                    k += 1;
+                }
+                let (a, b) = (points[k], points[k + 1]);
+                let h = (b.1 - a.1) / (b.0 - a.0);
+                let end = if k + 2 == n { f64::INFINITY } else { b.0 };
+                (a.1 + h * (ep - a.0), h, end)
+            }
+        }
+    }
+
+    /// Yield stress σ_Y (Pa) at plastic strain `ep`.
+    pub fn yield_stress(&self, ep: f64) -> f64 {
+        self.segment(ep).0
+    }
+}
+
+/// A multiplicative temperature factor `f(T)` on the yield stress (T in K): the hook the thermal
+/// crate uses for thermal softening.
+pub type TemperatureFactor = Arc<dyn Fn(f64) -> f64 + Send + Sync>;
+
+/// The plastic part of a material.
+#[derive(Clone)]
+pub struct Plasticity {
+    /// The hardening curve.
+    pub hardening: Hardening,
+    /// Optional temperature factor on σ_Y (1 when absent).
+    pub temperature_factor: Option<TemperatureFactor>,
+}
+
+impl std::fmt::Debug for Plasticity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Plasticity")
+            .field("hardening", &self.hardening)
+            .field("temperature_factor", &self.temperature_factor.is_some())
+            .finish()
+    }
+}
+
+impl PartialEq for Plasticity {
+    fn eq(&self, o: &Self) -> bool {
+        self.hardening == o.hardening
+            && self.temperature_factor.is_some() == o.temperature_factor.is_some()
+    }
+}
+
+impl Plasticity {
+    /// Plasticity with a validated hardening curve and no temperature dependence.
+    pub fn new(hardening: Hardening) -> Result<Self> {
+        hardening.validate()?;
+        Ok(Plasticity {
+            hardening,
+            temperature_factor: None,
+        })
+    }
+}
+
+/// Result of a radial return.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Return {
+    /// Scaling factor of the deviator, `M = σ_Y(ε_p + Δε_p)/σ_int` (1: elastic).
+    pub factor: f64,
+    /// Plastic strain increment Δε_p.
+    pub dep: f64,
+    /// Plastic work density `∫ σ_Y dε_p` of the increment (J/m³).
+    pub work: f64,
+}
+
+/// Wilkins' radial return for a trial von Mises stress `sigma_int` (Pa), current plastic strain
+/// `ep`, shear modulus `g` (Pa) and temperature factor `tf` on the curve. Exact on
+/// piecewise-linear curves.
+#[inline]
+pub fn radial_return(h: &Hardening, sigma_int: f64, ep: f64, g: f64, tf: f64) -> Return {
+    let (sy0, _, _) = h.segment(ep);
+    if sigma_int <= sy0 * tf {
+        return Return {
+            factor: 1.0,
+            dep: 0.0,
+            work: 0.0,
+        };
+    }
+    let mut e = ep;
+    let mut trial = sigma_int; // σ_int − 3G (e − ep)
+    let mut work = 0.0;
+    loop {
+        let (sy, hh, end) = h.segment(e);
+        let (sy, hh) = (sy * tf, hh * tf);
+        let d = (trial - sy) / (3.0 * g + hh);
+        if e + d <= end || !end.is_finite() {
+            let d = d.max(0.0);
+            work += (sy + 0.5 * hh * d) * d;
+            e += d;
+            trial -= 3.0 * g * d;
+            break;
+        }
+        let d = end - e;
+        work += (sy + 0.5 * hh * d) * d;
+        e = end;
+        trial -= 3.0 * g * d;
+    }
+    Return {
+        factor: trial / sigma_int,
+        dep: e - ep,
+        work,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn return_lands_on_the_curve_across_segments() {
+        let h = Hardening::Table {
+            points: vec![(0.0, 100e6), (0.01, 200e6), (0.02, 210e6)],
+        };
+        let g = 20e9;
+        for s in [150e6, 300e6, 900e6, 3000e6] {
+            let r = radial_return(&h, s, 0.0, g, 1.0);
+            let sy = h.yield_stress(r.dep);
+            assert!((r.factor * s - sy).abs() < 1e-6 * sy, "{s}");
+            assert!((s - 3.0 * g * r.dep - sy).abs() < 1e-6 * sy);
+            // Work equals the integral of the curve.
+            let n = 100_000;
+            let mut w = 0.0;
+            for k in 0..n {
+                let e = (k as f64 + 0.5) / n as f64 * r.dep;
+                w += h.yield_stress(e) * r.dep / n as f64;
+            }
+            assert!((w - r.work).abs() < 1e-6 * w);
+        }
+        assert_eq!(radial_return(&h, 50e6, 0.0, g, 1.0).factor, 1.0);
+    }
+
+    #[test]
+    fn bad_curves_are_refused() {
+        assert!(Plasticity::new(Hardening::Perfect { yield_stress: -1.0 }).is_err());
+        assert!(Plasticity::new(Hardening::Table {
+            points: vec![(0.0, 1e8), (0.02, 2e8), (0.01, 3e8)]
+        })
+        .unwrap_err()
+        .to_string()
+        .contains("not increasing"));
+    }
+}
