@@ -79,7 +79,7 @@ impl Hardening {
                     )));
                 }
                 for (k, w) in points.windows(2).enumerate() {
-                    if !(w[1].0 > w[0].0) || !w[1].0.is_finite() {
+                    if w[1].0 <= w[0].0 || !w[1].0.is_finite() || w[0].0.is_nan() {
                         return Err(McaError::Invalid(format!(
                             "hardening table is not increasing in strain: point {} has ε_p = {} after {}",
                             k + 1,
