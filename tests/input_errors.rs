@@ -83,10 +83,51 @@ fn scene_builder() {
         shear: -1.0,
         density: 1.0,
         plasticity: None,
+        fracture: None,
     });
     b.body("a", &Region::rect(0.0, 0.0, 5e-3, 5e-3), &lat, m)
         .unwrap();
     assert!(msg(Simulation::new(b.build().unwrap(), Settings::default())).contains("shear"));
+}
+
+#[test]
+fn fracture_parameters() {
+    for (t, c, law, want) in [
+        (-800e6, 700e6, BreakLaw::Instantaneous, "tensile strength"),
+        (800e6, 0.0, BreakLaw::Instantaneous, "compressive strength"),
+        (
+            800e6,
+            700e6,
+            BreakLaw::Stable { rate: -1.0 },
+            "breaking rate",
+        ),
+        (
+            800e6,
+            700e6,
+            BreakLaw::Unstable {
+                crack_speed: f64::NAN,
+            },
+            "crack speed",
+        ),
+    ] {
+        let e = msg(Fracture::new(t, c, law));
+        println!("{e}");
+        assert!(e.contains(want), "{e}");
+        let mut b = SceneBuilder::<D2>::new();
+        let m = b.material(Material::duralumin_d16().with_fracture(Fracture {
+            tensile: t,
+            compressive: c,
+            law,
+        }));
+        b.body(
+            "a",
+            &Region::rect(0.0, 0.0, 5e-3, 5e-3),
+            &Lattice::new(Packing::Hexagonal, 1e-3).unwrap(),
+            m,
+        )
+        .unwrap();
+        assert!(msg(Simulation::new(b.build().unwrap(), Settings::default())).contains(want));
+    }
 }
 
 #[test]

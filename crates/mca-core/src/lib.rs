@@ -28,23 +28,27 @@ pub mod timestep;
 pub use dim::{Dim, Linear, Sym3, D2, D3};
 pub use energy::EnergyLedger;
 pub use error::{McaError, Result};
-pub use material::{LawCoefficients, Material, PlaneMode};
+pub use material::{BreakLaw, Fracture, LawCoefficients, Material, PlaneMode};
 pub use packing::{Lattice, Packing};
 pub use pair::{Pair, PairKind};
 pub use plasticity::{Hardening, Plasticity};
 pub use region::Region;
 pub use scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
-pub use simulation::{Motion, Parallelism, Settings, Simulation, StageTimes};
+pub use simulation::{
+    BondEvent, BreakMode, EventKind, Motion, Parallelism, Settings, Simulation, StageTimes,
+};
 pub use timestep::{lattice_critical_step, CriticalStep};
 
 /// Everything a typical user needs, in one import.
 pub mod prelude {
     pub use crate::dim::{Dim, Linear, Sym3, D2, D3};
     pub use crate::error::{McaError, Result};
-    pub use crate::material::{Material, PlaneMode};
+    pub use crate::material::{BreakLaw, Fracture, Material, PlaneMode};
     pub use crate::packing::{Lattice, Packing};
     pub use crate::plasticity::{Hardening, Plasticity};
     pub use crate::region::Region;
     pub use crate::scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
-    pub use crate::simulation::{Motion, Parallelism, Settings, Simulation};
+    pub use crate::simulation::{
+        BondEvent, BreakMode, EventKind, Motion, Parallelism, Settings, Simulation,
+    };
 }

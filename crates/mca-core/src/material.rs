@@ -18,6 +18,68 @@ pub struct Material {
     pub density: f64,
     /// Plastic behaviour (`None`: elastic).
     pub plasticity: Option<crate::plasticity::Plasticity>,
+    /// Bond breaking (`None`: bonds never break).
+    pub fracture: Option<Fracture>,
+}
+
+/// How the bonded fraction φ of a bond falls once the Drucker–Prager criterion is met.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BreakLaw {
+    /// φ drops to 0 at once.
+    Instantaneous,
+    /// Stable crack growth: φ falls by `rate` per unit equivalent strain of the pair while the
+    /// criterion holds.
+    Stable {
+        /// dφ/dε_eq (dimensionless, > 0).
+        rate: f64,
+    },
+    /// Unstable growth: once triggered, a crack crosses the contact at `crack_speed` (m/s), so φ
+    /// falls at `crack_speed/ℓ` (ℓ the contact size) whatever the load.
+    Unstable {
+        /// Crack speed V_crack (m/s).
+        crack_speed: f64,
+    },
+}
+
+/// Drucker–Prager fracture of bonds: tensile strength σ_t and compressive strength σ_c (Pa).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fracture {
+    /// Tensile strength σ_t (Pa).
+    pub tensile: f64,
+    /// Compressive strength σ_c (Pa).
+    pub compressive: f64,
+    /// Breaking law.
+    pub law: BreakLaw,
+}
+
+impl Fracture {
+    /// Validated strengths and law.
+    pub fn new(tensile: f64, compressive: f64, law: BreakLaw) -> Result<Self> {
+        positive("tensile strength σ_t (Pa)", tensile)?;
+        positive("compressive strength σ_c (Pa)", compressive)?;
+        match law {
+            BreakLaw::Stable { rate } => {
+                positive("breaking rate dφ/dε", rate)?;
+            }
+            BreakLaw::Unstable { crack_speed } => {
+                positive("crack speed V_crack (m/s)", crack_speed)?;
+            }
+            BreakLaw::Instantaneous => {}
+        }
+        Ok(Fracture {
+            tensile,
+            compressive,
+            law,
+        })
+    }
+    /// D16 of the FSW papers: σ_t = 800 MPa, σ_c = 700 MPa, instantaneous breaking.
+    pub fn d16() -> Self {
+        Fracture {
+            tensile: 800e6,
+            compressive: 700e6,
+            law: BreakLaw::Instantaneous,
+        }
+    }
 }
 
 impl Material {
@@ -38,6 +100,7 @@ impl Material {
             shear: e / (2.0 * (1.0 + nu)),
             density,
             plasticity: None,
+            fracture: None,
         })
     }
 
@@ -52,6 +115,7 @@ impl Material {
             shear: g,
             density,
             plasticity: None,
+            fracture: None,
         })
     }
 
@@ -64,6 +128,7 @@ impl Material {
             shear: 27.27e9,
             density: 2780.0,
             plasticity: None,
+            fracture: None,
         }
     }
 
@@ -81,6 +146,12 @@ impl Material {
             temperature_factor: None,
         });
         m
+    }
+
+    /// This material with bond breaking.
+    pub fn with_fracture(mut self, f: Fracture) -> Self {
+        self.fracture = Some(f);
+        self
     }
 
     /// This material with plasticity.

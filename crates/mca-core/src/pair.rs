@@ -52,6 +52,10 @@ pub struct Pair<D: Dim> {
     pub tau_j: D::Vector,
     /// Moment of resistance to relative rotation acting on `i` (N·m); `−moment` acts on `j`.
     pub moment: D::Angular,
+    /// Bonded fraction φ of the contact area (1 intact; falls while the bond breaks).
+    pub phi: f64,
+    /// An unstable crack is crossing the contact (φ falls at `V_crack/ℓ` whatever the load).
+    pub crack: bool,
 }
 
 impl<D: Dim> Pair<D> {
@@ -82,6 +86,27 @@ impl<D: Dim> Pair<D> {
             tau_i: D::zero(),
             tau_j: D::zero(),
             moment: D::Angular::default(),
+            phi: 1.0,
+            crack: false,
+        }
+    }
+
+    /// Weights of the normal and tangential specific forces in the force and the stress: a
+    /// partly broken bond (φ < 1) carries tension and shear on its bonded part only, compression
+    /// on its whole area.
+    #[inline(always)]
+    pub fn weights(&self) -> (f64, f64) {
+        if self.phi < 1.0 {
+            (
+                if self.sigma_mean() > 0.0 {
+                    self.phi
+                } else {
+                    1.0
+                },
+                self.phi,
+            )
+        } else {
+            (1.0, 1.0)
         }
     }
 
@@ -93,9 +118,10 @@ impl<D: Dim> Pair<D> {
     pub fn tau_mean(&self) -> D::Vector {
         (self.tau_i + self.tau_j) * 0.5
     }
-    /// Force (N) on `i` from `j`; `j` feels the opposite.
+    /// Force (N) on `i` from `j` (without damping); `j` feels the opposite.
     pub fn force(&self) -> D::Vector {
-        (self.n * self.sigma_mean() + self.tau_mean()) * self.area
+        let (wn, wt) = self.weights();
+        (self.n * (wn * self.sigma_mean()) + self.tau_mean() * wt) * self.area
     }
     /// Whether the pair is bonded.
     pub fn is_bonded(&self) -> bool {
@@ -156,6 +182,8 @@ pub struct PairOutput {
     pub damped: f64,
     /// Energy dissipated by friction slip in this step (J).
     pub slip: f64,
+    /// Equivalent strain increment of the pair in this step, `√(Δε_n² + Δγ²/3)`.
+    pub strain_increment: f64,
 }
 
 /// Advance one pair by one step, given the new separation vector `d1 = x_j − x_i` (m) and its
@@ -258,8 +286,10 @@ pub fn update_pair<D: Dim>(
 
     let sig1 = p.sigma_mean();
     let tau1 = p.tau_mean();
-    let stored =
-        p.area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(&du_t)) + stored_rot - slip;
+    let (wn, wt) = p.weights();
+    let stored = p.area * (wn * 0.5 * (sig0 + sig1) * dr + wt * ((tau0 + tau1) * 0.5).dot(&du_t))
+        + stored_rot
+        - slip;
     let mut damping_force = 0.0;
     let mut damped = 0.0;
     if law.damping > 0.0 && p.kind != PairKind::Open {
@@ -271,6 +301,7 @@ pub fn update_pair<D: Dim>(
         damping_force = c * rate;
         damped = c * rate * dr;
     }
+    let strain_increment = ((dr * dr + du_t.norm2() / 3.0).sqrt()) / r0;
     p.n = n1;
     p.r = r1;
     PairOutput {
@@ -278,5 +309,6 @@ pub fn update_pair<D: Dim>(
         stored,
         damped,
         slip,
+        strain_increment,
     }
 }

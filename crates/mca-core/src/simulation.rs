@@ -18,7 +18,7 @@
 use crate::dim::{Dim, Linear, Sym3};
 use crate::energy::EnergyLedger;
 use crate::error::{positive, McaError, Result};
-use crate::material::{LawCoefficients, Material, PlaneMode};
+use crate::material::{BreakLaw, LawCoefficients, Material, PlaneMode};
 use crate::neighbor::CellGrid;
 use crate::pair::{update_pair, LawSettings, Pair, PairKind, Side};
 use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
@@ -175,6 +175,45 @@ struct PairScratch<D: Dim> {
     d1: D::Vector,
     r1: f64,
     fd: f64,
+    deq: f64,
+}
+
+/// How a bond broke, by the stress triaxiality `η = σ_m/σ_int` of the contact when it started:
+/// tension `η > 1/6`, compression `η < −1/6`, shear otherwise.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BreakMode {
+    /// Normal tension dominates.
+    Tension,
+    /// Shear dominates.
+    Shear,
+    /// Normal compression dominates.
+    Compression,
+}
+
+/// What happened to a pair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// The Drucker–Prager criterion was first met (φ starts to fall).
+    BreakStarted(BreakMode),
+    /// φ reached 0: the pair is now a contact or open.
+    Broken(BreakMode),
+    /// An unbonded pair welded into a bond.
+    Bonded,
+}
+
+/// A state change of a pair, in the order the step found it (pair order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BondEvent {
+    /// Step number at which it happened.
+    pub step: u64,
+    /// Time (s).
+    pub time: f64,
+    /// First automaton.
+    pub i: u32,
+    /// Second automaton.
+    pub j: u32,
+    /// What happened.
+    pub kind: EventKind,
 }
 
 /// Plastic state, allocated only in scenes with a plastic material.
@@ -239,6 +278,9 @@ pub struct Simulation<D: Dim> {
     kind: Vec<u8>,
     f_ext: Vec<D::Vector>,
     plastic: Option<PlasticState>,
+    fracture: bool,
+    events: Vec<BondEvent>,
+    broken: u64,
     // Pairs.
     pairs: Vec<Pair<D>>,
     scratch: Vec<PairScratch<D>>,
@@ -296,6 +338,9 @@ impl<D: Dim> Simulation<D> {
             Material::from_k_g(&m.name, m.bulk, m.shear, m.density)?;
             if let Some(p) = &m.plasticity {
                 p.hardening.validate()?;
+            }
+            if let Some(f) = &m.fracture {
+                crate::material::Fracture::new(f.tensile, f.compressive, f.law)?;
             }
         }
         let n = scene.sites.len();
@@ -367,6 +412,9 @@ impl<D: Dim> Simulation<D> {
             } else {
                 None
             },
+            fracture: scene.materials.iter().any(|m| m.fracture.is_some()),
+            events: Vec::new(),
+            broken: 0,
             pairs: Vec::new(),
             scratch: Vec::new(),
             adj_start: Vec::new(),
@@ -871,6 +919,7 @@ impl<D: Dim> Simulation<D> {
                 let mr = || mass[i] * mass[j] / (mass[i] + mass[j]);
                 let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, &law);
                 s.fd = o.damping_force;
+                s.deq = o.strain_increment;
                 if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
                     // Separated: back to a candidate.
                     p.kind = PairKind::Open;
@@ -915,7 +964,7 @@ impl<D: Dim> Simulation<D> {
         self.times.pairs += (t2 - t1).as_secs_f64();
         // 6. gather per automaton; with plasticity, stress first, the radial return, the
         // correction of the pair forces, then forces.
-        if self.plastic.is_none() {
+        if self.plastic.is_none() && !self.fracture {
             self.gather(true, true);
             self.plane_strain_zz();
         } else {
@@ -923,6 +972,9 @@ impl<D: Dim> Simulation<D> {
             self.plane_strain_zz();
             self.radial_return();
             self.correct_pairs();
+            if self.fracture {
+                self.break_bonds(dt);
+            }
             self.gather(true, false);
         }
         self.times.gather += t2.elapsed().as_secs_f64();
@@ -959,9 +1011,10 @@ impl<D: Dim> Simulation<D> {
                     continue;
                 }
                 let side_j = e & 1 == 1;
+                let (wn, wt) = p.weights();
                 if want_force {
-                    let tau = p.tau_mean() * p.area;
-                    let force = p.n * (p.sigma_mean() * p.area + scratch[k].fd) + tau;
+                    let tau = p.tau_mean() * (wt * p.area);
+                    let force = p.n * (wn * p.sigma_mean() * p.area + scratch[k].fd) + tau;
                     let arm = D::cross_ab(&p.n, &tau);
                     if side_j {
                         fi -= force;
@@ -973,9 +1026,9 @@ impl<D: Dim> Simulation<D> {
                 }
                 if want_stress {
                     let (q, tr) = if side_j {
-                        (p.q_ji, p.n * p.sig_j + p.tau_j)
+                        (p.q_ji, p.n * (wn * p.sig_j) + p.tau_j * wt)
                     } else {
-                        (p.q_ij, p.n * p.sig_i + p.tau_i)
+                        (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
                     };
                     D::add_sym_outer(&mut si, q * p.area, &p.n, &tr);
                 }
@@ -1068,6 +1121,114 @@ impl<D: Dim> Simulation<D> {
         pl.dissipated += dissipated;
         self.ledger.plastic += dissipated;
         self.ledger.stored -= dissipated;
+    }
+
+    /// Drucker–Prager bond breaking (formulation §5): the contact stress (the two automata's
+    /// tensors interpolated to the contact point, with the pair's own traction on the face) is
+    /// checked against `σ_eq = ½(a+1)σ_int + (3/2)(a−1)σ_m ≥ σ_c`, `a = σ_c/σ_t`; the bonded
+    /// fraction φ then falls by the material's breaking law. Events are recorded in pair order.
+    fn break_bonds(&mut self, dt: f64) {
+        let h = self.thickness;
+        for k in 0..self.pairs.len() {
+            let p = self.pairs[k];
+            if p.kind != PairKind::Bonded {
+                continue;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            let (mi, mj) = (
+                &self.materials[self.material[i] as usize],
+                &self.materials[self.material[j] as usize],
+            );
+            let fr = match (&mi.fracture, &mj.fracture) {
+                (Some(a), Some(b)) => {
+                    if a.tensile <= b.tensile {
+                        a
+                    } else {
+                        b
+                    }
+                }
+                (Some(a), None) | (None, Some(a)) => a,
+                (None, None) => continue,
+            };
+            let r = p.q_ij + p.q_ji;
+            let sc = self.stress[i]
+                .scale(p.q_ji / r)
+                .add(&self.stress[j].scale(p.q_ij / r));
+            let (wn, wt) = p.weights();
+            let tp = p.n * (wn * p.sigma_mean()) + p.tau_mean() * wt;
+            let diff = tp - D::tensor_dot(&sc, &p.n);
+            let mut c = sc;
+            D::add_sym_outer(&mut c, 2.0, &diff, &p.n);
+            D::add_sym_outer(&mut c, -diff.dot(&p.n), &p.n, &p.n);
+            let a = fr.compressive / fr.tensile;
+            let sig_eq = 0.5 * (a + 1.0) * c.von_mises() + 1.5 * (a - 1.0) * c.mean();
+            let over = sig_eq >= fr.compressive;
+            let mut q = p;
+            let before = q.phi;
+            match fr.law {
+                BreakLaw::Instantaneous => {
+                    if over {
+                        q.phi = 0.0;
+                    }
+                }
+                BreakLaw::Stable { rate } => {
+                    if over {
+                        q.phi = (q.phi - rate * self.scratch[k].deq).max(0.0);
+                    }
+                }
+                BreakLaw::Unstable { crack_speed } => {
+                    if over {
+                        q.crack = true;
+                    }
+                    if q.crack {
+                        let l = if D::N == 2 { q.area / h } else { q.area.sqrt() };
+                        q.phi = (q.phi - crack_speed / l * dt).max(0.0);
+                    }
+                }
+            }
+            if q.phi != before && before == 1.0 || q.phi == 0.0 {
+                // Mode by the stress triaxiality η = σ_m/σ_int of the contact: uniaxial
+                // tension has η = 1/3, pure shear 0, uniaxial compression −1/3; split halfway.
+                let eta = c.mean() / c.von_mises().max(1e-300);
+                let mode = if eta > 1.0 / 6.0 {
+                    BreakMode::Tension
+                } else if eta < -1.0 / 6.0 {
+                    BreakMode::Compression
+                } else {
+                    BreakMode::Shear
+                };
+                if before == 1.0 && q.phi < 1.0 {
+                    self.events.push(BondEvent {
+                        step: self.steps + 1,
+                        time: self.time + dt,
+                        i: p.i,
+                        j: p.j,
+                        kind: EventKind::BreakStarted(mode),
+                    });
+                }
+                if q.phi == 0.0 {
+                    self.events.push(BondEvent {
+                        step: self.steps + 1,
+                        time: self.time + dt,
+                        i: p.i,
+                        j: p.j,
+                        kind: EventKind::Broken(mode),
+                    });
+                    self.broken += 1;
+                    // Fully broken: a contact if compressed, otherwise a candidate.
+                    q.phi = 1.0;
+                    q.crack = false;
+                    q.moment = D::Angular::default();
+                    if q.sigma_mean() < 0.0 {
+                        q.kind = PairKind::Contact;
+                    } else {
+                        q.kind = PairKind::Open;
+                        q.reset_stress();
+                    }
+                }
+            }
+            self.pairs[k] = q;
+        }
     }
 
     /// Apply each automaton's radial-return correction to its side of every pair.
@@ -1406,6 +1567,18 @@ impl<D: Dim> Simulation<D> {
     /// All pairs (bonded, in contact, and open candidates).
     pub fn pairs(&self) -> &[Pair<D>] {
         &self.pairs
+    }
+    /// Bond events since the last call (breaking started, broken, formed), in order.
+    pub fn take_events(&mut self) -> Vec<BondEvent> {
+        std::mem::take(&mut self.events)
+    }
+    /// Bond events recorded and not yet taken.
+    pub fn events(&self) -> &[BondEvent] {
+        &self.events
+    }
+    /// Bonds broken since the start.
+    pub fn broken_count(&self) -> u64 {
+        self.broken
     }
     /// Number of bonded pairs.
     pub fn bonded_count(&self) -> usize {
