@@ -84,6 +84,7 @@ fn scene_builder() {
         density: 1.0,
         plasticity: None,
         fracture: None,
+        bond_energy: None,
     });
     b.body("a", &Region::rect(0.0, 0.0, 5e-3, 5e-3), &lat, m)
         .unwrap();

@@ -45,6 +45,7 @@ pub mod prelude {
     pub use crate::error::{McaError, Result};
     pub use crate::material::{BreakLaw, Fracture, Material, PlaneMode};
     pub use crate::packing::{Lattice, Packing};
+    pub use crate::pair::{Pair, PairKind};
     pub use crate::plasticity::{Hardening, Plasticity};
     pub use crate::region::Region;
     pub use crate::scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};

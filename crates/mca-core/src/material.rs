@@ -20,6 +20,9 @@ pub struct Material {
     pub plasticity: Option<crate::plasticity::Plasticity>,
     /// Bond breaking (`None`: bonds never break).
     pub fracture: Option<Fracture>,
+    /// Bond formation (micro-welding): the bond energy `W_b` (J/m³) an unbonded pair compressed at
+    /// yield must accumulate in plastic work to weld (`None`: no re-bonding). D16: 50 MJ/m³.
+    pub bond_energy: Option<f64>,
 }
 
 /// How the bonded fraction φ of a bond falls once the Drucker–Prager criterion is met.
@@ -101,6 +104,7 @@ impl Material {
             density,
             plasticity: None,
             fracture: None,
+            bond_energy: None,
         })
     }
 
@@ -116,6 +120,7 @@ impl Material {
             density,
             plasticity: None,
             fracture: None,
+            bond_energy: None,
         })
     }
 
@@ -129,6 +134,7 @@ impl Material {
             density: 2780.0,
             plasticity: None,
             fracture: None,
+            bond_energy: None,
         }
     }
 
@@ -146,6 +152,12 @@ impl Material {
             temperature_factor: None,
         });
         m
+    }
+
+    /// This material with bond formation at plastic work `w_b` (J/m³).
+    pub fn with_bond_energy(mut self, w_b: f64) -> Self {
+        self.bond_energy = Some(w_b);
+        self
     }
 
     /// This material with bond breaking.

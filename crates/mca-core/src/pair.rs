@@ -56,6 +56,9 @@ pub struct Pair<D: Dim> {
     pub phi: f64,
     /// An unstable crack is crossing the contact (φ falls at `V_crack/ℓ` whatever the load).
     pub crack: bool,
+    /// Unbonded contacts: plastic work density accumulated while compressed at yield (J/m³),
+    /// the mean of the two automata's; the pair welds when it reaches the bond energy `W_b`.
+    pub weld_work: f64,
 }
 
 impl<D: Dim> Pair<D> {
@@ -88,6 +91,7 @@ impl<D: Dim> Pair<D> {
             moment: D::Angular::default(),
             phi: 1.0,
             crack: false,
+            weld_work: 0.0,
         }
     }
 

@@ -223,6 +223,8 @@ struct PlasticState {
     ep: Vec<f64>,
     /// Accumulated plastic work density per automaton (J/m³).
     wp: Vec<f64>,
+    /// This step's plastic work density increment per automaton (J/m³).
+    dwp: Vec<f64>,
     /// This step's affine correction of the pair forces seen from each automaton.
     alpha: Vec<f64>,
     beta: Vec<f64>,
@@ -281,6 +283,7 @@ pub struct Simulation<D: Dim> {
     fracture: bool,
     events: Vec<BondEvent>,
     broken: u64,
+    formed: u64,
     // Pairs.
     pairs: Vec<Pair<D>>,
     scratch: Vec<PairScratch<D>>,
@@ -341,6 +344,21 @@ impl<D: Dim> Simulation<D> {
             }
             if let Some(f) = &m.fracture {
                 crate::material::Fracture::new(f.tensile, f.compressive, f.law)?;
+            }
+            if let Some(w) = m.bond_energy {
+                if !(w.is_finite() && w >= 0.0) {
+                    return Err(McaError::OutOfRange {
+                        name: "bond energy W_b (J/m³)",
+                        value: w,
+                        allowed: "finite and ≥ 0",
+                    });
+                }
+                if m.plasticity.is_none() {
+                    return Err(McaError::Invalid(format!(
+                        "material '{}': bond formation needs plasticity (the bond forms from plastic work)",
+                        m.name
+                    )));
+                }
             }
         }
         let n = scene.sites.len();
@@ -404,6 +422,7 @@ impl<D: Dim> Simulation<D> {
                 Some(PlasticState {
                     ep: vec![0.0; n],
                     wp: vec![0.0; n],
+                    dwp: vec![0.0; n],
                     alpha: vec![1.0; n],
                     beta: vec![0.0; n],
                     temperature: Vec::new(),
@@ -412,9 +431,13 @@ impl<D: Dim> Simulation<D> {
             } else {
                 None
             },
-            fracture: scene.materials.iter().any(|m| m.fracture.is_some()),
+            fracture: scene
+                .materials
+                .iter()
+                .any(|m| m.fracture.is_some() || m.bond_energy.is_some()),
             events: Vec::new(),
             broken: 0,
+            formed: 0,
             pairs: Vec::new(),
             scratch: Vec::new(),
             adj_start: Vec::new(),
@@ -1083,6 +1106,7 @@ impl<D: Dim> Simulation<D> {
                 Some(f) => f(pl.temperature.get(i).copied().unwrap_or(293.15)),
                 None => 1.0,
             };
+            pl.dwp[i] = 0.0;
             let mut s = self.stress[i];
             let (mut alpha, mut beta) = (1.0, 0.0);
             let lam = mat.lame();
@@ -1095,6 +1119,7 @@ impl<D: Dim> Simulation<D> {
                 }
                 pl.ep[i] += r.dep;
                 pl.wp[i] += r.work;
+                pl.dwp[i] += r.work;
                 dissipated += r.work * self.volume[i];
                 let m = s.mean();
                 let dev = s.deviator().scale(r.factor);
@@ -1131,6 +1156,10 @@ impl<D: Dim> Simulation<D> {
         let h = self.thickness;
         for k in 0..self.pairs.len() {
             let p = self.pairs[k];
+            if p.kind == PairKind::Contact {
+                self.weld(k, dt);
+                continue;
+            }
             if p.kind != PairKind::Bonded {
                 continue;
             }
@@ -1154,8 +1183,8 @@ impl<D: Dim> Simulation<D> {
             let sc = self.stress[i]
                 .scale(p.q_ji / r)
                 .add(&self.stress[j].scale(p.q_ij / r));
-            let (wn, wt) = p.weights();
-            let tp = p.n * (wn * p.sigma_mean()) + p.tau_mean() * wt;
+            // The face carries the bonded part's own specific forces (the bridge that breaks).
+            let tp = p.n * p.sigma_mean() + p.tau_mean();
             let diff = tp - D::tensor_dot(&sc, &p.n);
             let mut c = sc;
             D::add_sym_outer(&mut c, 2.0, &diff, &p.n);
@@ -1228,6 +1257,52 @@ impl<D: Dim> Simulation<D> {
                 }
             }
             self.pairs[k] = q;
+        }
+    }
+
+    /// Bond formation (formulation §6): an unbonded pair compressed to yield (`|σ̄| ≥ σ_Y` of the
+    /// weaker side) accumulates the mean plastic work density of its two automata; at the bond
+    /// energy `W_b` it becomes a bond with its current (compressive) forces, free to carry tension.
+    fn weld(&mut self, k: usize, dt: f64) {
+        let Some(pl) = self.plastic.as_ref() else {
+            return;
+        };
+        let p = &self.pairs[k];
+        let (i, j) = (p.i as usize, p.j as usize);
+        let (mi, mj) = (
+            &self.materials[self.material[i] as usize],
+            &self.materials[self.material[j] as usize],
+        );
+        let (Some(wi), Some(wj)) = (mi.bond_energy, mj.bond_energy) else {
+            return;
+        };
+        let yield_of = |m: &Material, e: f64| {
+            m.plasticity
+                .as_ref()
+                .map(|pp| pp.hardening.yield_stress(e))
+                .unwrap_or(f64::INFINITY)
+        };
+        let sy = yield_of(mi, pl.ep[i]).min(yield_of(mj, pl.ep[j]));
+        let s = p.sigma_mean();
+        if s < 0.0 && -s >= sy {
+            let add = 0.5 * (pl.dwp[i] + pl.dwp[j]);
+            let p = &mut self.pairs[k];
+            p.weld_work += add;
+            if p.weld_work >= wi.max(wj) {
+                p.kind = PairKind::Bonded;
+                p.phi = 1.0;
+                p.crack = false;
+                p.weld_work = 0.0;
+                p.moment = D::Angular::default();
+                self.formed += 1;
+                self.events.push(BondEvent {
+                    step: self.steps + 1,
+                    time: self.time + dt,
+                    i: p.i,
+                    j: p.j,
+                    kind: EventKind::Bonded,
+                });
+            }
         }
     }
 
@@ -1579,6 +1654,10 @@ impl<D: Dim> Simulation<D> {
     /// Bonds broken since the start.
     pub fn broken_count(&self) -> u64 {
         self.broken
+    }
+    /// Bonds formed (welded) since the start.
+    pub fn formed_count(&self) -> u64 {
+        self.formed
     }
     /// Number of bonded pairs.
     pub fn bonded_count(&self) -> usize {
