@@ -177,7 +177,11 @@ pub struct LawSettings {
 /// What one pair update returns beyond the pair's new state (the force and torques follow from
 /// the state: [`Pair::force`], plus `damping_force` along `n`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct PairOutput {
+pub struct PairOutput<D: Dim> {
+    /// Change of distance Δr (m) in this step.
+    pub dr: f64,
+    /// Tangential relative displacement Δu_t (m) in this step.
+    pub du_t: D::Vector,
     /// Viscous damping force (N) on `i` along `n` (0 without damping).
     pub damping_force: f64,
     /// Elastic energy stored in the pair in this step (J).
@@ -202,7 +206,7 @@ pub fn update_pair<D: Dim>(
     sj: &Side<D>,
     reduced_mass: impl Fn() -> f64,
     law: &LawSettings,
-) -> PairOutput {
+) -> PairOutput<D> {
     let dt = law.dt;
     let n1 = d1 * (1.0 / r1);
     let n0 = p.n;
@@ -309,6 +313,8 @@ pub fn update_pair<D: Dim>(
     p.n = n1;
     p.r = r1;
     PairOutput {
+        dr,
+        du_t,
         damping_force,
         stored,
         damped,

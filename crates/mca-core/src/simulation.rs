@@ -176,6 +176,8 @@ struct PairScratch<D: Dim> {
     r1: f64,
     fd: f64,
     deq: f64,
+    dr: f64,
+    dut: D::Vector,
 }
 
 /// How a bond broke, by the stress triaxiality `η = σ_m/σ_int` of the contact when it started:
@@ -943,6 +945,8 @@ impl<D: Dim> Simulation<D> {
                 let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, &law);
                 s.fd = o.damping_force;
                 s.deq = o.strain_increment;
+                s.dr = o.dr;
+                s.dut = o.du_t;
                 if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
                     // Separated: back to a candidate.
                     p.kind = PairKind::Open;
@@ -1306,35 +1310,62 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
-    /// Apply each automaton's radial-return correction to its side of every pair.
+    /// Apply each automaton's radial-return correction to its side of every pair. The step's
+    /// stored work was booked with the trial forces at its end; the return happens at fixed
+    /// geometry after it, so half the drop of the end force times the step's displacement is
+    /// taken back (the trapezoid then uses the forces the automata actually felt).
     fn correct_pairs(&mut self) {
         let Some(pl) = self.plastic.as_ref() else {
             return;
         };
         let (alpha, beta) = (&pl.alpha, &pl.beta);
-        let body = |p: &mut Pair<D>| {
-            if p.kind == PairKind::Open {
-                return;
+        let scratch = &self.scratch;
+        let chunk = |(pc, sc): (&mut [Pair<D>], &[PairScratch<D>])| -> f64 {
+            let mut back = 0.0;
+            for (p, s) in pc.iter_mut().zip(sc) {
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let (i, j) = (p.i as usize, p.j as usize);
+                if alpha[i] == 1.0 && alpha[j] == 1.0 {
+                    continue;
+                }
+                let (s0, t0) = (p.sigma_mean(), p.tau_mean());
+                if alpha[i] != 1.0 {
+                    p.sig_i = alpha[i] * p.sig_i + beta[i];
+                    p.tau_i *= alpha[i];
+                }
+                if alpha[j] != 1.0 {
+                    p.sig_j = alpha[j] * p.sig_j + beta[j];
+                    p.tau_j *= alpha[j];
+                }
+                let (wn, wt) = p.weights();
+                back += 0.5
+                    * p.area
+                    * (wn * (s0 - p.sigma_mean()) * s.dr + wt * (t0 - p.tau_mean()).dot(&s.dut));
             }
-            let (i, j) = (p.i as usize, p.j as usize);
-            if alpha[i] != 1.0 {
-                p.sig_i = alpha[i] * p.sig_i + beta[i];
-                p.tau_i *= alpha[i];
-            }
-            if alpha[j] != 1.0 {
-                p.sig_j = alpha[j] * p.sig_j + beta[j];
-                p.tau_j *= alpha[j];
-            }
+            back
         };
         let par = self.pool.is_some();
         let pairs = &mut self.pairs;
-        Self::run(&self.pool, || {
+        let backs: Vec<f64> = Self::run(&self.pool, || {
             if par {
-                pairs.par_iter_mut().for_each(body)
+                pairs
+                    .par_chunks_mut(CHUNK)
+                    .zip(scratch.par_chunks(CHUNK))
+                    .map(chunk)
+                    .collect()
             } else {
-                pairs.iter_mut().for_each(body)
+                pairs
+                    .chunks_mut(CHUNK)
+                    .zip(scratch.chunks(CHUNK))
+                    .map(chunk)
+                    .collect()
             }
         });
+        for b in backs {
+            self.ledger.stored -= b;
+        }
     }
 
     // ----- boundary conditions -------------------------------------------------------------
