@@ -22,11 +22,7 @@ fn two_blocks<D: Dim>(
     let m = b.material(mat);
     let lat = Lattice::new(packing, d).unwrap();
     let w = 12.0 * per[0];
-    let h = if D::N == 2 {
-        3.0 * per[1]
-    } else {
-        3.0 * per[1]
-    };
+    let h = 3.0 * per[1];
     let depth = if D::N == 3 { 3.0 * per[2] } else { 1.0 };
     let lo = b
         .body(
