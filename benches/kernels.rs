@@ -34,6 +34,7 @@ fn pair_update<D: Dim>(c: &mut Criterion) {
         rotational_resistance: true,
         thickness_2d: if D::N == 2 { d } else { 0.0 },
         damping: 0.0,
+        partial_bonds: false,
     };
     let name = format!("pair_update_{}d_x1000", D::N);
     c.bench_function(&name, |b| {

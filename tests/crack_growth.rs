@@ -64,7 +64,7 @@ fn unstable_law_is_linear_in_time() {
                 break;
             }
             let want = 1.0 - (k - k0 + 1) as f64 * v * sim.dt() / l;
-            worst = worst.max((p.phi - want).abs());
+            worst = worst.max((p.phi() - want).abs());
         }
     }
     let k0 = k_trigger.expect("the bond must start to break");
@@ -107,7 +107,7 @@ fn stable_law_follows_the_strain() {
             if p.kind != PairKind::Bonded {
                 break;
             }
-            worst = worst.max((p.phi - want).abs());
+            worst = worst.max((p.phi() - want).abs());
         }
         r_prev = r;
     }

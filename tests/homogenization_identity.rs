@@ -19,7 +19,7 @@ fn case<D: Dim>(packing: Packing) {
             let q = if p.i as usize == i {
                 p.q_ij
             } else if p.j as usize == i {
-                p.q_ji
+                p.q_ji()
             } else {
                 continue;
             };

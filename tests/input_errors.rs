@@ -132,6 +132,32 @@ fn fracture_parameters() {
 }
 
 #[test]
+fn bond_energy() {
+    for (w, plastic, want) in [
+        (-1.0, true, "bond energy"),
+        (f64::NAN, true, "bond energy"),
+        (50e6, false, "needs plasticity"),
+    ] {
+        let mut m = Material::duralumin_d16().with_bond_energy(w);
+        if plastic {
+            m = Material::duralumin_d16_plastic().with_bond_energy(w);
+        }
+        let mut b = SceneBuilder::<D3>::new();
+        let id = b.material(m);
+        b.body(
+            "a",
+            &Region::cuboid([0.0; 3], [5e-3; 3]),
+            &Lattice::new(Packing::Fcc, 1e-3).unwrap(),
+            id,
+        )
+        .unwrap();
+        let e = msg(Simulation::new(b.build().unwrap(), Settings::default()));
+        println!("{e}");
+        assert!(e.contains(want), "{e}");
+    }
+}
+
+#[test]
 fn plastic_materials() {
     for (h, want) in [
         (

@@ -168,23 +168,9 @@ pub fn effective_e_nu<D: Dim>(e: f64, nu: f64, plane: PlaneMode) -> (f64, f64) {
     }
 }
 
-/// One sample of a tension test.
-#[derive(Debug, Clone, Copy)]
-pub struct TensionSample {
-    /// True (log) axial strain.
-    pub strain: f64,
-    /// Mean σ_xx of the interior automata (Pa).
-    pub stress_interior: f64,
-    /// Force across a section over the current cross-section area (Pa).
-    pub stress_force: f64,
-    /// Volumetric strain ln(V/V₀) of the interior (from its lateral strains).
-    pub volumetric: f64,
-    /// Mean σ_m of the interior (Pa).
-    pub mean_stress: f64,
-}
+pub use mca::core::experiments::TensionSample;
 
-/// Quasi-static uniaxial tension of a bar periodic along x (free laterally) to true strain
-/// `max_strain`, in `increments` affine remaps each relaxed for `relax` steps with local damping.
+/// Quasi-static uniaxial tension of a periodic bar: see `mca::core::experiments`.
 pub fn tension<D: Dim>(
     m: Material,
     width: f64,
@@ -192,75 +178,12 @@ pub fn tension<D: Dim>(
     increments: usize,
     relax: u64,
 ) -> Vec<TensionSample> {
-    let d = 1e-3;
-    let packing = packing::<D>();
-    let per = packing.cell_periods(d);
-    let length = per[0] * if D::N == 2 { 4.0 } else { 2.0 };
-    let mut b = SceneBuilder::<D>::new();
-    if D::N == 2 {
-        b.plane(PlaneMode::Stress, d).unwrap();
-    }
-    b.periodic(0, 0.0, length).unwrap();
-    let id = b.material(m);
-    let lat = Lattice {
-        origin: [0.0, 0.37 * d, 0.41 * d],
-        ..Lattice::new(packing, d).unwrap()
+    let setup = mca::core::experiments::TensionSetup {
+        width,
+        max_strain,
+        increments,
+        relax,
+        ..Default::default()
     };
-    b.body(
-        "bar",
-        &Region::cuboid([-0.5 * d, 0.0, 0.0], [length + 0.5 * d, width, width]),
-        &lat,
-        id,
-    )
-    .unwrap();
-    let mut sim = Simulation::new(
-        b.build().unwrap(),
-        Settings {
-            local_damping: 0.8,
-            ..Settings::default()
-        },
-    )
-    .unwrap();
-    let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-    let lo = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
-    let hi = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
-    let margin = 3.0 * d;
-    let inner: Vec<usize> = (0..sim.len())
-        .filter(|&i| {
-            let p = x0[i];
-            p[1] > lo(1) + margin
-                && p[1] < hi(1) - margin
-                && (D::N == 2 || (p[2] > lo(2) + margin && p[2] < hi(2) - margin))
-        })
-        .collect();
-    let area0 = sim.volumes().iter().sum::<f64>() / length;
-    let mut out = Vec::new();
-    let de = (max_strain / increments as f64).exp() - 1.0;
-    for _ in 0..increments {
-        sim.deform_periodic(0, de).unwrap();
-        sim.run_steps(relax).unwrap();
-        let l = sim.periodic()[0].unwrap().length;
-        let strain = (l / length).ln();
-        let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-        let lat_stretch = |k: usize| {
-            let xs: Vec<f64> = inner.iter().map(|&i| x0[i][k]).collect();
-            let us: Vec<f64> = inner.iter().map(|&i| pos[i][k] - x0[i][k]).collect();
-            1.0 + slope(&xs, &us)
-        };
-        let (sy, sz) = (lat_stretch(1), if D::N == 3 { lat_stretch(2) } else { 1.0 });
-        let sxx = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / inner.len() as f64;
-        let sm = inner.iter().map(|&i| sim.mean_stress(i)).sum::<f64>() / inner.len() as f64;
-        let f = sim.force_across(0, 0.5 * l)[0];
-        // Plane stress: the thickness changes too (ε_zz from σ_zz = 0 is not tracked): use the
-        // in-plane lateral stretch for it, as for an isotropic strip.
-        let area = area0 * sy * if D::N == 3 { sz } else { sy };
-        out.push(TensionSample {
-            strain,
-            stress_interior: sxx,
-            stress_force: f / area,
-            volumetric: strain + sy.ln() + if D::N == 3 { sz.ln() } else { sy.ln() },
-            mean_stress: sm,
-        });
-    }
-    out
+    mca::core::experiments::periodic_bar_tension::<D>(m, &setup, |_, _| {}).unwrap()
 }

@@ -14,6 +14,7 @@
 pub mod dim;
 pub mod energy;
 pub mod error;
+pub mod experiments;
 pub mod material;
 pub mod neighbor;
 pub mod output;

@@ -38,8 +38,6 @@ pub struct Pair<D: Dim> {
     pub r: f64,
     /// Distance (m) from the centre of `i` to the contact point.
     pub q_ij: f64,
-    /// Distance (m) from the centre of `j` to the contact point.
-    pub q_ji: f64,
     /// Contact area S (m²); per unit thickness × thickness in 2D.
     pub area: f64,
     /// Normal specific force seen from `i` (Pa, tension positive).
@@ -52,13 +50,13 @@ pub struct Pair<D: Dim> {
     pub tau_j: D::Vector,
     /// Moment of resistance to relative rotation acting on `i` (N·m); `−moment` acts on `j`.
     pub moment: D::Angular,
-    /// Bonded fraction φ of the contact area (1 intact; falls while the bond breaks).
-    pub phi: f64,
+    /// One history slot whose meaning follows `kind`: for a bonded pair the bonded fraction φ of
+    /// the contact area (1 intact, falls while the bond breaks; see [`Pair::phi`]); for a contact
+    /// the plastic work density (J/m³) accumulated while compressed at yield, toward welding
+    /// (see [`Pair::weld_work`]).
+    pub aux: f64,
     /// An unstable crack is crossing the contact (φ falls at `V_crack/ℓ` whatever the load).
     pub crack: bool,
-    /// Unbonded contacts: plastic work density accumulated while compressed at yield (J/m³),
-    /// the mean of the two automata's; the pair welds when it reaches the bond energy `W_b`.
-    pub weld_work: f64,
 }
 
 impl<D: Dim> Pair<D> {
@@ -82,16 +80,39 @@ impl<D: Dim> Pair<D> {
             n,
             r,
             q_ij,
-            q_ji: r - q_ij,
             area,
             sig_i: 0.0,
             sig_j: 0.0,
             tau_i: D::zero(),
             tau_j: D::zero(),
             moment: D::Angular::default(),
-            phi: 1.0,
+            aux: if kind == PairKind::Bonded { 1.0 } else { 0.0 },
             crack: false,
-            weld_work: 0.0,
+        }
+    }
+
+    /// Distance (m) from the centre of `j` to the contact point: `r − q_ij`.
+    #[inline(always)]
+    pub fn q_ji(&self) -> f64 {
+        self.r - self.q_ij
+    }
+
+    /// Bonded fraction φ of a bonded pair (1 for any other kind).
+    #[inline(always)]
+    pub fn phi(&self) -> f64 {
+        if self.kind == PairKind::Bonded {
+            self.aux
+        } else {
+            1.0
+        }
+    }
+
+    /// Plastic work density (J/m³) a contact has accumulated toward welding (0 for other kinds).
+    pub fn weld_work(&self) -> f64 {
+        if self.kind == PairKind::Contact {
+            self.aux
+        } else {
+            0.0
         }
     }
 
@@ -100,15 +121,9 @@ impl<D: Dim> Pair<D> {
     /// on its whole area.
     #[inline(always)]
     pub fn weights(&self) -> (f64, f64) {
-        if self.phi < 1.0 {
-            (
-                if self.sigma_mean() > 0.0 {
-                    self.phi
-                } else {
-                    1.0
-                },
-                self.phi,
-            )
+        let phi = self.phi();
+        if phi < 1.0 {
+            (if self.sigma_mean() > 0.0 { phi } else { 1.0 }, phi)
         } else {
             (1.0, 1.0)
         }
@@ -172,6 +187,8 @@ pub struct LawSettings {
     pub thickness_2d: f64,
     /// Fraction of critical damping α of the pair viscous damping.
     pub damping: f64,
+    /// Bonds may be partly broken (a scene with fracture): weigh their forces by φ.
+    pub partial_bonds: bool,
 }
 
 /// What one pair update returns beyond the pair's new state (the force and torques follow from
@@ -190,8 +207,14 @@ pub struct PairOutput<D: Dim> {
     pub damped: f64,
     /// Energy dissipated by friction slip in this step (J).
     pub slip: f64,
-    /// Equivalent strain increment of the pair in this step, `√(Δε_n² + Δγ²/3)`.
-    pub strain_increment: f64,
+}
+
+impl<D: Dim> PairOutput<D> {
+    /// Equivalent strain increment of the pair in this step, `√(Δr² + |Δu_t|²/3)/r₀`, for the
+    /// pair's distance `r0` (m) at the start of the step.
+    pub fn strain_increment(&self, r0: f64) -> f64 {
+        (self.dr * self.dr + self.du_t.norm2() / 3.0).sqrt() / r0
+    }
 }
 
 /// Advance one pair by one step, given the new separation vector `d1 = x_j − x_i` (m) and its
@@ -215,7 +238,7 @@ pub fn update_pair<D: Dim>(
     // Relative displacement of the contact point of j with respect to that of i:
     // Δ(x_j − x_i) − (ω_i × q_ij n_h + ω_j × q_ji n_h) Δt.
     let dd = d1 - n0 * r0;
-    let du = dd - D::cross_wa(&((si.w * p.q_ij + sj.w * p.q_ji) * dt), &nh);
+    let du = dd - D::cross_wa(&((si.w * p.q_ij + sj.w * p.q_ji()) * dt), &nh);
     let du_t = du - n1 * du.dot(&n1);
     let dr = r1 - r0;
     // Carry the tangential history and the moment with the pair.
@@ -232,7 +255,7 @@ pub fn update_pair<D: Dim>(
 
     // Strain distribution between the two sides (normal and tangential).
     let (gi, gj) = (si.g, sj.g);
-    let (qi, qj) = (p.q_ij, p.q_ji);
+    let (qi, qj) = (p.q_ij, p.q_ji());
     let inv = 1.0 / (2.0 * (gj * qi + gi * qj));
     let mi = si.d * si.dsm;
     let mj = sj.d * sj.dsm;
@@ -244,8 +267,8 @@ pub fn update_pair<D: Dim>(
     let dg_j = (du_t * (2.0 * gi) + (ti - tj) * qi) * inv;
     p.tau_i = ti + dg_i * (2.0 * gi);
     p.tau_j = tj + dg_j * (2.0 * gj);
+    // q_ji follows as r − q_ij: q_ij(1 + Δε_i) + q_ji(1 + Δε_j) = r₀ + Δr exactly.
     p.q_ij = qi * (1.0 + de_i);
-    p.q_ji = qj * (1.0 + de_j);
 
     // Resistance to relative rotation (bonded pairs): M = −k (φ_i − φ_j), with
     // k = 2 I / (q_ij/G_i + q_ji/G_j) and I = S ℓ²/12 the second moment of the contact face.
@@ -294,7 +317,11 @@ pub fn update_pair<D: Dim>(
 
     let sig1 = p.sigma_mean();
     let tau1 = p.tau_mean();
-    let (wn, wt) = p.weights();
+    let (wn, wt) = if law.partial_bonds {
+        p.weights()
+    } else {
+        (1.0, 1.0)
+    };
     let stored = p.area * (wn * 0.5 * (sig0 + sig1) * dr + wt * ((tau0 + tau1) * 0.5).dot(&du_t))
         + stored_rot
         - slip;
@@ -309,7 +336,6 @@ pub fn update_pair<D: Dim>(
         damping_force = c * rate;
         damped = c * rate * dr;
     }
-    let strain_increment = ((dr * dr + du_t.norm2() / 3.0).sqrt()) / r0;
     p.n = n1;
     p.r = r1;
     PairOutput {
@@ -319,6 +345,5 @@ pub fn update_pair<D: Dim>(
         stored,
         damped,
         slip,
-        strain_increment,
     }
 }

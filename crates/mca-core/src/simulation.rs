@@ -175,8 +175,17 @@ struct PairScratch<D: Dim> {
     d1: D::Vector,
     r1: f64,
     fd: f64,
+}
+
+/// Per-pair kinematics of the step kept for the passes after the pair law (plastic correction,
+/// bond breaking); allocated only in scenes that have them.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairMotion<D: Dim> {
+    /// Equivalent strain increment.
     deq: f64,
+    /// Change of distance (m).
     dr: f64,
+    /// Tangential relative displacement (m).
     dut: D::Vector,
 }
 
@@ -245,6 +254,66 @@ type GatherItem<'a, D> = (
     ),
 );
 
+/// A chunk of pairs with their scratch and kinematics.
+type MotionChunk<'a, D> = (
+    (&'a mut [Pair<D>], &'a mut [PairScratch<D>]),
+    &'a mut [PairMotion<D>],
+);
+
+/// What the pair law reads of the automata in one step.
+struct LawContext<'a, D: Dim> {
+    coeffs: &'a [LawCoefficients],
+    mats: &'a [Material],
+    mat: &'a [u16],
+    dsm: &'a [f64],
+    w: &'a [D::Angular],
+    mass: &'a [f64],
+    law: &'a LawSettings,
+}
+
+/// One pair's step of the law (step 5 of the pipeline); returns its stored, damped and slip
+/// energies (J).
+#[inline(always)]
+fn law_step<D: Dim, const MOTION: bool>(
+    c: &LawContext<'_, D>,
+    p: &mut Pair<D>,
+    s: &mut PairScratch<D>,
+    m: Option<&mut PairMotion<D>>,
+) -> [f64; 3] {
+    if p.kind == PairKind::Open {
+        s.fd = 0.0;
+        return [0.0; 3];
+    }
+    let side = |i: usize| {
+        let k = &c.coeffs[c.mat[i] as usize];
+        Side::<D> {
+            g: k.g,
+            d: k.d,
+            dsm: c.dsm[i],
+            pm: c.mats[c.mat[i] as usize].p_modulus(),
+            w: c.w[i],
+        }
+    };
+    let (i, j) = (p.i as usize, p.j as usize);
+    let mr = || c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
+    let r0 = p.r;
+    let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, c.law);
+    s.fd = o.damping_force;
+    if !MOTION {
+    } else if let Some(m) = m {
+        *m = PairMotion {
+            deq: o.strain_increment(r0),
+            dr: o.dr,
+            dut: o.du_t,
+        };
+    }
+    if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
+        // Separated: back to a candidate.
+        p.kind = PairKind::Open;
+    }
+    [o.stored, o.damped, o.slip]
+}
+
 /// Pairs per chunk of the energy reduction: fixed, so sums are the same for any thread count.
 const CHUNK: usize = 2048;
 
@@ -289,6 +358,7 @@ pub struct Simulation<D: Dim> {
     // Pairs.
     pairs: Vec<Pair<D>>,
     scratch: Vec<PairScratch<D>>,
+    motion: Vec<PairMotion<D>>,
     adj_start: Vec<u32>,
     adj: Vec<u32>,
     // Neighbour search.
@@ -442,6 +512,7 @@ impl<D: Dim> Simulation<D> {
             formed: 0,
             pairs: Vec::new(),
             scratch: Vec::new(),
+            motion: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
             grid: CellGrid::default(),
@@ -601,6 +672,9 @@ impl<D: Dim> Simulation<D> {
         self.adj = adj;
         self.scratch
             .resize(self.pairs.len(), PairScratch::default());
+        if self.plastic.is_some() || self.fracture {
+            self.motion.resize(self.pairs.len(), PairMotion::default());
+        }
     }
 
     // ----- the step ----------------------------------------------------------------------
@@ -863,7 +937,6 @@ impl<D: Dim> Simulation<D> {
                         p.r = rc;
                         let di = diam[p.i as usize];
                         p.q_ij = rc * di / (di + diam[p.j as usize]);
-                        p.q_ji = rc - p.q_ij;
                     }
                 }
             };
@@ -894,7 +967,7 @@ impl<D: Dim> Simulation<D> {
                     if p.kind == PairKind::Open {
                         continue;
                     }
-                    let q = if e & 1 == 0 { p.q_ij } else { p.q_ji };
+                    let q = if e & 1 == 0 { p.q_ij } else { p.q_ji() };
                     s += q * p.area * (scratch[(e >> 1) as usize].r1 - p.r) / p.r;
                 }
                 *dsm = coeffs[mat[i] as usize].k_m * s / vol[i];
@@ -913,6 +986,7 @@ impl<D: Dim> Simulation<D> {
         // 5. pair law.
         {
             let law = LawSettings {
+                partial_bonds: self.fracture,
                 dt,
                 friction: self.settings.friction,
                 rotational_resistance: self.settings.rotational_resistance,
@@ -925,38 +999,34 @@ impl<D: Dim> Simulation<D> {
             let dsm = &self.dsm;
             let w = &self.w;
             let mass = &self.mass;
-            let side = |i: usize| {
-                let c = &coeffs[mat[i] as usize];
-                Side::<D> {
-                    g: c.g,
-                    d: c.d,
-                    dsm: dsm[i],
-                    pm: mats[mat[i] as usize].p_modulus(),
-                    w: w[i],
-                }
+            let ctx = LawContext {
+                coeffs,
+                mats,
+                mat,
+                dsm,
+                w,
+                mass,
+                law: &law,
             };
-            let update = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| -> [f64; 3] {
-                if p.kind == PairKind::Open {
-                    s.fd = 0.0;
-                    return [0.0; 3];
-                }
-                let (i, j) = (p.i as usize, p.j as usize);
-                let mr = || mass[i] * mass[j] / (mass[i] + mass[j]);
-                let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, &law);
-                s.fd = o.damping_force;
-                s.deq = o.strain_increment;
-                s.dr = o.dr;
-                s.dut = o.du_t;
-                if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
-                    // Separated: back to a candidate.
-                    p.kind = PairKind::Open;
-                }
-                [o.stored, o.damped, o.slip]
-            };
+            let update =
+                |p: &mut Pair<D>, s: &mut PairScratch<D>, m: Option<&mut PairMotion<D>>| match m {
+                    Some(m) => law_step::<D, true>(&ctx, p, s, Some(m)),
+                    None => law_step::<D, false>(&ctx, p, s, None),
+                };
             let chunk = |(pc, sc): (&mut [Pair<D>], &mut [PairScratch<D>])| -> [f64; 3] {
                 let mut acc = [0.0; 3];
-                for e in pc.iter_mut().zip(sc.iter_mut()) {
-                    let o = update(e);
+                for (p, s) in pc.iter_mut().zip(sc.iter_mut()) {
+                    let o = update(p, s, None);
+                    acc[0] += o[0];
+                    acc[1] += o[1];
+                    acc[2] += o[2];
+                }
+                acc
+            };
+            let chunk_motion = |((pc, sc), mc): MotionChunk<'_, D>| -> [f64; 3] {
+                let mut acc = [0.0; 3];
+                for ((p, s), m) in pc.iter_mut().zip(sc.iter_mut()).zip(mc.iter_mut()) {
+                    let o = update(p, s, Some(m));
                     acc[0] += o[0];
                     acc[1] += o[1];
                     acc[2] += o[2];
@@ -965,20 +1035,31 @@ impl<D: Dim> Simulation<D> {
             };
             let pairs = &mut self.pairs;
             let scratch = &mut self.scratch;
-            let sums: Vec<[f64; 3]> = Self::run(&self.pool, || {
-                if par {
-                    pairs
-                        .par_chunks_mut(CHUNK)
-                        .zip(scratch.par_chunks_mut(CHUNK))
-                        .map(chunk)
-                        .collect()
-                } else {
-                    pairs
-                        .chunks_mut(CHUNK)
-                        .zip(scratch.chunks_mut(CHUNK))
-                        .map(chunk)
-                        .collect()
-                }
+            let motion = &mut self.motion;
+            let with_motion = !motion.is_empty();
+            let sums: Vec<[f64; 3]> = Self::run(&self.pool, || match (par, with_motion) {
+                (true, true) => pairs
+                    .par_chunks_mut(CHUNK)
+                    .zip(scratch.par_chunks_mut(CHUNK))
+                    .zip(motion.par_chunks_mut(CHUNK))
+                    .map(chunk_motion)
+                    .collect(),
+                (true, false) => pairs
+                    .par_chunks_mut(CHUNK)
+                    .zip(scratch.par_chunks_mut(CHUNK))
+                    .map(chunk)
+                    .collect(),
+                (false, true) => pairs
+                    .chunks_mut(CHUNK)
+                    .zip(scratch.chunks_mut(CHUNK))
+                    .zip(motion.chunks_mut(CHUNK))
+                    .map(chunk_motion)
+                    .collect(),
+                (false, false) => pairs
+                    .chunks_mut(CHUNK)
+                    .zip(scratch.chunks_mut(CHUNK))
+                    .map(chunk)
+                    .collect(),
             });
             // Energy accounts, summed chunk by chunk in pair order (deterministic).
             for c in sums {
@@ -992,17 +1073,17 @@ impl<D: Dim> Simulation<D> {
         // 6. gather per automaton; with plasticity, stress first, the radial return, the
         // correction of the pair forces, then forces.
         if self.plastic.is_none() && !self.fracture {
-            self.gather(true, true);
+            self.gather::<true, true, false>();
             self.plane_strain_zz();
         } else {
-            self.gather(false, true);
+            self.gather::<false, true, true>();
             self.plane_strain_zz();
             self.radial_return();
             self.correct_pairs();
             if self.fracture {
                 self.break_bonds(dt);
             }
-            self.gather(true, false);
+            self.gather::<true, false, true>();
         }
         self.times.gather += t2.elapsed().as_secs_f64();
     }
@@ -1018,9 +1099,12 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
-    /// Per automaton over its pairs: the force and torque (`want_force`) and the homogenized
-    /// stress `σ_i = (1/Ω_i) Σ q S n ⊗ (σ_i n + τ_i)` (`want_stress`).
-    fn gather(&mut self, want_force: bool, want_stress: bool) {
+    /// Per automaton over its pairs: the force and torque (`FORCE`) and the homogenized
+    /// stress `σ_i = (1/Ω_i) Σ q S n ⊗ (σ_i n + τ_i)` (`STRESS`); `PARTIAL` weighs partly broken
+    /// bonds (scenes with fracture). Const parameters, so each variant is compiled without the
+    /// branches of the others.
+    fn gather<const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(&mut self) {
+        let (want_force, want_stress) = (FORCE, STRESS);
         let par = self.pool.is_some();
         let pairs = &self.pairs;
         let scratch = &self.scratch;
@@ -1038,14 +1122,14 @@ impl<D: Dim> Simulation<D> {
                     continue;
                 }
                 let side_j = e & 1 == 1;
-                let (wn, wt) = p.weights();
+                let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
                 if want_force {
                     let tau = p.tau_mean() * (wt * p.area);
                     let force = p.n * (wn * p.sigma_mean() * p.area + scratch[k].fd) + tau;
                     let arm = D::cross_ab(&p.n, &tau);
                     if side_j {
                         fi -= force;
-                        ti += arm * p.q_ji - p.moment;
+                        ti += arm * p.q_ji() - p.moment;
                     } else {
                         fi += force;
                         ti += arm * p.q_ij + p.moment;
@@ -1053,7 +1137,7 @@ impl<D: Dim> Simulation<D> {
                 }
                 if want_stress {
                     let (q, tr) = if side_j {
-                        (p.q_ji, p.n * (wn * p.sig_j) + p.tau_j * wt)
+                        (p.q_ji(), p.n * (wn * p.sig_j) + p.tau_j * wt)
                     } else {
                         (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
                     };
@@ -1183,9 +1267,9 @@ impl<D: Dim> Simulation<D> {
                 (Some(a), None) | (None, Some(a)) => a,
                 (None, None) => continue,
             };
-            let r = p.q_ij + p.q_ji;
+            let r = p.r;
             let sc = self.stress[i]
-                .scale(p.q_ji / r)
+                .scale(p.q_ji() / r)
                 .add(&self.stress[j].scale(p.q_ij / r));
             // The face carries the bonded part's own specific forces (the bridge that breaks).
             let tp = p.n * p.sigma_mean() + p.tau_mean();
@@ -1197,16 +1281,16 @@ impl<D: Dim> Simulation<D> {
             let sig_eq = 0.5 * (a + 1.0) * c.von_mises() + 1.5 * (a - 1.0) * c.mean();
             let over = sig_eq >= fr.compressive;
             let mut q = p;
-            let before = q.phi;
+            let before = q.aux;
             match fr.law {
                 BreakLaw::Instantaneous => {
                     if over {
-                        q.phi = 0.0;
+                        q.aux = 0.0;
                     }
                 }
                 BreakLaw::Stable { rate } => {
                     if over {
-                        q.phi = (q.phi - rate * self.scratch[k].deq).max(0.0);
+                        q.aux = (q.aux - rate * self.motion[k].deq).max(0.0);
                     }
                 }
                 BreakLaw::Unstable { crack_speed } => {
@@ -1215,11 +1299,11 @@ impl<D: Dim> Simulation<D> {
                     }
                     if q.crack {
                         let l = if D::N == 2 { q.area / h } else { q.area.sqrt() };
-                        q.phi = (q.phi - crack_speed / l * dt).max(0.0);
+                        q.aux = (q.aux - crack_speed / l * dt).max(0.0);
                     }
                 }
             }
-            if q.phi != before && before == 1.0 || q.phi == 0.0 {
+            if q.aux != before && before == 1.0 || q.aux == 0.0 {
                 // Mode by the stress triaxiality η = σ_m/σ_int of the contact: uniaxial
                 // tension has η = 1/3, pure shear 0, uniaxial compression −1/3; split halfway.
                 let eta = c.mean() / c.von_mises().max(1e-300);
@@ -1230,7 +1314,7 @@ impl<D: Dim> Simulation<D> {
                 } else {
                     BreakMode::Shear
                 };
-                if before == 1.0 && q.phi < 1.0 {
+                if before == 1.0 && q.aux < 1.0 {
                     self.events.push(BondEvent {
                         step: self.steps + 1,
                         time: self.time + dt,
@@ -1239,7 +1323,7 @@ impl<D: Dim> Simulation<D> {
                         kind: EventKind::BreakStarted(mode),
                     });
                 }
-                if q.phi == 0.0 {
+                if q.aux == 0.0 {
                     self.events.push(BondEvent {
                         step: self.steps + 1,
                         time: self.time + dt,
@@ -1249,7 +1333,7 @@ impl<D: Dim> Simulation<D> {
                     });
                     self.broken += 1;
                     // Fully broken: a contact if compressed, otherwise a candidate.
-                    q.phi = 1.0;
+                    q.aux = 0.0;
                     q.crack = false;
                     q.moment = D::Angular::default();
                     if q.sigma_mean() < 0.0 {
@@ -1291,12 +1375,11 @@ impl<D: Dim> Simulation<D> {
         if s < 0.0 && -s >= sy {
             let add = 0.5 * (pl.dwp[i] + pl.dwp[j]);
             let p = &mut self.pairs[k];
-            p.weld_work += add;
-            if p.weld_work >= wi.max(wj) {
+            p.aux += add;
+            if p.aux >= wi.max(wj) {
                 p.kind = PairKind::Bonded;
-                p.phi = 1.0;
+                p.aux = 1.0;
                 p.crack = false;
-                p.weld_work = 0.0;
                 p.moment = D::Angular::default();
                 self.formed += 1;
                 self.events.push(BondEvent {
@@ -1319,8 +1402,8 @@ impl<D: Dim> Simulation<D> {
             return;
         };
         let (alpha, beta) = (&pl.alpha, &pl.beta);
-        let scratch = &self.scratch;
-        let chunk = |(pc, sc): (&mut [Pair<D>], &[PairScratch<D>])| -> f64 {
+        let scratch = &self.motion;
+        let chunk = |(pc, sc): (&mut [Pair<D>], &[PairMotion<D>])| -> f64 {
             let mut back = 0.0;
             for (p, s) in pc.iter_mut().zip(sc) {
                 if p.kind == PairKind::Open {
@@ -1781,6 +1864,7 @@ impl<D: Dim> Simulation<D> {
             + self.f_ext.capacity() * v
             + self.pairs.capacity() * size_of::<Pair<D>>()
             + self.scratch.capacity() * size_of::<PairScratch<D>>()
+            + self.motion.capacity() * size_of::<PairMotion<D>>()
             + (self.adj.capacity() + self.adj_start.capacity()) * 4
             + self.x_build.capacity() * v
             + self.grid.memory_bytes()

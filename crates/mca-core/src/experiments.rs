@@ -1,0 +1,163 @@
+//! Standard numerical experiments shared by the validation tests and the examples.
+
+use crate::dim::Dim;
+use crate::error::Result;
+use crate::material::{Material, PlaneMode};
+use crate::packing::{Lattice, Packing};
+use crate::region::Region;
+use crate::scene::SceneBuilder;
+use crate::simulation::{Settings, Simulation};
+
+/// One sample of a uniaxial tension test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TensionSample {
+    /// True (log) axial strain.
+    pub strain: f64,
+    /// Mean σ_xx of the interior automata (Pa).
+    pub stress_interior: f64,
+    /// Force across a section over the current cross-section area (Pa): the block-level true stress.
+    pub stress_force: f64,
+    /// Volumetric strain ln(V/V₀) of the interior, from its axial and lateral stretches.
+    pub volumetric: f64,
+    /// Mean σ_m of the interior (Pa).
+    pub mean_stress: f64,
+    /// Bonds broken so far.
+    pub broken: u64,
+}
+
+/// Settings of [`periodic_bar_tension`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TensionSetup {
+    /// Automaton size d (m).
+    pub spacing: f64,
+    /// Bar width (m) in y (and z).
+    pub width: f64,
+    /// Final true strain.
+    pub max_strain: f64,
+    /// Number of strain increments (affine remaps of the periodic cell).
+    pub increments: usize,
+    /// Steps of relaxation after each increment (local damping 0.8).
+    pub relax: u64,
+    /// Stop early once the transmitted stress has fallen below this fraction of its maximum after
+    /// bonds started to break (fracture).
+    pub stop_after_drop: f64,
+}
+
+impl Default for TensionSetup {
+    fn default() -> Self {
+        TensionSetup {
+            spacing: 1e-3,
+            width: 13e-3,
+            max_strain: 0.10,
+            increments: 2000,
+            relax: 10,
+            stop_after_drop: 0.5,
+        }
+    }
+}
+
+/// Quasi-static uniaxial tension of a bar periodic along x and free laterally (3D fcc; 2D
+/// hexagonal in plane stress), loaded by affine remaps of the periodic length and relaxed with
+/// local damping after each. E, ν and stresses are read from automata farther than 3 d from the
+/// free faces; the block-level stress from the force across a section. `progress(k, n)` is called
+/// after each increment.
+pub fn periodic_bar_tension<D: Dim>(
+    material: Material,
+    setup: &TensionSetup,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<Vec<TensionSample>> {
+    let d = setup.spacing;
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    let per = packing.cell_periods(d);
+    let length = per[0] * if D::N == 2 { 4.0 } else { 2.0 };
+    let mut b = SceneBuilder::<D>::new();
+    if D::N == 2 {
+        b.plane(PlaneMode::Stress, d)?;
+    }
+    b.periodic(0, 0.0, length)?;
+    let id = b.material(material);
+    let lat = Lattice {
+        origin: [0.0, 0.37 * d, 0.41 * d],
+        ..Lattice::new(packing, d)?
+    };
+    let w = setup.width;
+    b.body(
+        "bar",
+        &Region::cuboid([-0.5 * d, 0.0, 0.0], [length + 0.5 * d, w, w]),
+        &lat,
+        id,
+    )?;
+    let mut sim = Simulation::new(
+        b.build()?,
+        Settings {
+            local_damping: 0.8,
+            ..Settings::default()
+        },
+    )?;
+    let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
+    let lo = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
+    let hi = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
+    let margin = 3.0 * d;
+    let inner: Vec<usize> = (0..sim.len())
+        .filter(|&i| {
+            let p = x0[i];
+            p[1] > lo(1) + margin
+                && p[1] < hi(1) - margin
+                && (D::N == 2 || (p[2] > lo(2) + margin && p[2] < hi(2) - margin))
+        })
+        .collect();
+    if inner.len() < 3 {
+        return Err(crate::McaError::Invalid(format!(
+            "bar width {w} m leaves no interior 3 automata from the faces (d = {d} m)"
+        )));
+    }
+    let area0 = sim.volumes().iter().sum::<f64>() / length;
+    let slope = |x: &[f64], y: &[f64]| {
+        let n = x.len() as f64;
+        let mx = x.iter().sum::<f64>() / n;
+        let my = y.iter().sum::<f64>() / n;
+        let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+        sxy / sxx
+    };
+    let mut out: Vec<TensionSample> = Vec::new();
+    let de = (setup.max_strain / setup.increments as f64).exp() - 1.0;
+    let mut peak: f64 = 0.0;
+    for k in 0..setup.increments {
+        sim.deform_periodic(0, de)?;
+        sim.run_steps(setup.relax)?;
+        let l = sim.periodic()[0].map(|p| p.length).unwrap_or(length);
+        let strain = (l / length).ln();
+        let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
+        let stretch = |k: usize| {
+            let xs: Vec<f64> = inner.iter().map(|&i| x0[i][k]).collect();
+            let us: Vec<f64> = inner.iter().map(|&i| pos[i][k] - x0[i][k]).collect();
+            1.0 + slope(&xs, &us)
+        };
+        let sy = stretch(1);
+        let sz = if D::N == 3 { stretch(2) } else { sy };
+        let n = inner.len() as f64;
+        let sxx = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / n;
+        let sm = inner.iter().map(|&i| sim.mean_stress(i)).sum::<f64>() / n;
+        let f = sim.force_across(0, 0.5 * l)[0];
+        let sample = TensionSample {
+            strain,
+            stress_interior: sxx,
+            stress_force: f / (area0 * sy * sz),
+            volumetric: strain + sy.ln() + sz.ln(),
+            mean_stress: sm,
+            broken: sim.broken_count(),
+        };
+        peak = peak.max(sample.stress_force);
+        out.push(sample);
+        progress(k + 1, setup.increments);
+        if sample.broken > 0 && sample.stress_force < setup.stop_after_drop * peak {
+            break;
+        }
+    }
+    Ok(out)
+}
