@@ -81,3 +81,74 @@ fn d2() {
 fn d3() {
     case::<D3>();
 }
+
+/// The free thin bar: periodic along x only, free laterally; a long wavelength against the width.
+fn free_bar_speed<D: Dim>(width_d: f64, cells: usize) -> (f64, f64) {
+    let d = 1e-3;
+    let packing = common::packing::<D>();
+    let per = packing.cell_periods(d);
+    let lambda = per[0] * cells as f64;
+    let mut b = SceneBuilder::<D>::new();
+    if D::N == 2 {
+        b.plane(PlaneMode::Stress, d).unwrap();
+    }
+    b.periodic(0, 0.0, lambda).unwrap();
+    let m = Material::duralumin_d16();
+    let c0 = (m.young() / m.density).sqrt();
+    let id = b.material(m);
+    let w = width_d * d;
+    let lat = Lattice {
+        origin: [0.0, 0.37 * d, 0.41 * d],
+        ..Lattice::new(packing, d).unwrap()
+    };
+    b.body(
+        "bar",
+        &Region::cuboid([-d, 0.0, 0.0], [lambda + d, w, w]),
+        &lat,
+        id,
+    )
+    .unwrap();
+    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let x0: Vec<f64> = sim.positions().iter().map(|p| p[0]).collect();
+    for i in 0..sim.len() {
+        let mut v = D::zero();
+        v[0] = 1e-3 * (k * x0[i]).sin();
+        sim.set_velocity(i, v).unwrap();
+    }
+    let mode = |sim: &Simulation<D>| -> f64 {
+        sim.velocities()
+            .iter()
+            .zip(&x0)
+            .map(|(v, x)| v[0] * (k * x).sin())
+            .sum()
+    };
+    let mut prev = mode(&sim);
+    let mut crossings = Vec::new();
+    while crossings.len() < 5 {
+        let t0 = sim.time();
+        sim.step().unwrap();
+        let a = mode(&sim);
+        if a.signum() != prev.signum() {
+            crossings.push(t0 + sim.dt() * prev / (prev - a));
+        }
+        prev = a;
+    }
+    let period = (crossings[4] - crossings[0]) / 2.0;
+    (2.0 * std::f64::consts::PI / period / k, c0)
+}
+
+/// E4, free thin bar: `√(E/ρ)` within 2 % in 2D plane stress (strip 13 d wide, λ = 200 d). In 3D
+/// the same bar is printed, not asserted: with no surface correction its block-level E is 5.6 %
+/// low (E2), so its rod speed is about 3 % low — reported as a gap in docs/validation.md.
+#[test]
+fn free_thin_bar() {
+    let (c2, c0) = free_bar_speed::<D2>(13.0, 200);
+    println!(
+        "E4 free bar 2D (13 d wide, λ = 200 d): c = {c2:.1} m/s, √(E/ρ) = {c0:.1} m/s ({:+.2} %)",
+        100.0 * (c2 / c0 - 1.0)
+    );
+    let (c3, _) = free_bar_speed::<D3>(9.0, 100);
+    println!("E4 free bar 3D (9 d wide, λ = 141 d): c = {c3:.1} m/s ({:+.2} %) [not asserted: surface softening]", 100.0 * (c3 / c0 - 1.0));
+    assert!((c2 / c0 - 1.0).abs() < 0.02);
+}
