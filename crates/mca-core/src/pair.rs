@@ -317,14 +317,17 @@ pub fn update_pair<D: Dim>(
 
     let sig1 = p.sigma_mean();
     let tau1 = p.tau_mean();
-    let (wn, wt) = if law.partial_bonds {
-        p.weights()
-    } else {
-        (1.0, 1.0)
-    };
-    let stored = p.area * (wn * 0.5 * (sig0 + sig1) * dr + wt * ((tau0 + tau1) * 0.5).dot(&du_t))
-        + stored_rot
-        - slip;
+    let mut stored =
+        p.area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(&du_t)) + stored_rot - slip;
+    if law.partial_bonds {
+        let (wn, wt) = p.weights();
+        if wn != 1.0 || wt != 1.0 {
+            stored = p.area
+                * (wn * 0.5 * (sig0 + sig1) * dr + wt * ((tau0 + tau1) * 0.5).dot(&du_t))
+                + stored_rot
+                - slip;
+        }
+    }
     let mut damping_force = 0.0;
     let mut damped = 0.0;
     if law.damping > 0.0 && p.kind != PairKind::Open {
