@@ -19,6 +19,7 @@ struct Args {
     out: Option<String>,
     width: f64,
     increments: usize,
+    finite_strain: bool,
 }
 
 fn parse() -> R<Args> {
@@ -27,6 +28,7 @@ fn parse() -> R<Args> {
         out: None,
         width: 13.0,
         increments: 3000,
+        finite_strain: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -34,6 +36,7 @@ fn parse() -> R<Args> {
         match k.as_str() {
             "--dim" => a.dim = v()?.parse().map_err(|e| format!("--dim: {e}"))?,
             "--out" => a.out = Some(v()?),
+            "--finite-strain" => a.finite_strain = true,
             "--width" => a.width = v()?.parse().map_err(|e| format!("--width: {e}"))?,
             "--increments" => {
                 a.increments = v()?.parse().map_err(|e| format!("--increments: {e}"))?
@@ -96,6 +99,7 @@ fn run<D: Dim>(a: &Args) -> R<()> {
         max_strain: 0.20,
         increments: a.increments,
         relax: 10,
+        finite_strain: a.finite_strain,
         ..TensionSetup::default()
     };
     println!(

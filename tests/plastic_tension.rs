@@ -1,15 +1,13 @@
-//! P1 (part): quasi-static uniaxial tension of duralumin D16 (3D bar; 2D plane-stress strip)
-//! against the bilinear curve (274 MPa yield, linear to 800 MPa at ε = 0.15), true stress against
-//! true strain: the elastic slope and the 0.2 % offset yield of the interior are within 3 %.
+//! P1: quasi-static uniaxial tension of duralumin D16 (3D bar; 2D plane-stress strip) against the
+//! bilinear curve (274 MPa yield, linear to 800 MPa at ε = 0.15), true stress against true strain,
+//! with faces that follow the deformation (`Settings::finite_strain`): the elastic slope and the
+//! 0.2 % offset yield of the interior within 3 %; σ at true strain 0.05 and 0.10 within 3 % in the
+//! interior and from the transmitted force; plastic volume change ≈ 0 (below 2e-3 at 0.10).
 //!
 //! Known gap: the force-based elastic slope of the 3D bar is 4.6 % low (2D: 1.6 %): the free
-//! surface softening measured in E2 (no surface correction, docs/theory.md §3).
-//!
-//! Known gap, printed here and reported in docs/validation.md: the hardening branch at true strain
-//! 0.05 and 0.10 is above the 3 % tolerance (up to +10 % in the 3D interior at 0.10) with a
-//! spurious plastic compaction, the finite-strain drift of the homogenization identity that the
-//! formulation (§3) describes; it needs the Nanson update of the face areas and normals, not yet
-//! implemented. The figures are printed so the gap is measured on every run.
+//! surface softening measured in E2 (no surface correction, docs/theory.md §3). Without
+//! `finite_strain` the hardening branch is too steep (+10 % at 0.10 in the 3D interior); those
+//! figures are printed too.
 mod common;
 use mca::prelude::*;
 
@@ -33,11 +31,23 @@ fn target(e: f64, strain: f64) -> f64 {
     }
 }
 
-fn case<D: Dim>() {
+fn case<D: Dim>(finite_strain: bool) {
     let m = Material::duralumin_d16_plastic();
     let e = m.young();
     let k = m.bulk;
-    let samples = common::tension::<D>(m, 13.0e-3, 0.10, 2000, 10);
+    let setup = mca::core::experiments::TensionSetup {
+        max_strain: 0.10,
+        increments: 2000,
+        relax: 10,
+        finite_strain,
+        ..Default::default()
+    };
+    let samples = mca::core::experiments::periodic_bar_tension::<D>(m, &setup, |_, _| {}).unwrap();
+    let tag = if finite_strain {
+        "finite strain"
+    } else {
+        "fixed faces"
+    };
     let at = |s: f64| {
         let k = samples.iter().position(|x| x.strain >= s - 1e-9).unwrap();
         samples[k]
@@ -53,26 +63,42 @@ fn case<D: Dim>() {
         .map(|x| x.stress_interior)
         .unwrap();
     let yield_t = target(e, 0.002 + 274e6 / e);
-    println!("P1 {}: elastic slope interior {:.2} GPa ({:+.2} %), by force {:.2} GPa ({:+.2} %); 0.2 % offset yield interior {:.1} MPa (target {:.1}, {:+.2} %)",
+    println!("P1 {} ({tag}): elastic slope interior {:.2} GPa ({:+.2} %), by force {:.2} GPa ({:+.2} %); 0.2 % offset yield interior {:.1} MPa (target {:.1}, {:+.2} %)",
         common::name::<D>(), slope / 1e9, 100.0 * (slope / e - 1.0), slope_f / 1e9, 100.0 * (slope_f / e - 1.0),
         yield_i / 1e6, yield_t / 1e6, 100.0 * (yield_i / yield_t - 1.0));
+    let mut worst: f64 = 0.0;
+    let mut vol: f64 = 0.0;
     for s in [0.05, 0.10] {
         let x = at(s);
         let t = target(e, x.strain);
         let (ei, ef) = (x.stress_interior / t - 1.0, x.stress_force / t - 1.0);
         let plastic_vol = x.volumetric - 3.0 * x.mean_stress / (3.0 * k);
-        println!("P1 {}: true strain {:.4}: σ interior {:.1} MPa ({:+.2} %), by force {:.1} MPa ({:+.2} %), target {:.1} MPa; plastic volume change {:+.2e}",
+        println!("P1 {} ({tag}): true strain {:.4}: σ interior {:.1} MPa ({:+.2} %), by force {:.1} MPa ({:+.2} %), target {:.1} MPa; plastic volume change {:+.2e}",
             common::name::<D>(), x.strain, x.stress_interior / 1e6, 100.0 * ei, x.stress_force / 1e6, 100.0 * ef, t / 1e6, plastic_vol);
+        worst = worst.max(ei.abs()).max(ef.abs());
+        vol = vol.max(plastic_vol.abs());
+    }
+    if !finite_strain {
+        return;
     }
     assert!((slope / e - 1.0).abs() < 0.03, "elastic slope {slope}");
     assert!((yield_i / yield_t - 1.0).abs() < 0.03, "yield {yield_i}");
+    assert!(worst < 0.03, "hardening branch off by {worst}");
+    // ≈ 0: a fifth of the fixed-faces drift (1e-2) at most. In 2D the measure takes the strip's
+    // thickness stretch equal to its width stretch, which the model only approximates.
+    assert!(vol < 2e-3, "plastic volume change {vol}");
 }
 
 #[test]
 fn d2_plane_stress() {
-    case::<D2>();
+    case::<D2>(true);
 }
 #[test]
 fn d3() {
-    case::<D3>();
+    case::<D3>(true);
+}
+#[test]
+fn fixed_faces_gap_is_printed() {
+    case::<D2>(false);
+    case::<D3>(false);
 }

@@ -38,6 +38,8 @@ pub struct TensionSetup {
     pub increments: usize,
     /// Steps of relaxation after each increment (local damping 0.8).
     pub relax: u64,
+    /// Let faces follow the deformation (`Settings::finite_strain`).
+    pub finite_strain: bool,
     /// Stop early once the transmitted stress has fallen below this fraction of its maximum after
     /// bonds started to break (fracture).
     pub stop_after_drop: f64,
@@ -52,6 +54,7 @@ impl Default for TensionSetup {
             increments: 2000,
             relax: 10,
             stop_after_drop: 0.5,
+            finite_strain: false,
         }
     }
 }
@@ -95,6 +98,7 @@ pub fn periodic_bar_tension<D: Dim>(
         b.build()?,
         Settings {
             local_damping: 0.8,
+            finite_strain: setup.finite_strain,
             ..Settings::default()
         },
     )?;

@@ -15,6 +15,7 @@ pub mod dim;
 pub mod energy;
 pub mod error;
 pub mod experiments;
+pub mod finite_strain;
 pub mod material;
 pub mod neighbor;
 pub mod output;

@@ -241,6 +241,52 @@ pub fn update_pair<D: Dim>(
     let du = dd - D::cross_wa(&((si.w * p.q_ij + sj.w * p.q_ji()) * dt), &nh);
     let du_t = du - n1 * du.dot(&n1);
     let dr = r1 - r0;
+    let k = Kinematics {
+        n1,
+        nh,
+        r1,
+        dr,
+        du_t,
+        dr_work: dr,
+        du_t_work: du_t,
+    };
+    update_pair_with(p, &k, si, sj, reduced_mass, law)
+}
+
+/// The kinematics of one pair in one step, in the frame of the pair's normal `n` (the bond
+/// direction, or the face normal in finite-strain scenes).
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics<D: Dim> {
+    /// New normal.
+    pub n1: D::Vector,
+    /// Mid-step normal (twist axis).
+    pub nh: D::Vector,
+    /// New bond length r (m).
+    pub r1: f64,
+    /// Normal relative displacement driving the normal response (m).
+    pub dr: f64,
+    /// Tangential relative displacement driving the tangential response (m), ⟂ `n1`.
+    pub du_t: D::Vector,
+    /// Normal relative displacement on which the pair force works (m): `dr` unless the face and
+    /// bond frames differ.
+    pub dr_work: f64,
+    /// Tangential relative displacement on which the pair force works (m).
+    pub du_t_work: D::Vector,
+}
+
+/// [`update_pair`] given the step's kinematics.
+#[inline(always)]
+pub fn update_pair_with<D: Dim>(
+    p: &mut Pair<D>,
+    k: &Kinematics<D>,
+    si: &Side<D>,
+    sj: &Side<D>,
+    reduced_mass: impl Fn() -> f64,
+    law: &LawSettings,
+) -> PairOutput<D> {
+    let dt = law.dt;
+    let n0 = p.n;
+    let (n1, nh, r1, dr, du_t) = (k.n1, k.nh, k.r1, k.dr, k.du_t);
     // Carry the tangential history and the moment with the pair.
     let wsum = si.w + sj.w;
     let twist = 0.5 * D::twist_about(&wsum, &nh) * dt;

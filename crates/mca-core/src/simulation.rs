@@ -18,9 +18,10 @@
 use crate::dim::{Dim, Linear, Sym3};
 use crate::energy::EnergyLedger;
 use crate::error::{positive, McaError, Result};
+use crate::finite_strain::{FacePair, FaceState};
 use crate::material::{BreakLaw, LawCoefficients, Material, PlaneMode};
 use crate::neighbor::CellGrid;
-use crate::pair::{update_pair, LawSettings, Pair, PairKind, Side};
+use crate::pair::{update_pair, update_pair_with, Kinematics, LawSettings, Pair, PairKind, Side};
 use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
 use crate::timestep::CriticalStep;
 use rayon::prelude::*;
@@ -56,6 +57,9 @@ pub struct Settings {
     pub local_damping: f64,
     /// Parallelism of the step.
     pub parallelism: Parallelism,
+    /// In scenes with plasticity, let volumes and the faces of bonds follow the deformation
+    /// (Nanson, [`crate::finite_strain`]); default false.
+    pub finite_strain: bool,
     /// Accept a user step above the critical one (stability studies only; default false, when
     /// such a step is refused with [`McaError::StepTooLarge`]).
     pub allow_supercritical: bool,
@@ -73,6 +77,7 @@ impl Default for Settings {
             local_damping: 0.0,
             parallelism: Parallelism::Sequential,
             allow_supercritical: false,
+            finite_strain: false,
         }
     }
 }
@@ -351,6 +356,8 @@ pub struct Simulation<D: Dim> {
     kind: Vec<u8>,
     f_ext: Vec<D::Vector>,
     plastic: Option<PlasticState>,
+    faces: Option<FaceState<D>>,
+    face_kin: Vec<(Kinematics<D>, f64, f64)>,
     fracture: bool,
     events: Vec<BondEvent>,
     broken: u64,
@@ -459,6 +466,7 @@ impl<D: Dim> Simulation<D> {
                     .map_err(|e| McaError::Invalid(format!("cannot start {t} threads: {e}")))?,
             ),
         };
+        let finite_strain = settings.finite_strain;
         let mut sim = Simulation {
             materials: scene.materials.clone(),
             coeffs,
@@ -503,6 +511,12 @@ impl<D: Dim> Simulation<D> {
             } else {
                 None
             },
+            faces: if finite_strain && scene.materials.iter().any(|m| m.plasticity.is_some()) {
+                Some(FaceState::default())
+            } else {
+                None
+            },
+            face_kin: Vec::new(),
             fracture: scene
                 .materials
                 .iter()
@@ -546,7 +560,14 @@ impl<D: Dim> Simulation<D> {
             ));
         }
         sim.pairs = pairs;
+        if let Some(f) = sim.faces.as_mut() {
+            // Mark the first build: faces come from the reference bonds.
+            f.pairs.clear();
+        }
         sim.rebuild_contacts();
+        if sim.faces.is_some() {
+            sim.init_faces();
+        }
         Ok(sim)
     }
 
@@ -625,24 +646,51 @@ impl<D: Dim> Simulation<D> {
         let mut merged = Vec::with_capacity(old.len() + fresh.len());
         let (mut a, mut b) = (0, 0);
         let old_kept: Vec<Pair<D>> = old;
+        let old_faces = self.faces.as_mut().map(|f| std::mem::take(&mut f.pairs));
+        let mut faces = Vec::new();
+        let contact_face = |p: &Pair<D>| FacePair::contact(p.n * p.r, p.area);
         while a < old_kept.len() || b < fresh.len() {
             let ka = old_kept.get(a).map(key).unwrap_or(u64::MAX);
             let kb = fresh.get(b).map(key).unwrap_or(u64::MAX);
             if ka < kb {
                 if old_kept[a].is_bonded() {
                     merged.push(old_kept[a]);
+                    if let Some(fp) = old_faces.as_ref().and_then(|o| o.get(a)) {
+                        faces.push(*fp);
+                    }
                 }
                 a += 1;
             } else if kb < ka {
                 merged.push(fresh[b]);
+                faces.push(contact_face(&fresh[b]));
                 b += 1;
             } else {
                 merged.push(old_kept[a]);
+                if let Some(fp) = old_faces.as_ref().and_then(|o| o.get(a)) {
+                    faces.push(*fp);
+                }
                 a += 1;
                 b += 1;
             }
         }
         self.pairs = merged;
+        if let Some(f) = self.faces.as_mut() {
+            if old_faces.as_ref().is_some_and(|o| o.is_empty()) && !old_kept.is_empty() {
+                // First build: faces of the bonds from their reference geometry.
+                faces = self
+                    .pairs
+                    .iter()
+                    .map(|p| {
+                        if p.is_bonded() {
+                            FacePair::bonded(p.n * p.r, p.area)
+                        } else {
+                            contact_face(p)
+                        }
+                    })
+                    .collect();
+            }
+            f.pairs = faces;
+        }
         self.rebuild_adjacency();
         self.x_build.clone_from(&self.x);
         self.max_disp2 = 0.0;
@@ -951,8 +999,13 @@ impl<D: Dim> Simulation<D> {
                 }
             });
         }
+        if self.faces.is_some() {
+            self.faces_prepare(dt);
+        }
         // 4b. mean-stress predictor per automaton: Δσ_m = k_m Δθ, Δθ = Σ q S Δr/r / Ω.
         {
+            let face_kin = &self.face_kin;
+            let faces = !face_kin.is_empty();
             let pairs = &self.pairs;
             let scratch = &self.scratch;
             let adj = &self.adj;
@@ -968,7 +1021,11 @@ impl<D: Dim> Simulation<D> {
                         continue;
                     }
                     let q = if e & 1 == 0 { p.q_ij } else { p.q_ji() };
-                    s += q * p.area * (scratch[(e >> 1) as usize].r1 - p.r) / p.r;
+                    if faces {
+                        s += q * face_kin[(e >> 1) as usize].1;
+                    } else {
+                        s += q * p.area * (scratch[(e >> 1) as usize].r1 - p.r) / p.r;
+                    }
                 }
                 *dsm = coeffs[mat[i] as usize].k_m * s / vol[i];
             };
@@ -993,6 +1050,9 @@ impl<D: Dim> Simulation<D> {
                 thickness_2d: if D::N == 2 { self.thickness } else { 0.0 },
                 damping: self.settings.pair_damping,
             };
+            if self.faces.is_some() {
+                self.faces_law(&law);
+            }
             let coeffs = &self.coeffs;
             let mats = &self.materials;
             let mat = &self.material;
@@ -1037,7 +1097,9 @@ impl<D: Dim> Simulation<D> {
             let scratch = &mut self.scratch;
             let motion = &mut self.motion;
             let with_motion = !motion.is_empty();
+            let skip = self.faces.is_some();
             let sums: Vec<[f64; 3]> = Self::run(&self.pool, || match (par, with_motion) {
+                _ if skip => Vec::new(),
                 (true, true) => pairs
                     .par_chunks_mut(CHUNK)
                     .zip(scratch.par_chunks_mut(CHUNK))
@@ -1073,19 +1135,204 @@ impl<D: Dim> Simulation<D> {
         // 6. gather per automaton; with plasticity, stress first, the radial return, the
         // correction of the pair forces, then forces.
         if self.plastic.is_none() && !self.fracture {
-            self.gather::<true, true, false>();
+            self.gather::<true, true, false, false>();
             self.plane_strain_zz();
         } else {
-            self.gather::<false, true, true>();
+            if self.faces.is_some() {
+                self.gather::<false, true, true, true>();
+            } else {
+                self.gather::<false, true, true, false>();
+            }
             self.plane_strain_zz();
             self.radial_return();
             self.correct_pairs();
             if self.fracture {
                 self.break_bonds(dt);
             }
-            self.gather::<true, false, true>();
+            if self.faces.is_some() {
+                self.gather::<true, false, true, true>();
+            } else {
+                self.gather::<true, false, true, false>();
+            }
+        }
+        if self.faces.is_some() {
+            self.faces_finish();
         }
         self.times.gather += t2.elapsed().as_secs_f64();
+    }
+
+    /// Per-automaton reference data of the finite-strain faces.
+    fn init_faces(&mut self) {
+        use crate::finite_strain::{embed, inverse_or_identity, outer};
+        let n = self.x.len();
+        let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
+        let f = self.faces.as_mut().expect("faces on");
+        for (p, fp) in self.pairs.iter().zip(&f.pairs) {
+            if fp.follows() {
+                let o = outer::<D>(&fp.d_ref, &fp.d_ref);
+                a[p.i as usize] += o;
+                a[p.j as usize] += o;
+            }
+        }
+        f.a_inv = a
+            .iter()
+            .map(|m| inverse_or_identity(&embed(*m, D::N)))
+            .collect();
+        f.f_prev = vec![nalgebra::Matrix3::identity(); n];
+        f.f_now = vec![nalgebra::Matrix3::identity(); n];
+        f.deps = vec![nalgebra::Matrix3::zeros(); n];
+        f.omega0 = self.volume.clone();
+    }
+
+    /// Finite strain, before the law: each automaton's deformation gradient, volume and
+    /// incremental strain; each pair's face (Nanson) and the kinematics that drive the law.
+    fn faces_prepare(&mut self, dt: f64) {
+        use crate::finite_strain::{apply, bisector, embed, face, outer, sym};
+        let Some(fs) = self.faces.as_mut() else {
+            return;
+        };
+        let n = self.x.len();
+        // Fit over the bonds the automaton has now (broken bonds drop out of the fit).
+        let mut b = vec![nalgebra::Matrix3::<f64>::zeros(); n];
+        let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
+        for (p, (fp, s)) in self.pairs.iter().zip(fs.pairs.iter().zip(&self.scratch)) {
+            if fp.follows() && p.kind == PairKind::Bonded {
+                let o = outer::<D>(&s.d1, &fp.d_ref);
+                b[p.i as usize] += o;
+                b[p.j as usize] += o;
+                let r = outer::<D>(&fp.d_ref, &fp.d_ref);
+                a[p.i as usize] += r;
+                a[p.j as usize] += r;
+            }
+        }
+        let plane_stress = D::N == 2 && self.plane == PlaneMode::Stress;
+        for i in 0..n {
+            let ai = embed(a[i], D::N);
+            // Too few bonds to span the space (a fragment edge): keep the last gradient.
+            let det_ref = 1.0 / fs.a_inv[i].determinant();
+            let Some(ainv) = ai
+                .try_inverse()
+                .filter(|_| ai.determinant().abs() > 1e-3 * det_ref.abs())
+            else {
+                fs.deps[i] = nalgebra::Matrix3::zeros();
+                fs.f_now[i] = fs.f_prev[i];
+                continue;
+            };
+            let mut f = embed(b[i], D::N) * ainv;
+            if plane_stress {
+                // The thickness follows from plastic incompressibility and the elastic volume
+                // change tr σ/(3K): λ_z = (1 + (σ_xx + σ_yy)/(3K)) / det F_plane.
+                let k = self.materials[self.material[i] as usize].bulk;
+                let s = &self.stress[i];
+                f[(2, 2)] = (1.0 + (s.xx + s.yy) / (3.0 * k)) / f.determinant();
+            }
+            let f = if f.determinant() > 0.0 && f[(2, 2)] > 0.0 {
+                f
+            } else {
+                fs.f_prev[i]
+            };
+            let mid = (f + fs.f_prev[i]) * 0.5;
+            let l = (f - fs.f_prev[i]) * crate::finite_strain::inverse_or_identity(&mid);
+            fs.deps[i] = sym(&l);
+            fs.f_now[i] = f;
+            self.volume[i] = fs.omega0[i] * f.determinant();
+        }
+        self.face_kin.clear();
+        for (p, (fp, s)) in self.pairs.iter().zip(fs.pairs.iter().zip(&self.scratch)) {
+            let (i, j) = (p.i as usize, p.j as usize);
+            let r1 = s.r1;
+            let b1 = s.d1 * (1.0 / r1);
+            let r0 = fp.b_prev.norm2().sqrt();
+            let b0 = fp.b_prev * (1.0 / r0);
+            let bh = bisector::<D>(&b0, &b1);
+            let du = (s.d1 - fp.b_prev)
+                - D::cross_wa(
+                    &((self.w[i] * p.q_ij + self.w[j] * (r0 - p.q_ij)) * dt),
+                    &bh,
+                );
+            let (area, m1, ueff) = if fp.follows() && p.kind == PairKind::Bonded {
+                let fbar = (fs.f_now[i] + fs.f_now[j]) * 0.5;
+                let (area, m1) = face::<D>(&fbar, fp);
+                let mh = bisector::<D>(&p.n, &m1);
+                let de = (fs.deps[i] + fs.deps[j]) * 0.5;
+                (area, m1, du + apply::<D>(&de, &(mh - bh)) * r0)
+            } else {
+                (p.area, if p.kind == PairKind::Open { p.n } else { b1 }, du)
+            };
+            let mh = bisector::<D>(&p.n, &m1);
+            let dr = ueff.dot(&m1);
+            let drw = du.dot(&m1);
+            let k = Kinematics {
+                n1: m1,
+                nh: mh,
+                r1,
+                dr,
+                du_t: ueff - m1 * dr,
+                dr_work: drw,
+                du_t_work: du - m1 * drw,
+            };
+            // Volumetric share for the predictor: S (Δu·m_h)/r, exact with Σ q S b⊗m = Ω I.
+            self.face_kin.push((k, area * du.dot(&mh) / r0, area));
+        }
+    }
+
+    /// Finite strain, after the step: remember this step's gradients and bond vectors.
+    fn faces_finish(&mut self) {
+        if let Some(fs) = self.faces.as_mut() {
+            std::mem::swap(&mut fs.f_prev, &mut fs.f_now);
+            for (fp, s) in fs.pairs.iter_mut().zip(&self.scratch) {
+                fp.b_prev = s.d1;
+            }
+        }
+    }
+
+    /// The pair law in finite-strain scenes (sequential): the face kinematics of
+    /// [`Self::faces_prepare`] drive [`update_pair_with`].
+    fn faces_law(&mut self, law: &LawSettings) {
+        let (mut st, mut dm, mut sl) = (0.0, 0.0, 0.0);
+        for k in 0..self.pairs.len() {
+            let p = &mut self.pairs[k];
+            if p.kind == PairKind::Open {
+                self.scratch[k].fd = 0.0;
+                continue;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            let side = |i: usize| {
+                let c = &self.coeffs[self.material[i] as usize];
+                Side::<D> {
+                    g: c.g,
+                    d: c.d,
+                    dsm: self.dsm[i],
+                    pm: self.materials[self.material[i] as usize].p_modulus(),
+                    w: self.w[i],
+                }
+            };
+            let (kin, _, area) = self.face_kin[k];
+            let split = p.q_ij / p.r;
+            p.area = area;
+            let mass = &self.mass;
+            let mr = || mass[i] * mass[j] / (mass[i] + mass[j]);
+            let o = update_pair_with(p, &kin, &side(i), &side(j), mr, law);
+            // Keep the split of the bond at the contact point in proportion.
+            p.q_ij = split * p.r;
+            self.scratch[k].fd = o.damping_force;
+            if let Some(m) = self.motion.get_mut(k) {
+                *m = PairMotion {
+                    deq: o.strain_increment(kin.r1),
+                    dr: o.dr,
+                    dut: o.du_t,
+                };
+            }
+            if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
+                p.kind = PairKind::Open;
+            }
+            st += o.stored;
+            dm += o.damped;
+            sl += o.slip;
+        }
+        self.ledger.stored += st;
+        self.ledger.damping += dm;
+        self.ledger.friction += sl;
     }
 
     /// Plane strain: σ_zz follows Δσ_zz = D Δσ_m.
@@ -1103,7 +1350,9 @@ impl<D: Dim> Simulation<D> {
     /// stress `σ_i = (1/Ω_i) Σ q S n ⊗ (σ_i n + τ_i)` (`STRESS`); `PARTIAL` weighs partly broken
     /// bonds (scenes with fracture). Const parameters, so each variant is compiled without the
     /// branches of the others.
-    fn gather<const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(&mut self) {
+    fn gather<const FORCE: bool, const STRESS: bool, const PARTIAL: bool, const FACES: bool>(
+        &mut self,
+    ) {
         let (want_force, want_stress) = (FORCE, STRESS);
         let par = self.pool.is_some();
         let pairs = &self.pairs;
@@ -1123,10 +1372,20 @@ impl<D: Dim> Simulation<D> {
                 }
                 let side_j = e & 1 == 1;
                 let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
+                // The arm: the bond direction (the pair normal unless faces follow the deformation).
+                let b = if FACES {
+                    scratch[k].d1 * (1.0 / scratch[k].r1)
+                } else {
+                    p.n
+                };
                 if want_force {
                     let tau = p.tau_mean() * (wt * p.area);
                     let force = p.n * (wn * p.sigma_mean() * p.area + scratch[k].fd) + tau;
-                    let arm = D::cross_ab(&p.n, &tau);
+                    let arm = if FACES {
+                        D::cross_ab(&b, &force)
+                    } else {
+                        D::cross_ab(&p.n, &tau)
+                    };
                     if side_j {
                         fi -= force;
                         ti += arm * p.q_ji() - p.moment;
@@ -1141,7 +1400,7 @@ impl<D: Dim> Simulation<D> {
                     } else {
                         (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
                     };
-                    D::add_sym_outer(&mut si, q * p.area, &p.n, &tr);
+                    D::add_sym_outer(&mut si, q * p.area, &b, &tr);
                 }
             }
             if want_force {
