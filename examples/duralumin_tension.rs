@@ -6,6 +6,7 @@
 //! cargo run --release --example duralumin_tension               # 3D fcc bar, about a minute
 //! cargo run --release --example duralumin_tension -- --dim 2    # 2D plane-stress strip
 //! options: --out DIR (default out/duralumin_tension_{2d,3d}) --width W_in_d (13) --increments N (3000)
+//!          --fixed-faces (faces and volumes at their reference values, the pre-Nanson model)
 //! ```
 mod common;
 use mca::core::experiments::{periodic_bar_tension, TensionSample, TensionSetup};
@@ -28,7 +29,7 @@ fn parse() -> R<Args> {
         out: None,
         width: 13.0,
         increments: 3000,
-        finite_strain: false,
+        finite_strain: true,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -36,13 +37,13 @@ fn parse() -> R<Args> {
         match k.as_str() {
             "--dim" => a.dim = v()?.parse().map_err(|e| format!("--dim: {e}"))?,
             "--out" => a.out = Some(v()?),
-            "--finite-strain" => a.finite_strain = true,
+            "--fixed-faces" => a.finite_strain = false,
             "--width" => a.width = v()?.parse().map_err(|e| format!("--width: {e}"))?,
             "--increments" => {
                 a.increments = v()?.parse().map_err(|e| format!("--increments: {e}"))?
             }
             "-h" | "--help" => {
-                println!("duralumin_tension [--dim 2|3] [--out DIR] [--width W (automata)] [--increments N]");
+                println!("duralumin_tension [--dim 2|3] [--out DIR] [--width W (automata)] [--increments N] [--fixed-faces]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown argument {k}")),

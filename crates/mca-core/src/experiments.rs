@@ -54,7 +54,7 @@ impl Default for TensionSetup {
             increments: 2000,
             relax: 10,
             stop_after_drop: 0.5,
-            finite_strain: false,
+            finite_strain: true,
         }
     }
 }

@@ -58,7 +58,10 @@ pub struct Settings {
     /// Parallelism of the step.
     pub parallelism: Parallelism,
     /// In scenes with plasticity, let volumes and the faces of bonds follow the deformation
-    /// (Nanson, [`crate::finite_strain`]); default false.
+    /// (Nanson, [`crate::finite_strain`]). Default false for now: it brings the D16 curve within
+    /// 3 % to 10 % true strain (validation P1, against +10 % with fixed faces), but its energy
+    /// ledger does not close yet (1–3 % of the work in P3) and bars break first at their edges.
+    /// Elastic scenes never pay for it.
     pub finite_strain: bool,
     /// Accept a user step above the critical one (stability studies only; default false, when
     /// such a step is refused with [`McaError::StepTooLarge`]).
@@ -1309,18 +1312,22 @@ impl<D: Dim> Simulation<D> {
             };
             let (kin, _, area) = self.face_kin[k];
             let split = p.q_ij / p.r;
+            // The face area changes within the step: the work uses the mean of the two ends'
+            // forces, S₀ t₀ and S₁ t₁, so the part booked with S₁ t₀ is corrected below.
+            let (s_old, t0) = (p.area, (p.sigma_mean(), p.tau_mean()));
             p.area = area;
             let mass = &self.mass;
             let mr = || mass[i] * mass[j] / (mass[i] + mass[j]);
-            let o = update_pair_with(p, &kin, &side(i), &side(j), mr, law);
+            let mut o = update_pair_with(p, &kin, &side(i), &side(j), mr, law);
+            o.stored += 0.5 * (s_old - area) * (t0.0 * kin.dr_work + t0.1.dot(&kin.du_t_work));
             // Keep the split of the bond at the contact point in proportion.
             p.q_ij = split * p.r;
             self.scratch[k].fd = o.damping_force;
             if let Some(m) = self.motion.get_mut(k) {
                 *m = PairMotion {
                     deq: o.strain_increment(kin.r1),
-                    dr: o.dr,
-                    dut: o.du_t,
+                    dr: kin.dr_work,
+                    dut: kin.du_t_work,
                 };
             }
             if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
