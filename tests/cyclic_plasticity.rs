@@ -6,25 +6,9 @@ mod common;
 use mca::prelude::*;
 
 fn case<D: Dim>() {
-    let d = 1e-3;
-    let packing = common::packing::<D>();
-    let per = packing.cell_periods(d);
-    let mut b = SceneBuilder::<D>::new();
-    let reps = [4.0, 3.0, 2.0];
-    for k in 0..D::N {
-        b.periodic(k, 0.0, reps[k] * per[k]).unwrap();
-    }
     let mat = Material::duralumin_d16_plastic();
     let curve = mat.plasticity.clone().unwrap().hardening;
-    let id = b.material(mat);
-    b.body(
-        "cell",
-        &Region::cuboid([-0.1 * d; 3], [10.0 * d; 3]),
-        &Lattice::new(packing, d).unwrap(),
-        id,
-    )
-    .unwrap();
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    let mut sim = common::periodic_cell::<D>(mat, PlaneMode::Strain);
     let n = sim.len() as f64;
     let tau = |sim: &Simulation<D>| {
         let s = sim

@@ -7,27 +7,8 @@ use mca::prelude::*;
 /// Load the periodic cell along `dir` (strain increments per axis per unit load) until the first
 /// bond starts to break; return the stress component `measure(σ)` of the step before.
 fn first_break<D: Dim>(dir: [f64; 3], measure: fn(&Sym3) -> f64) -> (f64, BreakMode) {
-    let d = 1e-3;
-    let packing = common::packing::<D>();
-    let per = packing.cell_periods(d);
-    let mut b = SceneBuilder::<D>::new();
-    if D::N == 2 {
-        b.plane(PlaneMode::Stress, d).unwrap();
-    }
-    let reps = [4.0, 3.0, 2.0];
-    for k in 0..D::N {
-        b.periodic(k, 0.0, reps[k] * per[k]).unwrap();
-    }
     let mat = Material::duralumin_d16().with_fracture(Fracture::d16());
-    let id = b.material(mat);
-    b.body(
-        "cell",
-        &Region::cuboid([-0.1 * d; 3], [10.0 * d; 3]),
-        &Lattice::new(packing, d).unwrap(),
-        id,
-    )
-    .unwrap();
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    let mut sim = common::periodic_cell::<D>(mat, PlaneMode::Stress);
     let step = 2e-5;
     let mut prev = 0.0;
     for _ in 0..2000 {

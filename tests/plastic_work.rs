@@ -6,23 +6,7 @@ mod common;
 use mca::prelude::*;
 
 fn pure_shear<D: Dim>() {
-    let d = 1e-3;
-    let packing = common::packing::<D>();
-    let per = packing.cell_periods(d);
-    let mut b = SceneBuilder::<D>::new();
-    let reps = [4.0, 3.0, 2.0];
-    for k in 0..D::N {
-        b.periodic(k, 0.0, reps[k] * per[k]).unwrap();
-    }
-    let id = b.material(Material::duralumin_d16_plastic());
-    b.body(
-        "cell",
-        &Region::cuboid([-0.1 * d; 3], [10.0 * d; 3]),
-        &Lattice::new(packing, d).unwrap(),
-        id,
-    )
-    .unwrap();
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    let mut sim = common::periodic_cell::<D>(Material::duralumin_d16_plastic(), PlaneMode::Strain);
     let mut tau_prev = 0.0;
     let mut tau_y = None;
     for _ in 0..4000 {

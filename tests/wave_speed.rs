@@ -4,6 +4,38 @@
 mod common;
 use mca::prelude::*;
 
+/// Give a bar periodic along x the velocity field of a standing longitudinal wave of wavelength
+/// `lambda` (m) and measure its speed (m/s) from two periods of the mode amplitude's zero crossings.
+fn standing_wave<D: Dim>(sim: &mut Simulation<D>, lambda: f64) -> f64 {
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let x0: Vec<f64> = sim.positions().iter().map(|p| p[0]).collect();
+    for i in 0..sim.len() {
+        let mut v = D::zero();
+        v[0] = 1e-3 * (k * x0[i]).sin();
+        sim.set_velocity(i, v).unwrap();
+    }
+    let mode = |sim: &Simulation<D>| -> f64 {
+        sim.velocities()
+            .iter()
+            .zip(&x0)
+            .map(|(v, x)| v[0] * (k * x).sin())
+            .sum()
+    };
+    let mut prev = mode(sim);
+    let mut crossings = Vec::new();
+    while crossings.len() < 5 {
+        let t0 = sim.time();
+        sim.step().unwrap();
+        let a = mode(sim);
+        if a.signum() != prev.signum() {
+            crossings.push(t0 + sim.dt() * prev / (prev - a));
+        }
+        prev = a;
+    }
+    let period = (crossings[4] - crossings[0]) / 2.0;
+    2.0 * std::f64::consts::PI / period / k
+}
+
 /// Measured wave speed (m/s) for a wavelength of `cells` lattice periods along x.
 fn wave_speed<D: Dim>(m: &Material, cells: usize) -> (f64, f64) {
     let d = 1e-3;
@@ -26,34 +58,7 @@ fn wave_speed<D: Dim>(m: &Material, cells: usize) -> (f64, f64) {
     )
     .unwrap();
     let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    let k = 2.0 * std::f64::consts::PI / lambda;
-    let amp = 1e-3;
-    let x0: Vec<f64> = sim.positions().iter().map(|p| p[0]).collect();
-    for i in 0..sim.len() {
-        let mut v = D::zero();
-        v[0] = amp * (k * x0[i]).sin();
-        sim.set_velocity(i, v).unwrap();
-    }
-    let mode = |sim: &Simulation<D>| -> f64 {
-        sim.velocities()
-            .iter()
-            .zip(&x0)
-            .map(|(v, x)| v[0] * (k * x).sin())
-            .sum()
-    };
-    let mut prev = mode(&sim);
-    let mut crossings = Vec::new();
-    while crossings.len() < 5 {
-        let t0 = sim.time();
-        sim.step().unwrap();
-        let a = mode(&sim);
-        if a.signum() != prev.signum() {
-            crossings.push(t0 + sim.dt() * prev / (prev - a));
-        }
-        prev = a;
-    }
-    let period = (crossings[4] - crossings[0]) / 2.0;
-    let c = 2.0 * std::f64::consts::PI / period / k;
+    let c = standing_wave(&mut sim, lambda);
     (c, lambda / d)
 }
 
@@ -109,33 +114,7 @@ fn free_bar_speed<D: Dim>(width_d: f64, cells: usize) -> (f64, f64) {
     )
     .unwrap();
     let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    let k = 2.0 * std::f64::consts::PI / lambda;
-    let x0: Vec<f64> = sim.positions().iter().map(|p| p[0]).collect();
-    for i in 0..sim.len() {
-        let mut v = D::zero();
-        v[0] = 1e-3 * (k * x0[i]).sin();
-        sim.set_velocity(i, v).unwrap();
-    }
-    let mode = |sim: &Simulation<D>| -> f64 {
-        sim.velocities()
-            .iter()
-            .zip(&x0)
-            .map(|(v, x)| v[0] * (k * x).sin())
-            .sum()
-    };
-    let mut prev = mode(&sim);
-    let mut crossings = Vec::new();
-    while crossings.len() < 5 {
-        let t0 = sim.time();
-        sim.step().unwrap();
-        let a = mode(&sim);
-        if a.signum() != prev.signum() {
-            crossings.push(t0 + sim.dt() * prev / (prev - a));
-        }
-        prev = a;
-    }
-    let period = (crossings[4] - crossings[0]) / 2.0;
-    (2.0 * std::f64::consts::PI / period / k, c0)
+    (standing_wave(&mut sim, lambda), c0)
 }
 
 /// E4, free thin bar: `√(E/ρ)` within 2 % in 2D plane stress (strip 13 d wide, λ = 200 d). In 3D

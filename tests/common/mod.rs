@@ -42,15 +42,7 @@ pub fn interior<D: Dim>(sim: &Simulation<D>, z: usize) -> Vec<usize> {
         .collect()
 }
 
-/// Least-squares slope of `y` against `x`.
-pub fn slope(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let mx = x.iter().sum::<f64>() / n;
-    let my = y.iter().sum::<f64>() / n;
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    sxy / sxx
-}
+pub use mca::core::experiments::slope;
 
 /// Result of a uniaxial-stress test on a periodic bar.
 #[derive(Debug, Clone, Copy)]
@@ -186,4 +178,37 @@ pub fn tension<D: Dim>(
         ..Default::default()
     };
     mca::core::experiments::periodic_bar_tension::<D>(m, &setup, |_, _| {}).unwrap()
+}
+
+/// A small fully periodic cell (4 × 3 × 2 lattice periods, d = 1 mm) of one material: a
+/// homogeneous specimen for loads applied as stretches of the periodic axes.
+pub fn periodic_cell<D: Dim>(m: Material, plane: PlaneMode) -> Simulation<D> {
+    let d = 1e-3;
+    let packing = packing::<D>();
+    let per = packing.cell_periods(d);
+    let mut b = SceneBuilder::<D>::new();
+    if D::N == 2 {
+        b.plane(plane, d).unwrap();
+    }
+    let reps = [4.0, 3.0, 2.0];
+    for k in 0..D::N {
+        b.periodic(k, 0.0, reps[k] * per[k]).unwrap();
+    }
+    let id = b.material(m);
+    b.body(
+        "cell",
+        &Region::cuboid([-0.1 * d; 3], [10.0 * d; 3]),
+        &Lattice::new(packing, d).unwrap(),
+        id,
+    )
+    .unwrap();
+    Simulation::new(b.build().unwrap(), Settings::default()).unwrap()
+}
+
+/// Mean stress tensor over all automata (Pa).
+pub fn mean_tensor<D: Dim>(sim: &Simulation<D>) -> Sym3 {
+    let n = sim.len() as f64;
+    sim.stresses()
+        .iter()
+        .fold(Sym3::default(), |a, s| a.add(&s.scale(1.0 / n)))
 }

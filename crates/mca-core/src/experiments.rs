@@ -25,6 +25,16 @@ pub struct TensionSample {
     pub broken: u64,
 }
 
+/// Least-squares slope of `y` against `x` (the homogeneous strain of a displacement field).
+pub fn slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let mx = x.iter().sum::<f64>() / n;
+    let my = y.iter().sum::<f64>() / n;
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    sxy / sxx
+}
+
 /// Settings of [`periodic_bar_tension`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TensionSetup {
@@ -120,14 +130,6 @@ pub fn periodic_bar_tension<D: Dim>(
         )));
     }
     let area0 = sim.volumes().iter().sum::<f64>() / length;
-    let slope = |x: &[f64], y: &[f64]| {
-        let n = x.len() as f64;
-        let mx = x.iter().sum::<f64>() / n;
-        let my = y.iter().sum::<f64>() / n;
-        let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-        let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-        sxy / sxx
-    };
     let mut out: Vec<TensionSample> = Vec::new();
     let de = (setup.max_strain / setup.increments as f64).exp() - 1.0;
     let mut peak: f64 = 0.0;
