@@ -67,15 +67,6 @@ fn parse() -> R<Args> {
     Ok(a)
 }
 
-fn target(e: f64, sy: f64, h: f64, strain: f64) -> f64 {
-    let ey = sy / e;
-    if strain <= ey {
-        e * strain
-    } else {
-        sy + e * h / (e + h) * (strain - ey)
-    }
-}
-
 fn run<D: Dim>(a: &Args) -> R<()> {
     let out = common::output_dir(
         a.out
@@ -84,17 +75,9 @@ fn run<D: Dim>(a: &Args) -> R<()> {
     )?;
     let mat = Material::duralumin_d16_plastic().with_fracture(Fracture::d16());
     let e = mat.young();
-    let (sy, h) = match &mat.plasticity {
-        Some(Plasticity {
-            hardening:
-                Hardening::Bilinear {
-                    yield_stress,
-                    modulus,
-                },
-            ..
-        }) => (*yield_stress, *modulus),
-        _ => unreachable!(),
-    };
+    let curve = mat.plasticity.clone().expect("plastic").hardening;
+    let sy = curve.yield_stress(0.0);
+    let target = |strain: f64| curve.uniaxial_stress(e, strain);
     let setup = TensionSetup {
         width: a.width * 1e-3,
         max_strain: 0.20,
@@ -134,7 +117,7 @@ fn run<D: Dim>(a: &Args) -> R<()> {
             s.strain,
             s.stress_interior,
             s.stress_force,
-            target(e, sy, h, s.strain),
+            target(s.strain),
             s.broken,
             s.volumetric
         )
@@ -149,7 +132,7 @@ fn run<D: Dim>(a: &Args) -> R<()> {
     let tgt: Vec<(f64, f64)> = (0..=200)
         .map(|k| {
             let x = 0.15 * k as f64 / 200.0;
-            (x, target(e, sy, h, x) / 1e6)
+            (x, target(x) / 1e6)
         })
         .collect();
     let png = out.join("stress_strain.png");
@@ -184,7 +167,7 @@ fn run<D: Dim>(a: &Args) -> R<()> {
         .iter()
         .find(|s| s.strain - s.stress_interior / e > 0.002)
         .map(|s| s.stress_interior);
-    let yt = target(e, sy, h, 0.002 + sy / e);
+    let yt = target(0.002 + sy / e);
     if let Some(y) = yield_i {
         println!(
             "0.2 % offset yield: {:.1} MPa (target {:.1} MPa, {:+.2} %)",
@@ -195,7 +178,7 @@ fn run<D: Dim>(a: &Args) -> R<()> {
     }
     for x in [0.05, 0.10] {
         if let Some(s) = at(x) {
-            let t = target(e, sy, h, s.strain);
+            let t = target(s.strain);
             println!("σ at true strain {:.3}: interior {:.1} MPa ({:+.2} %), block {:.1} MPa ({:+.2} %), target {:.1} MPa",
                 s.strain, s.stress_interior / 1e6, 100.0 * (s.stress_interior / t - 1.0), s.stress_force / 1e6, 100.0 * (s.stress_force / t - 1.0), t / 1e6);
         }

@@ -13,22 +13,10 @@ use mca::prelude::*;
 
 fn target(e: f64, strain: f64) -> f64 {
     let m = Material::duralumin_d16_plastic();
-    let Some(Plasticity {
-        hardening: Hardening::Bilinear {
-            yield_stress,
-            modulus,
-        },
-        ..
-    }) = m.plasticity
-    else {
-        unreachable!()
-    };
-    let ey = yield_stress / e;
-    if strain <= ey {
-        e * strain
-    } else {
-        yield_stress + e * modulus / (e + modulus) * (strain - ey)
-    }
+    m.plasticity
+        .expect("plastic")
+        .hardening
+        .uniaxial_stress(e, strain)
 }
 
 fn case<D: Dim>(finite_strain: bool) {

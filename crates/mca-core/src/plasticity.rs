@@ -129,6 +129,26 @@ impl Hardening {
     pub fn yield_stress(&self, ep: f64) -> f64 {
         self.segment(ep).0
     }
+
+    /// Uniaxial stress (Pa) at total uniaxial strain `strain` for Young's modulus `young` (Pa):
+    /// `E ε` below yield, else the σ with `ε = σ/E + ε_p(σ)` on the curve (segment by segment).
+    /// This is the target curve of a tension test.
+    pub fn uniaxial_stress(&self, young: f64, strain: f64) -> f64 {
+        let (sy0, _, _) = self.segment(0.0);
+        if young * strain <= sy0 {
+            return young * strain;
+        }
+        let mut ep = 0.0;
+        loop {
+            let (sy, h, end) = self.segment(ep);
+            // On this segment σ = sy + h (e − ep) and strain = σ/E + e.
+            let e = ep + (strain - sy / young - ep) / (1.0 + h / young);
+            if e <= end {
+                return sy + h * (e - ep);
+            }
+            ep = end;
+        }
+    }
 }
 
 /// A multiplicative temperature factor `f(T)` on the yield stress (T in K): the hook the thermal
@@ -246,6 +266,26 @@ mod tests {
             assert!((w - r.work).abs() < 1e-6 * w);
         }
         assert_eq!(radial_return(&h, 50e6, 0.0, g, 1.0).factor, 1.0);
+    }
+
+    #[test]
+    fn uniaxial_curve_of_a_bilinear_material() {
+        let h = Hardening::Bilinear {
+            yield_stress: 274e6,
+            modulus: 3.79e9,
+        };
+        let e = 72e9;
+        let ey = 274e6 / e;
+        let want = |x: f64| 274e6 + e * 3.79e9 / (e + 3.79e9) * (x - ey);
+        assert_eq!(h.uniaxial_stress(e, 0.5 * ey), 0.5 * 274e6);
+        for x in [0.01, 0.05, 0.15] {
+            assert!((h.uniaxial_stress(e, x) / want(x) - 1.0).abs() < 1e-12);
+        }
+        let t = Hardening::Table {
+            points: vec![(0.0, 100e6), (0.01, 200e6), (0.02, 210e6)],
+        };
+        let s = t.uniaxial_stress(e, 0.05);
+        assert!((0.05 - s / e - (0.02 + (s - 210e6) / 1e9)).abs() < 1e-12);
     }
 
     #[test]
