@@ -219,6 +219,8 @@ pub struct LawCoefficients {
     pub d: f64,
     /// Whether σ_zz is tracked (2D plane strain).
     pub track_zz: bool,
+    /// P-wave modulus K + 4G/3 (Pa), for the pair viscous damping.
+    pub pm: f64,
 }
 
 impl LawCoefficients {
@@ -233,6 +235,7 @@ impl LawCoefficients {
                 k_m: lam_star + g,
                 d: lam_star / (lam_star + g),
                 track_zz: false,
+                pm: m.p_modulus(),
             }
         } else {
             LawCoefficients {
@@ -240,6 +243,7 @@ impl LawCoefficients {
                 k_m: m.bulk,
                 d: 1.0 - 2.0 * g / (3.0 * m.bulk),
                 track_zz: dim == 2,
+                pm: m.p_modulus(),
             }
         }
     }

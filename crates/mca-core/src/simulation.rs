@@ -271,7 +271,6 @@ type MotionChunk<'a, D> = (
 /// What the pair law reads of the automata in one step.
 struct LawContext<'a, D: Dim> {
     coeffs: &'a [LawCoefficients],
-    mats: &'a [Material],
     mat: &'a [u16],
     dsm: &'a [f64],
     w: &'a [D::Angular],
@@ -298,7 +297,7 @@ fn law_step<D: Dim, const MOTION: bool>(
             g: k.g,
             d: k.d,
             dsm: c.dsm[i],
-            pm: c.mats[c.mat[i] as usize].p_modulus(),
+            pm: k.pm,
             w: c.w[i],
         }
     };
@@ -1057,14 +1056,12 @@ impl<D: Dim> Simulation<D> {
                 self.faces_law(&law);
             }
             let coeffs = &self.coeffs;
-            let mats = &self.materials;
             let mat = &self.material;
             let dsm = &self.dsm;
             let w = &self.w;
             let mass = &self.mass;
             let ctx = LawContext {
                 coeffs,
-                mats,
                 mat,
                 dsm,
                 w,
@@ -1306,7 +1303,7 @@ impl<D: Dim> Simulation<D> {
                     g: c.g,
                     d: c.d,
                     dsm: self.dsm[i],
-                    pm: self.materials[self.material[i] as usize].p_modulus(),
+                    pm: c.pm,
                     w: self.w[i],
                 }
             };
