@@ -10,3 +10,4 @@
 
 pub use mca_core as core;
 pub use mca_core::*;
+pub use mca_thermal as thermal;

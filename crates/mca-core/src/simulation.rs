@@ -183,6 +183,8 @@ struct PairScratch<D: Dim> {
     d1: D::Vector,
     r1: f64,
     fd: f64,
+    /// Mechanical energy the pair dissipated this step (J): viscous damping and friction slip.
+    heat: f64,
 }
 
 /// Per-pair kinematics of the step kept for the passes after the pair law (plastic correction,
@@ -253,6 +255,17 @@ struct PlasticState {
     dissipated: f64,
 }
 
+/// Mechanical energy dissipated per automaton since the last drain (J), split by origin so a
+/// thermal model can apply its Taylor–Quinney fraction to the plastic part only.
+#[derive(Clone, Debug, Default)]
+pub struct HeatSources {
+    /// Plastic work `Δw_p Ω_i` (J).
+    pub plastic: Vec<f64>,
+    /// Pair viscous damping and contact friction slip (half of each pair's to each automaton),
+    /// and local numerical damping (J).
+    pub dissipated: Vec<f64>,
+}
+
 /// One automaton's outputs in the gather: index, force, torque, stress.
 type GatherItem<'a, D> = (
     usize,
@@ -289,6 +302,7 @@ fn law_step<D: Dim, const MOTION: bool>(
 ) -> [f64; 3] {
     if p.kind == PairKind::Open {
         s.fd = 0.0;
+        s.heat = 0.0;
         return [0.0; 3];
     }
     let side = |i: usize| {
@@ -306,6 +320,7 @@ fn law_step<D: Dim, const MOTION: bool>(
     let r0 = p.r;
     let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, c.law);
     s.fd = o.damping_force;
+    s.heat = o.damped + o.slip;
     if !MOTION {
     } else if let Some(m) = m {
         *m = PairMotion {
@@ -359,6 +374,9 @@ pub struct Simulation<D: Dim> {
     f_ext: Vec<D::Vector>,
     plastic: Option<PlasticState>,
     faces: Option<FaceState<D>>,
+    /// Dissipated energy per automaton since the last drain, for a thermal model; allocated
+    /// only when one asks for it ([`Simulation::enable_heat_sources`]).
+    heat: Option<HeatSources>,
     face_kin: Vec<(Kinematics<D>, f64, f64)>,
     fracture: bool,
     events: Vec<BondEvent>,
@@ -527,6 +545,7 @@ impl<D: Dim> Simulation<D> {
             broken: 0,
             formed: 0,
             pairs: Vec::new(),
+            heat: None,
             scratch: Vec::new(),
             motion: Vec::new(),
             adj_start: Vec::new(),
@@ -873,8 +892,9 @@ impl<D: Dim> Simulation<D> {
                 if has_ext {
                     w_ext += self.f_ext[i].dot(&va) * h;
                 }
+                let mut wi = 0.0;
                 if ld > 0.0 {
-                    w_num -= fd.dot(&va) * h;
+                    wi -= fd.dot(&va) * h;
                 }
                 self.v[i] = v1;
                 let tq = self.torque[i];
@@ -890,7 +910,11 @@ impl<D: Dim> Simulation<D> {
                 }
                 let w1 = w0 + (tq + td) * (h / self.inertia[i]);
                 if ld > 0.0 {
-                    w_num -= td.dot(&((w0 + w1) * 0.5)) * h;
+                    wi -= td.dot(&((w0 + w1) * 0.5)) * h;
+                    w_num += wi;
+                    if let Some(hs) = self.heat.as_mut() {
+                        hs.dissipated[i] += wi;
+                    }
                 }
                 self.w[i] = w1;
             }
@@ -1129,6 +1153,15 @@ impl<D: Dim> Simulation<D> {
                 self.ledger.damping += c[1];
                 self.ledger.friction += c[2];
             }
+            if let Some(h) = self.heat.as_mut() {
+                // Each pair's dissipation, split equally between its two automata.
+                for (p, s) in self.pairs.iter().zip(&self.scratch) {
+                    if s.heat != 0.0 {
+                        h.dissipated[p.i as usize] += 0.5 * s.heat;
+                        h.dissipated[p.j as usize] += 0.5 * s.heat;
+                    }
+                }
+            }
         }
         let t2 = Instant::now();
         self.times.pairs += (t2 - t1).as_secs_f64();
@@ -1294,6 +1327,7 @@ impl<D: Dim> Simulation<D> {
             let p = &mut self.pairs[k];
             if p.kind == PairKind::Open {
                 self.scratch[k].fd = 0.0;
+                self.scratch[k].heat = 0.0;
                 continue;
             }
             let (i, j) = (p.i as usize, p.j as usize);
@@ -1320,6 +1354,7 @@ impl<D: Dim> Simulation<D> {
             // Keep the split of the bond at the contact point in proportion.
             p.q_ij = split * p.r;
             self.scratch[k].fd = o.damping_force;
+            self.scratch[k].heat = o.damped + o.slip;
             if let Some(m) = self.motion.get_mut(k) {
                 *m = PairMotion {
                     deq: o.strain_increment(kin.r1),
@@ -1472,6 +1507,9 @@ impl<D: Dim> Simulation<D> {
                 pl.wp[i] += r.work;
                 pl.dwp[i] += r.work;
                 dissipated += r.work * self.volume[i];
+                if let Some(h) = self.heat.as_mut() {
+                    h.plastic[i] += r.work * self.volume[i];
+                }
                 let m = s.mean();
                 let dev = s.deviator().scale(r.factor);
                 s = dev.add(&Sym3::iso(m));
@@ -1973,6 +2011,68 @@ impl<D: Dim> Simulation<D> {
     pub fn inertias(&self) -> &[f64] {
         &self.inertia
     }
+    /// Start recording the dissipated mechanical energy of every automaton (for a thermal
+    /// model). Costs one pass over the pairs per step; scenes without heat never pay it.
+    pub fn enable_heat_sources(&mut self) {
+        if self.heat.is_none() {
+            let n = self.x.len();
+            self.heat = Some(HeatSources {
+                plastic: vec![0.0; n],
+                dissipated: vec![0.0; n],
+            });
+        }
+    }
+
+    /// The energy dissipated per automaton since the last [`Self::clear_heat_sources`], if
+    /// recording is on.
+    pub fn heat_sources(&self) -> Option<&HeatSources> {
+        self.heat.as_ref()
+    }
+
+    /// Reset the recorded heat sources to zero (a thermal model calls this once it has taken
+    /// them).
+    pub fn clear_heat_sources(&mut self) {
+        if let Some(h) = self.heat.as_mut() {
+            h.plastic.fill(0.0);
+            h.dissipated.fill(0.0);
+        }
+    }
+
+    /// Install (or remove, with `None`) the temperature factor on the yield stress of material
+    /// `material` (thermal softening; the thermal crate builds the factor).
+    pub fn set_temperature_factor(
+        &mut self,
+        material: usize,
+        factor: Option<crate::plasticity::TemperatureFactor>,
+    ) -> Result<()> {
+        let len = self.materials.len();
+        let m = self.materials.get_mut(material).ok_or(McaError::BadIndex {
+            what: "material",
+            index: material,
+            len,
+        })?;
+        match m.plasticity.as_mut() {
+            Some(p) => {
+                p.temperature_factor = factor;
+                Ok(())
+            }
+            None => Err(McaError::Invalid(format!(
+                "material '{}' is elastic: a temperature factor on its yield stress needs plasticity",
+                m.name
+            ))),
+        }
+    }
+
+    /// Whether any material's yield stress depends on temperature (a thermal model then feeds
+    /// its temperatures back with [`Self::set_temperatures`]).
+    pub fn temperature_dependent(&self) -> bool {
+        self.materials.iter().any(|m| {
+            m.plasticity
+                .as_ref()
+                .is_some_and(|p| p.temperature_factor.is_some())
+        })
+    }
+
     /// Volumes Ω (m³).
     pub fn volumes(&self) -> &[f64] {
         &self.volume
