@@ -5,15 +5,18 @@
 //! and so does the super-cycled thermo-mechanical coupling. 2D hexagonal, 3D fcc.
 mod common;
 use mca::prelude::*;
-use mca::thermal::{ConductanceModel, Heat, HeatSettings, Solver, ThermalMaterial};
+use mca::thermal::{experiments, ConductanceModel, Heat, HeatSettings, Solver, ThermalMaterial};
 
 const T0: f64 = 293.15;
 const T1: f64 = 393.15;
 /// Lattice planes of the H1 slab.
 const LAYERS: usize = 70;
 
-/// The axis of the flow: across the rows of the hexagonal packing in 2D, across the (100)
-/// planes of fcc in 3D, so that the held faces are planes of automata.
+fn slab<D: Dim>(d: f64, layers: usize) -> (Simulation<D>, GroupId, GroupId, f64) {
+    let s = experiments::slab::<D>(d, layers).unwrap();
+    (s.sim, s.face, s.far, s.length)
+}
+
 fn axis<D: Dim>() -> usize {
     if D::N == 2 {
         1
@@ -22,52 +25,8 @@ fn axis<D: Dim>() -> usize {
     }
 }
 
-/// Distance between lattice planes along [`axis`] for neighbour distance `d` (m).
-fn layer<D: Dim>(d: f64) -> f64 {
-    if D::N == 2 {
-        0.5 * 3f64.sqrt() * d
-    } else {
-        d / 2f64.sqrt()
-    }
-}
-
-/// A slab along [`axis`] of `layers` lattice planes, periodic across (so the flow is
-/// one-dimensional), its first plane in a group "face" and its last in a group "far".
-/// Returns the simulation, the groups and the length (m).
-fn slab<D: Dim>(d: f64, layers: usize) -> (Simulation<D>, GroupId, GroupId, f64) {
-    let packing = common::packing::<D>();
-    let per = packing.cell_periods(d);
-    let a = axis::<D>();
-    let h = layer::<D>(d);
-    let length = (layers - 1) as f64 * h;
-    let mut b = SceneBuilder::<D>::new();
-    if D::N == 2 {
-        b.plane(PlaneMode::Strain, d).unwrap();
-    }
-    for k in 0..D::N {
-        if k != a {
-            b.periodic(k, 0.0, 3.0 * per[k]).unwrap();
-        }
-    }
-    let id = b.material(Material::duralumin_d16());
-    let boxed = |lo: f64, hi: f64| {
-        let mut min = [-1.0; 3];
-        let mut max = [1.0; 3];
-        min[a] = lo;
-        max[a] = hi;
-        Region::cuboid(min, max)
-    };
-    b.body(
-        "slab",
-        &boxed(-0.25 * h, length + 0.25 * h),
-        &Lattice::new(packing, d).unwrap(),
-        id,
-    )
-    .unwrap();
-    let face = b.group("face", &boxed(-h, 0.25 * h));
-    let far = b.group("far", &boxed(length - 0.25 * h, length + h));
-    let sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    (sim, face, far, length)
+fn coords<D: Dim>(sim: &Simulation<D>) -> Vec<f64> {
+    sim.positions().iter().map(|p| p[axis::<D>()]).collect()
 }
 
 fn diffusivity<D: Dim>(sim: &Simulation<D>) -> f64 {
@@ -75,42 +34,8 @@ fn diffusivity<D: Dim>(sim: &Simulation<D>) -> f64 {
     m.conductivity / (sim.materials()[0].density * m.specific_heat)
 }
 
-/// Relative L2 error (of T1 − T0) of `t` against the erf profile with diffusivity `alpha`.
 fn erf_error<D: Dim>(sim: &Simulation<D>, t: &[f64], alpha: f64, time: f64) -> f64 {
-    let (mut s, mut n) = (0.0, 0.0);
-    for (x, &ti) in sim.positions().iter().zip(t) {
-        let x = x[axis::<D>()];
-        if x > 0.0 {
-            let e = T1 + (T0 - T1) * erf(x / (2.0 * (alpha * time).sqrt()));
-            s += (ti - e).powi(2);
-            n += 1.0;
-        }
-    }
-    (s / n).sqrt() / (T1 - T0)
-}
-
-/// erf by Abramowitz–Stegun 7.1.26 refined: we use the series/continued fraction of libm via
-/// a high-accuracy rational approximation (|error| < 1.2e-7).
-fn erf(x: f64) -> f64 {
-    // W. J. Cody's rational approximation through erfc for |x| ≥ 0.5, Taylor series below.
-    if x.abs() < 0.5 {
-        let x2 = x * x;
-        let mut term = x;
-        let mut sum = x;
-        for k in 1..30 {
-            term *= -x2 / k as f64;
-            sum += term / (2 * k + 1) as f64;
-        }
-        return 2.0 / std::f64::consts::PI.sqrt() * sum;
-    }
-    // Continued fraction for erfc (converges well for x ≥ 0.5).
-    let z = x.abs();
-    let mut f = 0.0;
-    for k in (1..200).rev() {
-        f = (k as f64 * 0.5) / (z + f);
-    }
-    let erfc = (-z * z).exp() / std::f64::consts::PI.sqrt() / (z + f);
-    (1.0 - erfc).copysign(x)
+    experiments::slab_error(&coords(sim), t, time, alpha, T0, T1)
 }
 
 fn run_h1<D: Dim>(model: ConductanceModel, solver: Solver, chunks: usize) -> (f64, f64, Vec<f64>) {
@@ -132,24 +57,9 @@ fn run_h1<D: Dim>(model: ConductanceModel, solver: Solver, chunks: usize) -> (f6
     (erf_error(&sim, &t, alpha, time), time, t)
 }
 
-/// Least-squares diffusivity of a profile (golden section on ln α).
 fn fit_alpha<D: Dim>(t: &[f64], time: f64) -> (f64, f64) {
     let (sim, _, _, _) = slab::<D>(1e-4, LAYERS);
-    let f = |la: f64| erf_error(&sim, t, la.exp(), time);
-    let alpha = diffusivity(&sim);
-    let (mut a, mut b) = ((alpha / 100.0).ln(), (alpha * 100.0).ln());
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        let c = b - g * (b - a);
-        let e = a + g * (b - a);
-        if f(c) < f(e) {
-            b = e;
-        } else {
-            a = c;
-        }
-    }
-    let la = 0.5 * (a + b);
-    (la.exp(), f(la))
+    experiments::fit_diffusivity(&coords(&sim), t, time, diffusivity(&sim), T0, T1)
 }
 
 fn h1<D: Dim>() {

@@ -109,3 +109,160 @@ pub fn line_plot(
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// A colour from a viridis-like map for `t` in [0, 1].
+pub fn colormap(t: f64) -> (u8, u8, u8) {
+    const STOPS: [(f64, [f64; 3]); 6] = [
+        (0.0, [68.0, 1.0, 84.0]),
+        (0.2, [65.0, 68.0, 135.0]),
+        (0.4, [42.0, 120.0, 142.0]),
+        (0.6, [34.0, 168.0, 132.0]),
+        (0.8, [122.0, 209.0, 81.0]),
+        (1.0, [253.0, 231.0, 37.0]),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    for w in STOPS.windows(2) {
+        if t <= w[1].0 {
+            let s = (t - w[0].0) / (w[1].0 - w[0].0);
+            let c = |k: usize| (w[0].1[k] + s * (w[1].1[k] - w[0].1[k])).round() as u8;
+            return (c(0), c(1), c(2));
+        }
+    }
+    (253, 231, 37)
+}
+
+/// What a [`disc_map`] shows besides the automata.
+pub struct MapDecor<'a> {
+    /// Circles drawn as outlines (the pin): centre x, y and radius (m).
+    pub circles: Vec<(f64, f64, f64)>,
+    /// Legend entries (label, colour).
+    pub legend: Vec<(String, (u8, u8, u8))>,
+    /// A colour bar: (low value, high value, label); colours from [`colormap`].
+    pub colorbar: Option<(f64, f64, &'a str)>,
+}
+
+/// A map of automata drawn as filled discs of `radius` (m) — with radius ≥ d/√3 an intact
+/// hexagonal packing looks solid and pores show white — coloured one by one, in a window
+/// `(x0, x1, y0, y1)` (m), axes in mm.
+pub fn disc_map(
+    path: &Path,
+    title: &str,
+    centres: &[(f64, f64)],
+    colors: &[(u8, u8, u8)],
+    radius: f64,
+    window: (f64, f64, f64, f64),
+    decor: &MapDecor,
+) -> Result<(), String> {
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let (x0, x1, y0, y1) = window;
+    let width = 1400u32;
+    let plot_w = width as f64 - 120.0 - if decor.colorbar.is_some() { 120.0 } else { 0.0 };
+    let height = ((plot_w * (y1 - y0) / (x1 - x0)) + 150.0).round() as u32;
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (main, bar) = if decor.colorbar.is_some() {
+        root.split_horizontally(width - 120)
+    } else {
+        root.split_horizontally(width)
+    };
+    let mut chart = ChartBuilder::on(&main)
+        .caption(title, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0 * 1e3..x1 * 1e3, y0 * 1e3..y1 * 1e3)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x along the weld (mm)")
+        .y_desc("y (mm)")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let px_per_m = chart.plotting_area().dim_in_pixel().0 as f64 / (x1 - x0);
+    let rp = (radius * px_per_m).max(1.0).round() as i32;
+    chart
+        .draw_series(centres.iter().zip(colors).filter_map(|(&(x, y), &c)| {
+            if x < x0 || x > x1 || y < y0 || y > y1 {
+                return None;
+            }
+            Some(Circle::new(
+                (x * 1e3, y * 1e3),
+                rp,
+                RGBColor(c.0, c.1, c.2).filled(),
+            ))
+        }))
+        .map_err(|e| err(&e))?;
+    for &(cx, cy, r) in &decor.circles {
+        let pts: Vec<(f64, f64)> = (0..=120)
+            .map(|k| {
+                let a = 2.0 * std::f64::consts::PI * k as f64 / 120.0;
+                ((cx + r * a.cos()) * 1e3, (cy + r * a.sin()) * 1e3)
+            })
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                pts.clone(),
+                RGBColor(150, 150, 150).filled(),
+            )))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(LineSeries::new(pts, BLACK.stroke_width(2)))
+            .map_err(|e| err(&e))?;
+    }
+    for (label, c) in &decor.legend {
+        let c = RGBColor(c.0, c.1, c.2);
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (x0 * 1e3, y0 * 1e3),
+                0,
+                c.filled(),
+            )))
+            .map_err(|e| err(&e))?
+            .label(label.as_str())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled()));
+    }
+    if !decor.legend.is_empty() {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    if let Some((lo, hi, label)) = decor.colorbar {
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(60)
+            .margin_bottom(60)
+            .margin_right(55)
+            .y_label_area_size(0)
+            .right_y_label_area_size(50)
+            .caption(label, ("sans-serif", 15))
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(|e| err(&e))?;
+        let nb = 100;
+        cb.draw_series((0..nb).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / nb as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / nb as f64;
+            let c = colormap((k as f64 + 0.5) / nb as f64);
+            Rectangle::new([(0.0, a), (1.0, b)], RGBColor(c.0, c.1, c.2).filled())
+        }))
+        .map_err(|e| err(&e))?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

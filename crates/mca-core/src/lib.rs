@@ -37,8 +37,8 @@ pub use plasticity::{Hardening, Plasticity};
 pub use region::Region;
 pub use scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
 pub use simulation::{
-    BondEvent, BreakMode, EventKind, HeatSources, Motion, Parallelism, Settings, Simulation,
-    StageTimes,
+    BondEvent, BreakMode, EventKind, ExternalField, HeatSources, Motion, Parallelism, Settings,
+    Simulation, StageTimes,
 };
 pub use timestep::{lattice_critical_step, CriticalStep};
 

@@ -63,6 +63,11 @@ pub struct Settings {
     /// ledger does not close yet (1–3 % of the work in P3) and bars break first at their edges.
     /// Elastic scenes never pay for it.
     pub finite_strain: bool,
+    /// Mass scaling factor s ≥ 1 (default 1): every automaton's mass and rotational inertia are
+    /// multiplied by s, so the critical step grows by √s. The standard shortcut of explicit
+    /// quasi-static codes; its cost in accuracy is measured, never assumed (the kinetic to
+    /// internal energy ratio is the indicator). Heat capacities stay those of the true mass.
+    pub mass_scaling: f64,
     /// Accept a user step above the critical one (stability studies only; default false, when
     /// such a step is refused with [`McaError::StepTooLarge`]).
     pub allow_supercritical: bool,
@@ -81,6 +86,7 @@ impl Default for Settings {
             parallelism: Parallelism::Sequential,
             allow_supercritical: false,
             finite_strain: false,
+            mass_scaling: 1.0,
         }
     }
 }
@@ -110,6 +116,13 @@ impl Settings {
                 name: "pair damping α",
                 value: self.pair_damping,
                 allowed: "0 ≤ α < 1",
+            });
+        }
+        if !(self.mass_scaling.is_finite() && self.mass_scaling >= 1.0) {
+            return Err(McaError::OutOfRange {
+                name: "mass scaling factor",
+                value: self.mass_scaling,
+                allowed: "finite and ≥ 1",
             });
         }
         if !(self.local_damping >= 0.0 && self.local_damping < 1.0) {
@@ -255,6 +268,11 @@ struct PlasticState {
     dissipated: f64,
 }
 
+/// An external force field for [`Simulation::step_with`]: `(time (s), positions (m),
+/// half-step velocities (m/s), forces to fill (N))`.
+pub type ExternalField<'a, D> =
+    dyn FnMut(f64, &[<D as Dim>::Vector], &[<D as Dim>::Vector], &mut [<D as Dim>::Vector]) + 'a;
+
 /// Mechanical energy dissipated per automaton since the last drain (J), split by origin so a
 /// thermal model can apply its Taylor–Quinney fraction to the plastic part only.
 #[derive(Clone, Debug, Default)]
@@ -372,6 +390,8 @@ pub struct Simulation<D: Dim> {
     dsm: Vec<f64>,
     kind: Vec<u8>,
     f_ext: Vec<D::Vector>,
+    /// Forces of an external field ([`Simulation::step_with`]), recomputed every step (N).
+    f_field: Vec<D::Vector>,
     plastic: Option<PlasticState>,
     faces: Option<FaceState<D>>,
     /// Dissipated energy per automaton since the last drain, for a thermal model; allocated
@@ -413,7 +433,11 @@ impl<D: Dim> Simulation<D> {
     /// and refuses a user step above it.
     pub fn new(scene: Scene<D>, settings: Settings) -> Result<Self> {
         let mut sim = Self::unchecked(scene, settings)?;
-        let crit = crate::timestep::scene_critical_step(&sim)?;
+        let mut crit = crate::timestep::scene_critical_step(&sim)?;
+        if sim.settings.mass_scaling != 1.0 {
+            crit.dt *= sim.settings.mass_scaling.sqrt();
+            crit.mode = format!("{}, mass scaled ×{}", crit.mode, sim.settings.mass_scaling);
+        }
         let dt = match sim.settings.dt {
             Some(dt) => {
                 if dt > crit.dt && !sim.settings.allow_supercritical {
@@ -472,7 +496,8 @@ impl<D: Dim> Simulation<D> {
         let mut inertia = Vec::with_capacity(n);
         for s in &scene.sites {
             x.push(D::vec(s.x));
-            let m = scene.materials[s.material.0 as usize].density * s.volume;
+            let m =
+                scene.materials[s.material.0 as usize].density * s.volume * settings.mass_scaling;
             mass.push(m);
             inertia.push(s.inertia_factor * m * s.diameter * s.diameter);
         }
@@ -518,6 +543,7 @@ impl<D: Dim> Simulation<D> {
             dsm: vec![0.0; n],
             kind: vec![FREE; n],
             f_ext: Vec::new(),
+            f_field: Vec::new(),
             plastic: if scene.materials.iter().any(|m| m.plasticity.is_some()) {
                 Some(PlasticState {
                     ep: vec![0.0; n],
@@ -757,6 +783,21 @@ impl<D: Dim> Simulation<D> {
 
     /// Advance one time step.
     pub fn step(&mut self) -> Result<()> {
+        self.step_inner(None)
+    }
+
+    /// One step with an external force field (a rigid tool, say): after the drift, `field`
+    /// receives the time at the end of the step (s), the new positions (m), the half-step
+    /// velocities (m/s) and a zeroed force per automaton (N) to fill. Its forces act like applied
+    /// forces (their work is external work in the ledger) until the next call.
+    pub fn step_with(&mut self, field: &mut ExternalField<'_, D>) -> Result<()> {
+        if self.f_field.is_empty() {
+            self.f_field = vec![D::zero(); self.x.len()];
+        }
+        self.step_inner(Some(field))
+    }
+
+    fn step_inner(&mut self, field: Option<&mut ExternalField<'_, D>>) -> Result<()> {
         let dt = self.dt;
         let t0 = Instant::now();
         self.kick(0.5 * dt);
@@ -765,6 +806,19 @@ impl<D: Dim> Simulation<D> {
         let skin = self.skin_length();
         if self.max_disp2 > 0.25 * skin * skin {
             self.rebuild_contacts();
+        }
+        if let Some(f) = field {
+            self.f_field.fill(D::zero());
+            f(self.time + dt, &self.x, &self.v, &mut self.f_field);
+            if let Some(i) = self.f_field.iter().position(|f| !f.is_finite()) {
+                return Err(McaError::Unstable {
+                    step: self.steps + 1,
+                    automaton: i,
+                    quantity: "external field force (N)",
+                    value: self.f_field[i].norm2().sqrt(),
+                    cause: "the external field (tool) returned a non-finite force".into(),
+                });
+            }
         }
         self.compute_forces(dt);
         let t1 = Instant::now();
@@ -871,15 +925,21 @@ impl<D: Dim> Simulation<D> {
     fn kick(&mut self, h: f64) -> f64 {
         let ld = self.settings.local_damping;
         let has_ext = !self.f_ext.is_empty();
+        let has_field = !self.f_field.is_empty();
         let mut w_ext = 0.0;
         let mut w_num = 0.0;
         let mut ke = 0.0;
         for i in 0..self.x.len() {
             if self.kind[i] == FREE {
                 let mut ft = self.f[i];
+                let mut fe = D::zero();
                 if has_ext {
-                    ft += self.f_ext[i];
+                    fe += self.f_ext[i];
                 }
+                if has_field {
+                    fe += self.f_field[i];
+                }
+                ft += fe;
                 let v0 = self.v[i];
                 let mut fd = D::zero();
                 if ld > 0.0 {
@@ -889,8 +949,8 @@ impl<D: Dim> Simulation<D> {
                 }
                 let v1 = v0 + (ft + fd) * (self.inv_mass[i] * h);
                 let va = (v0 + v1) * 0.5;
-                if has_ext {
-                    w_ext += self.f_ext[i].dot(&va) * h;
+                if has_ext || has_field {
+                    w_ext += fe.dot(&va) * h;
                 }
                 let mut wi = 0.0;
                 if ld > 0.0 {

@@ -1,7 +1,14 @@
 //! # mca-fsw
 //!
-//! Friction stir welding with movable cellular automata: the welding metrics of the published
-//! studies (porosity, mass transfer, `N_l(S)`, mixing, asymmetry, temperature peak).
+//! Friction stir welding with movable cellular automata: the rigid tool ([`tool`]), the welding
+//! scene of the published MCA study and its loading protocol ([`weld`]), and the metrics the
+//! papers report ([`metrics`]: porosity, mass transfer, `N_l(S)`, mixing, asymmetry,
+//! temperature peak).
 #![warn(missing_docs)]
 
 pub mod metrics;
+pub mod tool;
+pub mod weld;
+
+pub use tool::{ContactLaw, Kinematics, PinShape, Slip, Tool, ToolLoads, Ultrasonic};
+pub use weld::{two_plates_2d, Faces, Plates, Protocol, Sample, Stage, Weld, Workpiece};

@@ -26,6 +26,8 @@ pub enum Solver {
         /// The thermal step (s).
         dt: f64,
     },
+    /// No conduction: each automaton keeps the heat it makes (the welding paper's setting).
+    None,
 }
 
 /// Settings of the heat model.
@@ -42,6 +44,10 @@ pub struct HeatSettings {
     pub solver: Solver,
     /// Initial temperature of every automaton (K, default 293.15).
     pub initial_temperature: f64,
+    /// Turn the damping, contact-friction and numerical dissipation of the mechanics into heat
+    /// (default true). Off reproduces models whose only heat source is plastic work (study A);
+    /// the energy is then booked as [`HeatLedger::unheated`].
+    pub dissipation_heat: bool,
 }
 
 impl Default for HeatSettings {
@@ -52,6 +58,7 @@ impl Default for HeatSettings {
             taylor_quinney: 1.0,
             solver: Solver::Explicit { safety: 0.9 },
             initial_temperature: 293.15,
+            dissipation_heat: true,
         }
     }
 }
@@ -96,30 +103,36 @@ impl HeatSettings {
             }
             Solver::ExplicitFixed { dt } => positive("thermal step (s)", dt)?,
             Solver::Implicit { dt } => positive("thermal step (s)", dt)?,
+            Solver::None => {}
         }
         Ok(())
     }
 }
 
 /// Where the heat went (J), since the model was built. `stored` is `Σ C_i (T_i − T_i⁰)`; the
-/// balance `stored = plastic + dissipation + boundary` holds to round-off.
+/// balance `stored = plastic + dissipation + external + boundary` holds to round-off.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HeatLedger {
     /// Heat from plastic work, `β Σ Δw_p Ω` (J).
     pub plastic: f64,
     /// Heat from damping, contact friction and numerical damping (J).
     pub dissipation: f64,
+    /// Heat put in from outside the automata's own dissipation: friction at a rigid tool (J).
+    pub external: f64,
     /// Net heat that came in through fixed-temperature automata and convection (J; negative
     /// when heat leaves).
     pub boundary: f64,
     /// Heat stored in the automata, `Σ C_i (T_i − T_i⁰)` (J).
     pub stored: f64,
+    /// Dissipated mechanical energy the settings do not turn into heat (J; see
+    /// [`HeatSettings::dissipation_heat`]); not part of the balance.
+    pub unheated: f64,
 }
 
 impl HeatLedger {
-    /// `stored − (plastic + dissipation + boundary)` (J): zero up to round-off.
+    /// `stored − (plastic + dissipation + external + boundary)` (J): zero up to round-off.
     pub fn imbalance(&self) -> f64 {
-        self.stored - (self.plastic + self.dissipation + self.boundary)
+        self.stored - (self.plastic + self.dissipation + self.external + self.boundary)
     }
 }
 
@@ -130,7 +143,7 @@ pub struct Heat<D: Dim> {
     settings: HeatSettings,
     /// Temperature (K).
     t: Vec<f64>,
-    /// Heat capacity `C_i = c m_i` (J/K).
+    /// Heat capacity `C_i = c m_i` with the unscaled mass (J/K).
     cap: Vec<f64>,
     /// Conductivity per automaton (W/(m·K)).
     lambda: Vec<f64>,
@@ -176,8 +189,10 @@ impl<D: Dim> Heat<D> {
             m.validate()?;
         }
         let n = sim.len();
+        // The true mass: mass scaling is a mechanical shortcut, not more material to heat.
+        let unscale = 1.0 / sim.settings().mass_scaling;
         let cap: Vec<f64> = (0..n)
-            .map(|i| materials[sim.material_of(i)].specific_heat * sim.masses()[i])
+            .map(|i| materials[sim.material_of(i)].specific_heat * sim.masses()[i] * unscale)
             .collect();
         let lambda = (0..n)
             .map(|i| materials[sim.material_of(i)].conductivity)
@@ -393,6 +408,7 @@ impl<D: Dim> Heat<D> {
                     self.ledger.boundary += self.implicit.step(&sys, hs, &mut self.t)?;
                 }
             }
+            Solver::None => {}
         }
         Ok(())
     }
@@ -420,15 +436,21 @@ impl<D: Dim> Heat<D> {
     /// yield stress when a material softens.
     pub fn couple(&mut self, sim: &mut Simulation<D>) -> Result<()> {
         let beta = self.settings.taylor_quinney;
+        let kd = if self.settings.dissipation_heat {
+            1.0
+        } else {
+            0.0
+        };
         if let Some(src) = sim.heat_sources() {
-            let (mut qp, mut qd, mut out) = (0.0, 0.0, 0.0);
+            let (mut qp, mut qd, mut out, mut lost) = (0.0, 0.0, 0.0, 0.0);
             for i in 0..self.t.len() {
-                let q = beta * src.plastic[i] + src.dissipated[i];
+                lost += (1.0 - kd) * src.dissipated[i];
+                let q = beta * src.plastic[i] + kd * src.dissipated[i];
                 if q == 0.0 {
                     continue;
                 }
                 qp += beta * src.plastic[i];
-                qd += src.dissipated[i];
+                qd += kd * src.dissipated[i];
                 if self.fixed[i] {
                     out += q;
                 } else {
@@ -437,6 +459,7 @@ impl<D: Dim> Heat<D> {
             }
             self.ledger.plastic += qp;
             self.ledger.dissipation += qd;
+            self.ledger.unheated += lost;
             self.ledger.boundary -= out;
         }
         sim.clear_heat_sources();
@@ -451,6 +474,7 @@ impl<D: Dim> Heat<D> {
             let h = match self.settings.solver {
                 Solver::Explicit { safety } => safety * self.stable_step(),
                 Solver::ExplicitFixed { dt } | Solver::Implicit { dt } => dt,
+                Solver::None => f64::INFINITY,
             };
             self.every = if h.is_finite() {
                 ((h / sim.dt()).floor() as u64).max(1)
@@ -475,6 +499,40 @@ impl<D: Dim> Heat<D> {
             self.pending_steps = 0;
             self.conduct(dt)?;
         }
+        Ok(())
+    }
+
+    /// Add heat `q` (J, one value per automaton, ≥ 0) from outside the automata's own
+    /// dissipation — friction at a rigid tool — booked as external heat.
+    pub fn add_heat(&mut self, q: &[f64]) -> Result<()> {
+        if q.len() != self.t.len() {
+            return Err(McaError::Invalid(format!(
+                "{} heat values for {} automata",
+                q.len(),
+                self.t.len()
+            )));
+        }
+        let (mut total, mut out) = (0.0, 0.0);
+        for (i, &qi) in q.iter().enumerate() {
+            if qi == 0.0 {
+                continue;
+            }
+            if !(qi.is_finite() && qi > 0.0) {
+                return Err(McaError::OutOfRange {
+                    name: "heat added to an automaton (J)",
+                    value: qi,
+                    allowed: "finite and ≥ 0",
+                });
+            }
+            total += qi;
+            if self.fixed[i] {
+                out += qi;
+            } else {
+                self.t[i] += qi / self.cap[i];
+            }
+        }
+        self.ledger.external += total;
+        self.ledger.boundary -= out;
         Ok(())
     }
 

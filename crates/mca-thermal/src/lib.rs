@@ -30,6 +30,7 @@
 #![warn(missing_docs)]
 
 mod conduction;
+pub mod experiments;
 mod heat;
 mod material;
 

@@ -43,6 +43,16 @@ fn data_array(out: &mut String, name: &str, comps: usize, values: impl Iterator<
 
 /// Render the current state of `sim` as a VTK XML unstructured grid (text).
 pub fn vtu_string<D: Dim>(sim: &Simulation<D>, with_bonds: bool) -> String {
+    vtu_string_with(sim, with_bonds, &[])
+}
+
+/// [`vtu_string`] with extra point fields `(name, one value per automaton)` — temperature (K),
+/// integral displacement (m), whatever a scene adds. Fields of the wrong length are skipped.
+pub fn vtu_string_with<D: Dim>(
+    sim: &Simulation<D>,
+    with_bonds: bool,
+    extra: &[(&str, &[f64])],
+) -> String {
     let n = sim.len();
     let bonds: Vec<_> = if with_bonds {
         sim.pairs().iter().filter(|p| p.is_bonded()).collect()
@@ -115,6 +125,11 @@ pub fn vtu_string<D: Dim>(sim: &Simulation<D>, with_bonds: bool) -> String {
             sim.plastic_work_density().iter().cloned(),
         );
     }
+    for (name, values) in extra {
+        if values.len() == n {
+            data_array(&mut s, name, 1, values.iter().cloned());
+        }
+    }
     s.push_str("</PointData>\n<CellData>\n");
     data_array(
         &mut s,
@@ -181,9 +196,21 @@ impl VtkSeries {
     }
     /// Write the current state as the next frame; returns the path of the `.vtu`.
     pub fn write<D: Dim>(&mut self, sim: &Simulation<D>) -> Result<PathBuf> {
+        self.write_with(sim, &[])
+    }
+
+    /// Write a frame with extra point fields (see [`vtu_string_with`]).
+    pub fn write_with<D: Dim>(
+        &mut self,
+        sim: &Simulation<D>,
+        extra: &[(&str, &[f64])],
+    ) -> Result<PathBuf> {
         let file = format!("{}_{:05}.vtu", self.name, self.frames.len());
         let path = self.dir.join(&file);
-        write_atomic(&path, vtu_string(sim, self.with_bonds).as_bytes())?;
+        write_atomic(
+            &path,
+            vtu_string_with(sim, self.with_bonds, extra).as_bytes(),
+        )?;
         self.frames.push((sim.time(), file));
         let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n<Collection>\n");
         for (t, f) in &self.frames {

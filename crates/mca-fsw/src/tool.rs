@@ -1,0 +1,477 @@
+//! The rigid welding tool: a pin with a shape and a kinematic law, pressing and rubbing the
+//! automata through a penalty contact, reporting torque, forces and power.
+//!
+//! Conventions: the pin axis is z; `ω > 0` turns counter-clockwise seen from +z; the tool
+//! travels along +x (the weld direction). The advancing side — where the pin surface moves with
+//! the travel — is then y < 0 for `ω V_trans > 0` ([`Tool::advancing_sign`]).
+
+use mca_core::{Dim, McaError, Result, Simulation};
+
+/// The pin's shape (axis z through its centre).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PinShape {
+    /// A cylinder of radius (m) — a disc in 2D — from z = `bottom` to z = `top` (m, 3D only).
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Lowest z of the pin (m, ignored in 2D).
+        bottom: f64,
+        /// Highest z (m, ignored in 2D).
+        top: f64,
+    },
+}
+
+impl PinShape {
+    /// A disc of diameter `d` (m) for 2D scenes.
+    pub fn disc(d: f64) -> Self {
+        PinShape::Cylinder {
+            radius: 0.5 * d,
+            bottom: f64::NEG_INFINITY,
+            top: f64::INFINITY,
+        }
+    }
+
+    /// The largest radius (m).
+    pub fn radius(&self) -> f64 {
+        match *self {
+            PinShape::Cylinder { radius, .. } => radius,
+        }
+    }
+
+    /// For a point at `p` relative to the pin centre (m): its distance outside the pin surface
+    /// (negative inside, m) and the outward normal there.
+    pub fn distance(&self, p: [f64; 3], dim: usize) -> (f64, [f64; 3]) {
+        match *self {
+            PinShape::Cylinder {
+                radius,
+                bottom,
+                top,
+            } => {
+                let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+                let radial = if rho > 0.0 {
+                    [p[0] / rho, p[1] / rho, 0.0]
+                } else {
+                    [1.0, 0.0, 0.0]
+                };
+                if dim == 2 || (p[2] >= bottom && p[2] <= top) {
+                    return (rho - radius, radial);
+                }
+                // Beyond an end cap: distance to the cap disc or its rim.
+                let (dz, nz) = if p[2] > top {
+                    (p[2] - top, 1.0)
+                } else {
+                    (bottom - p[2], -1.0)
+                };
+                if rho <= radius {
+                    (dz, [0.0, 0.0, nz])
+                } else {
+                    let dr = rho - radius;
+                    let l = (dr * dr + dz * dz).sqrt();
+                    (l, [radial[0] * dr / l, radial[1] * dr / l, nz * dz / l])
+                }
+            }
+        }
+    }
+}
+
+/// The ultrasonic term `V_us(t) = A_us sin(2π ν_us t)` added to the translation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ultrasonic {
+    /// Velocity amplitude A_us (m/s).
+    pub amplitude: f64,
+    /// Frequency ν_us (Hz).
+    pub frequency: f64,
+    /// Across the weld (y) instead of along it (x).
+    pub across: bool,
+}
+
+impl Ultrasonic {
+    /// Displacement amplitude `D_us = A_us / (2π ν_us)` (m).
+    pub fn displacement(&self) -> f64 {
+        self.amplitude / (2.0 * std::f64::consts::PI * self.frequency)
+    }
+}
+
+/// How the pin moves: rotation from t = 0, translation (and vibration) from `start`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics {
+    /// Angular velocity ω about +z (rad/s).
+    pub omega: f64,
+    /// Welding speed V_trans along +x (m/s).
+    pub v_trans: f64,
+    /// Time the translation (and the vibration) starts (s; +∞: not yet).
+    pub start: f64,
+    /// Optional ultrasonic vibration.
+    pub ultrasonic: Option<Ultrasonic>,
+}
+
+impl Kinematics {
+    /// Check every value is finite and the vibration has a positive frequency.
+    pub fn validate(&self) -> Result<()> {
+        let finite = |name, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(McaError::OutOfRange {
+                    name,
+                    value: v,
+                    allowed: "finite",
+                })
+            }
+        };
+        finite("tool angular velocity ω (rad/s)", self.omega)?;
+        finite("welding speed V_trans (m/s)", self.v_trans)?;
+        if self.start.is_nan() || self.start == f64::NEG_INFINITY {
+            return Err(McaError::OutOfRange {
+                name: "translation start time (s)",
+                value: self.start,
+                allowed: "a time, or +∞ for not yet",
+            });
+        }
+        if let Some(u) = self.ultrasonic {
+            finite("ultrasonic amplitude A_us (m/s)", u.amplitude)?;
+            if !(u.frequency.is_finite() && u.frequency > 0.0) {
+                return Err(McaError::OutOfRange {
+                    name: "ultrasonic frequency ν_us (Hz)",
+                    value: u.frequency,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Displacement of the pin centre from its start position at time `t` (m), exact.
+    pub fn displacement(&self, t: f64) -> [f64; 3] {
+        let tau = (t - self.start).max(0.0);
+        let mut d = [self.v_trans * tau, 0.0, 0.0];
+        if let Some(u) = self.ultrasonic {
+            let w = 2.0 * std::f64::consts::PI * u.frequency;
+            let s = u.amplitude / w * (1.0 - (w * tau).cos());
+            d[if u.across { 1 } else { 0 }] += s;
+        }
+        d
+    }
+
+    /// Velocity of the pin centre at time `t` (m/s).
+    pub fn velocity(&self, t: f64) -> [f64; 3] {
+        if t < self.start {
+            return [0.0; 3];
+        }
+        let tau = t - self.start;
+        let mut v = [self.v_trans, 0.0, 0.0];
+        if let Some(u) = self.ultrasonic {
+            let w = 2.0 * std::f64::consts::PI * u.frequency;
+            v[if u.across { 1 } else { 0 }] += u.amplitude * (w * tau).sin();
+        }
+        v
+    }
+
+    /// The pin's path length along the weld `S = ∫ V_trans dt` at time `t` (m).
+    pub fn path(&self, t: f64) -> f64 {
+        self.v_trans.abs() * (t - self.start).max(0.0)
+    }
+}
+
+/// Tangential law at the pin surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Slip {
+    /// Amontons–Coulomb friction `|F_t| ≤ μ F_n`, regularized below the slip speed where the
+    /// viscous stick force `η |v_t|` is smaller.
+    Friction {
+        /// Friction coefficient μ (–).
+        mu: f64,
+    },
+    /// Full stick, approximated by the viscous coupling `F_t = −η v_t`.
+    Stick,
+}
+
+/// The pin–automaton contact law: normal `F_n = k δ − c δ̇` (compression only) on the overlap
+/// `δ = R_pin + d_i/2 − dist`, with `k = κ M_i A_i / d_i` (`M = K + 4G/3` the P-wave modulus of
+/// the automaton's material, `A_i` its face area: `d_i h` in 2D, `d_i²` in 3D, κ the stiffness
+/// factor), `c = 2ζ√(k m_i)`; tangential per [`Slip`] with `η = 2√(k m_i)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactLaw {
+    /// Stiffness factor κ (–, default 1: the automaton's own normal stiffness).
+    pub stiffness: f64,
+    /// Normal damping ratio ζ (–, default 0.2).
+    pub damping: f64,
+    /// Tangential law (default: friction μ = 0.5).
+    pub slip: Slip,
+}
+
+impl Default for ContactLaw {
+    fn default() -> Self {
+        ContactLaw {
+            stiffness: 1.0,
+            damping: 0.2,
+            slip: Slip::Friction { mu: 0.5 },
+        }
+    }
+}
+
+/// The loads on the tool at one time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ToolLoads {
+    /// Time (s).
+    pub time: f64,
+    /// Torque about the pin axis exerted by the material on the tool (N·m).
+    pub torque: f64,
+    /// Force of the material on the tool (N).
+    pub force: [f64; 3],
+    /// Mechanical power the machine puts in, `−(torque ω + F·V)` (W).
+    pub power: f64,
+    /// Automata in contact.
+    pub contacts: usize,
+}
+
+/// A rigid tool acting on a simulation through [`Simulation::step_with`].
+pub struct Tool<D: Dim> {
+    shape: PinShape,
+    centre0: [f64; 3],
+    kin: Kinematics,
+    law: ContactLaw,
+    /// Per automaton: contact stiffness k (N/m), mass (kg), radius (m).
+    k: Vec<f64>,
+    m: Vec<f64>,
+    r: Vec<f64>,
+    r_max: f64,
+    loads: ToolLoads,
+    /// Friction heat per automaton since the last take (J): half of the slip work.
+    heat: Vec<f64>,
+    /// Slip work at the pin surface since the start (J) and the share kept by the tool (J).
+    slip_work: f64,
+    _dim: std::marker::PhantomData<D>,
+}
+
+impl<D: Dim> Tool<D> {
+    /// A tool of `shape` whose centre starts at `centre` (m) and moves by `kin`. Refuses
+    /// non-finite kinematics and a pin that overlaps an automaton held fixed or prescribed at the
+    /// start (a pin cannot push a fixed face).
+    pub fn new(
+        sim: &Simulation<D>,
+        shape: PinShape,
+        centre: [f64; 3],
+        kin: Kinematics,
+        law: ContactLaw,
+    ) -> Result<Self> {
+        kin.validate()?;
+        if !(shape.radius().is_finite() && shape.radius() > 0.0) {
+            return Err(McaError::OutOfRange {
+                name: "pin radius (m)",
+                value: shape.radius(),
+                allowed: "finite and > 0",
+            });
+        }
+        if centre.iter().any(|c| !c.is_finite()) {
+            return Err(McaError::Invalid(format!(
+                "pin centre {centre:?} m is not finite"
+            )));
+        }
+        if !(law.stiffness.is_finite() && law.stiffness > 0.0 && law.stiffness <= 4.0) {
+            return Err(McaError::OutOfRange {
+                name: "pin contact stiffness factor κ",
+                value: law.stiffness,
+                allowed: "(0, 4] (above, the contact may exceed the critical step)",
+            });
+        }
+        if !(law.damping.is_finite() && law.damping >= 0.0) {
+            return Err(McaError::OutOfRange {
+                name: "pin contact damping ratio ζ",
+                value: law.damping,
+                allowed: "finite and ≥ 0",
+            });
+        }
+        if let Slip::Friction { mu } = law.slip {
+            if !(mu.is_finite() && mu >= 0.0) {
+                return Err(McaError::OutOfRange {
+                    name: "pin friction coefficient μ",
+                    value: mu,
+                    allowed: "finite and ≥ 0",
+                });
+            }
+        }
+        let n = sim.len();
+        let h = sim.thickness();
+        let mut k = Vec::with_capacity(n);
+        let mut r = Vec::with_capacity(n);
+        for i in 0..n {
+            let mat = &sim.materials()[sim.material_of(i)];
+            let d = sim.diameters()[i];
+            let area = if D::N == 2 { d * h } else { d * d };
+            k.push(law.stiffness * (mat.bulk + 4.0 / 3.0 * mat.shear) * area / d);
+            r.push(0.5 * d);
+        }
+        let r_max = r.iter().cloned().fold(0.0, f64::max);
+        let tool = Tool {
+            shape,
+            centre0: centre,
+            kin,
+            law,
+            k,
+            m: sim.masses().to_vec(),
+            r,
+            r_max,
+            loads: ToolLoads::default(),
+            heat: vec![0.0; n],
+            slip_work: 0.0,
+            _dim: std::marker::PhantomData,
+        };
+        Ok(tool)
+    }
+
+    /// Refuse a pin overlapping any automaton of the given groups (the held faces), naming one.
+    pub fn check_clear_of(&self, sim: &Simulation<D>, groups: &[mca_core::GroupId]) -> Result<()> {
+        let c = self.centre(sim.time());
+        for &g in groups {
+            for &i in sim.group(g)? {
+                let i = i as usize;
+                let x = D::to3(&sim.positions()[i]);
+                let (dist, _) = self
+                    .shape
+                    .distance([x[0] - c[0], x[1] - c[1], x[2] - c[2]], D::N);
+                if dist < self.r[i] {
+                    return Err(McaError::Invalid(format!(
+                        "the pin (radius {:.4e} m at {:?} m) overlaps automaton {i} of a held face \
+                         at {:?} m: move the pin or the face",
+                        self.shape.radius(),
+                        &c[..D::N],
+                        &x[..D::N]
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Centre of the pin at time `t` (m).
+    pub fn centre(&self, t: f64) -> [f64; 3] {
+        let d = self.kin.displacement(t);
+        [
+            self.centre0[0] + d[0],
+            self.centre0[1] + d[1],
+            self.centre0[2] + d[2],
+        ]
+    }
+
+    /// The kinematic law.
+    pub fn kinematics(&self) -> &Kinematics {
+        &self.kin
+    }
+
+    /// Replace the kinematic law from now on, keeping the pin where it is at time `t` (s).
+    pub fn set_kinematics(&mut self, t: f64, kin: Kinematics) -> Result<()> {
+        kin.validate()?;
+        let now = self.centre(t);
+        let d = kin.displacement(t);
+        self.centre0 = [now[0] - d[0], now[1] - d[1], now[2] - d[2]];
+        self.kin = kin;
+        Ok(())
+    }
+
+    /// The shape.
+    pub fn shape(&self) -> &PinShape {
+        &self.shape
+    }
+
+    /// `+1` if the advancing side is y > 0, `−1` if it is y < 0 (see the module doc).
+    pub fn advancing_sign(&self) -> f64 {
+        if self.kin.omega * self.kin.v_trans >= 0.0 {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+
+    /// Loads of the last step.
+    pub fn loads(&self) -> ToolLoads {
+        self.loads
+    }
+
+    /// Slip work at the pin surface since the start (J).
+    pub fn slip_work(&self) -> f64 {
+        self.slip_work
+    }
+
+    /// The friction heat given to each automaton since the last call (J; half of the slip
+    /// work, the other half goes into the tool), and reset it.
+    pub fn take_heat(&mut self) -> Vec<f64> {
+        let n = self.heat.len();
+        std::mem::replace(&mut self.heat, vec![0.0; n])
+    }
+
+    /// One step of the simulation with the pin's contact forces.
+    pub fn step(&mut self, sim: &mut Simulation<D>) -> Result<()> {
+        let dt = sim.dt();
+        let mut field = |t: f64, x: &[D::Vector], v: &[D::Vector], f: &mut [D::Vector]| {
+            self.forces(t, dt, x, v, f);
+        };
+        sim.step_with(&mut field)
+    }
+
+    fn forces(&mut self, t: f64, dt: f64, x: &[D::Vector], v: &[D::Vector], f: &mut [D::Vector]) {
+        let c = self.centre(t);
+        let vc = self.kin.velocity(t);
+        let w = self.kin.omega;
+        let reach = self.shape.radius() + self.r_max;
+        let mut loads = ToolLoads {
+            time: t,
+            ..ToolLoads::default()
+        };
+        let mut slip = 0.0;
+        for i in 0..x.len() {
+            let xi = D::to3(&x[i]);
+            let p = [xi[0] - c[0], xi[1] - c[1], xi[2] - c[2]];
+            if p[0].abs() > reach || p[1].abs() > reach {
+                continue;
+            }
+            let (dist, n) = self.shape.distance(p, D::N);
+            let delta = self.r[i] - dist;
+            if delta <= 0.0 {
+                continue;
+            }
+            // Surface velocity of the pin at the contact point (on its surface along n).
+            let q = [p[0] - dist * n[0], p[1] - dist * n[1], p[2] - dist * n[2]];
+            let vs = [vc[0] - w * q[1], vc[1] + w * q[0], vc[2]];
+            let vi = D::to3(&v[i]);
+            let vr = [vi[0] - vs[0], vi[1] - vs[1], vi[2] - vs[2]];
+            let vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
+            let (k, m) = (self.k[i], self.m[i]);
+            let eta = 2.0 * (k * m).sqrt();
+            let fnorm = (k * delta - self.law.damping * eta * vn).max(0.0);
+            let vt = [vr[0] - vn * n[0], vr[1] - vn * n[1], vr[2] - vn * n[2]];
+            let vt_abs = (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]).sqrt();
+            let ft_abs = match self.law.slip {
+                Slip::Friction { mu } => (mu * fnorm).min(eta * vt_abs),
+                Slip::Stick => eta * vt_abs,
+            };
+            let mut fi = [fnorm * n[0], fnorm * n[1], fnorm * n[2]];
+            if vt_abs > 0.0 {
+                for a in 0..3 {
+                    fi[a] -= ft_abs * vt[a] / vt_abs;
+                }
+                // Work of friction over this step, half to the automaton as heat.
+                let q = ft_abs * vt_abs * dt;
+                slip += q;
+                self.heat[i] += 0.5 * q;
+            }
+            let mut fv = D::zero();
+            for a in 0..D::N {
+                fv[a] = fi[a];
+            }
+            f[i] += fv;
+            // Reaction on the tool, about its axis through the contact point.
+            for a in 0..3 {
+                loads.force[a] -= fi[a];
+            }
+            loads.torque -= q[0] * fi[1] - q[1] * fi[0];
+            loads.contacts += 1;
+        }
+        loads.power = -(loads.torque * w
+            + loads.force[0] * vc[0]
+            + loads.force[1] * vc[1]
+            + loads.force[2] * vc[2]);
+        self.slip_work += slip;
+        self.loads = loads;
+    }
+}

@@ -1,0 +1,214 @@
+//! The rigid tool: exact kinematics, the contact law on a single automaton (normal force,
+//! Coulomb friction, torque and power), pin geometry, and the errors of the welding scene.
+use mca::fsw::{
+    two_plates_2d, ContactLaw, Kinematics, PinShape, Plates, Protocol, Slip, Tool, Ultrasonic, Weld,
+};
+use mca::prelude::*;
+use mca::thermal::HeatSettings;
+
+#[test]
+fn kinematics_displacement_is_the_integral_of_velocity() {
+    let k = Kinematics {
+        omega: 100.0,
+        v_trans: 0.3,
+        start: 1e-4,
+        ultrasonic: Some(Ultrasonic {
+            amplitude: 2.0,
+            frequency: 30e3,
+            across: false,
+        }),
+    };
+    k.validate().unwrap();
+    let (t_end, n) = (5e-4, 200_000);
+    let h = t_end / n as f64;
+    let mut x = 0.0;
+    for s in 0..n {
+        x += k.velocity((s as f64 + 0.5) * h)[0] * h;
+    }
+    let exact = k.displacement(t_end)[0];
+    assert!(
+        (x - exact).abs() < 1e-9 * exact.abs().max(1e-6),
+        "{x} vs {exact}"
+    );
+    assert_eq!(k.displacement(0.5e-4), [0.0; 3]);
+    assert!((k.path(t_end) - 0.3 * 4e-4).abs() < 1e-15);
+    let u = k.ultrasonic.unwrap();
+    assert!((u.displacement() - 2.0 / (2.0 * std::f64::consts::PI * 30e3)).abs() < 1e-18);
+    let bad = Kinematics {
+        v_trans: f64::NAN,
+        ..k
+    };
+    assert!(bad.validate().unwrap_err().to_string().contains("V_trans"));
+}
+
+#[test]
+fn cylinder_distance_and_normal() {
+    let p = PinShape::Cylinder {
+        radius: 1.0,
+        bottom: 0.0,
+        top: 2.0,
+    };
+    let (d, n) = p.distance([3.0, 0.0, 1.0], 3);
+    assert!((d - 2.0).abs() < 1e-15 && (n[0] - 1.0).abs() < 1e-15);
+    let (d, n) = p.distance([0.5, 0.0, 2.5], 3);
+    assert!((d - 0.5).abs() < 1e-15 && n[2] == 1.0);
+    let (d, n) = p.distance([4.0, 0.0, -4.0], 3);
+    assert!((d - 5.0).abs() < 1e-12 && (n[0] - 0.6).abs() < 1e-12 && (n[2] + 0.8).abs() < 1e-12);
+    // 2D ignores z.
+    let (d, _) = PinShape::disc(2.0).distance([0.0, 3.0, 100.0], 2);
+    assert!((d - 2.0).abs() < 1e-15);
+}
+
+/// One automaton held still against a spinning pin: F_n = k δ, friction μ F_n along the
+/// surface motion, torque −μ F_n R on the tool, power μ F_n ω R.
+#[test]
+fn single_contact_friction_torque_and_power() {
+    let d = 1e-3;
+    let mut b = SceneBuilder::<D2>::new();
+    b.plane(PlaneMode::Strain, d).unwrap();
+    let m = b.material(Material::duralumin_d16());
+    let lattice = Lattice::new(Packing::Square, d).unwrap();
+    let one = b
+        .body("one", &Region::ball([0.0; 3], 0.3 * d), &lattice, m)
+        .unwrap();
+    let g = b.group_of_body("one", one);
+    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    sim.fix(g).unwrap();
+    let r_pin = 2e-3;
+    let delta = 1e-6;
+    // Fast enough to slip: ωR above μF_n / (2√(k m)).
+    let (omega, mu) = (5000.0, 0.4);
+    let law = ContactLaw {
+        stiffness: 1.0,
+        damping: 0.0,
+        slip: Slip::Friction { mu },
+    };
+    let kin = Kinematics {
+        omega,
+        v_trans: 0.0,
+        start: 0.0,
+        ultrasonic: None,
+    };
+    // The automaton at the origin; the pin centre at −(R + d/2 − δ) along x.
+    let mut tool = Tool::new(
+        &sim,
+        PinShape::disc(2.0 * r_pin),
+        [-(r_pin + 0.5 * d - delta), 0.0, 0.0],
+        kin,
+        law,
+    )
+    .unwrap();
+    tool.step(&mut sim).unwrap();
+    let loads = tool.loads();
+    let mat = Material::duralumin_d16();
+    let k = (mat.bulk + 4.0 / 3.0 * mat.shear) * d * d / d;
+    let fnorm = k * delta;
+    assert_eq!(loads.contacts, 1);
+    assert!(
+        (loads.force[0] + fnorm).abs() < 1e-9 * fnorm,
+        "{:?}",
+        loads.force
+    );
+    // Surface at the contact point moves along +y: friction drags the automaton along +y, the
+    // tool feels −y.
+    assert!(
+        (loads.force[1] + mu * fnorm).abs() < 1e-9 * fnorm,
+        "{:?}",
+        loads.force
+    );
+    assert!((loads.torque + mu * fnorm * r_pin).abs() < 1e-9 * mu * fnorm * r_pin);
+    assert!((loads.power - mu * fnorm * omega * r_pin).abs() < 1e-9 * loads.power);
+    // Slip heat: half of μ F_n ω R dt to the automaton.
+    let q = tool.take_heat();
+    let want = 0.5 * mu * fnorm * omega * r_pin * sim.dt();
+    assert!((q[0] - want).abs() < 1e-9 * want);
+}
+
+#[test]
+fn welding_scene_refuses_bad_input() {
+    let msg = |p: &Plates| {
+        two_plates_2d(p, Settings::default())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    let e = msg(&Plates {
+        pin_start: 1e-3,
+        spacing: 5e-4,
+        ..Plates::default()
+    });
+    assert!(e.contains("held face"), "{e}");
+    let e = msg(&Plates {
+        spacing: f64::NAN,
+        ..Plates::default()
+    });
+    assert!(e.contains("automaton size"), "{e}");
+    let e = msg(&Plates {
+        width: 4e-3,
+        spacing: 5e-4,
+        ..Plates::default()
+    });
+    assert!(e.contains("8 automata"), "{e}");
+    let plates = Plates {
+        spacing: 5e-4,
+        ..Plates::default()
+    };
+    let kin = |v: f64, w: f64| Kinematics {
+        omega: w,
+        v_trans: v,
+        start: 0.0,
+        ultrasonic: None,
+    };
+    let weld = |k: Kinematics, p: Protocol| {
+        let work = two_plates_2d(&plates, Settings::default()).unwrap();
+        Weld::new(
+            work,
+            &plates,
+            k,
+            ContactLaw::default(),
+            p,
+            HeatSettings::default(),
+        )
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default()
+    };
+    assert!(weld(kin(f64::INFINITY, 1e3), Protocol::default()).contains("V_trans"));
+    assert!(weld(kin(0.2, f64::NAN), Protocol::default()).contains("ω"));
+    let far = Protocol {
+        travel: 20e-3,
+        ..Protocol::default()
+    };
+    assert!(weld(kin(0.2, 1e3), far).contains("out of the plates"));
+}
+
+/// The two plates touch across the joint without overlapping, and each automaton knows its
+/// plate of origin.
+#[test]
+fn plates_touch_across_the_joint() {
+    let plates = Plates {
+        spacing: 5e-4,
+        ..Plates::default()
+    };
+    let w = two_plates_2d(&plates, Settings::default()).unwrap();
+    let x = w.sim.positions();
+    let mut closest = f64::MAX;
+    for i in 0..w.sim.len() {
+        assert_eq!(w.plate[i] == 1, x[i][1] > 0.0);
+        for j in 0..w.sim.len() {
+            if w.plate[i] == 0 && w.plate[j] == 1 {
+                closest = closest.min((x[i] - x[j]).norm());
+            }
+        }
+    }
+    assert!(
+        (closest / plates.spacing - 1.0).abs() < 1e-9,
+        "closest {closest}"
+    );
+    // No automaton inside the pin.
+    let r = 0.5 * plates.pin_diameter;
+    for p in x {
+        let dx = p[0] - plates.pin_start;
+        assert!((dx * dx + p[1] * p[1]).sqrt() >= r + 0.5 * plates.spacing - 1e-12);
+    }
+}
