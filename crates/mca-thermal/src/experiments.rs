@@ -68,13 +68,13 @@ pub fn slab<D: Dim>(d: f64, layers: usize) -> Result<Slab<D>> {
     })
 }
 
-/// The error function (|error| < 1e-13: Taylor series below 0.5, continued fraction of erfc
+/// The error function (|error| < 1e-13: Taylor series below 2, continued fraction of erfc
 /// above).
 pub fn erf(x: f64) -> f64 {
-    if x.abs() < 0.5 {
+    if x.abs() < 2.0 {
         let x2 = x * x;
         let (mut term, mut sum) = (x, x);
-        for k in 1..30 {
+        for k in 1..80 {
             term *= -x2 / k as f64;
             sum += term / (2 * k + 1) as f64;
         }
@@ -145,6 +145,7 @@ mod tests {
             (0.1, 0.112_462_916_018_284_9),
             (0.5, 0.520_499_877_813_046_5),
             (1.0, 0.842_700_792_949_714_9),
+            (1.9, 0.992_790_429_235_257_5),
             (2.0, 0.995_322_265_018_952_7),
             (3.0, 0.999_977_909_503_001_4),
         ] {
