@@ -212,3 +212,72 @@ fn plates_touch_across_the_joint() {
         assert!((dx * dx + p[1] * p[1]).sqrt() >= r + 0.5 * plates.spacing - 1e-12);
     }
 }
+
+/// The tool as a thermal body: a hot pin with a lumped capacity heats the automaton it touches;
+/// what the tool loses the automaton gains, and the heat ledger books it as boundary heat.
+#[test]
+fn tool_exchanges_heat_through_contact() {
+    use mca::fsw::ToolThermal;
+    use mca::thermal::{Heat, ThermalMaterial};
+    let d = 1e-3;
+    let mut b = SceneBuilder::<D2>::new();
+    b.plane(PlaneMode::Strain, d).unwrap();
+    let m = b.material(Material::duralumin_d16());
+    let lattice = Lattice::new(Packing::Square, d).unwrap();
+    let one = b
+        .body("one", &Region::ball([0.0; 3], 0.3 * d), &lattice, m)
+        .unwrap();
+    let g = b.group_of_body("one", one);
+    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    sim.fix(g).unwrap();
+    let kin = Kinematics {
+        omega: 0.0,
+        v_trans: 0.0,
+        start: 0.0,
+        ultrasonic: None,
+    };
+    let r_pin = 2e-3;
+    let mut tool = Tool::new(
+        &sim,
+        PinShape::disc(2.0 * r_pin),
+        [-(r_pin + 0.5 * d - 1e-7), 0.0, 0.0],
+        kin,
+        ContactLaw::default(),
+    )
+    .unwrap();
+    let c_tool = 1e-3;
+    tool.set_thermal(ToolThermal {
+        temperature: 500.0,
+        capacity: Some(c_tool),
+        factor: 1.0,
+        conductivity: 121.0,
+        given: 0.0,
+    })
+    .unwrap();
+    let mut heat = Heat::new(&mut sim, &[ThermalMaterial::d16()], Default::default()).unwrap();
+    for _ in 0..20000 {
+        tool.step(&mut sim).unwrap();
+        let dt = sim.dt();
+        tool.exchange_heat(&mut heat, &sim, dt).unwrap();
+        heat.couple(&mut sim).unwrap();
+    }
+    let t = heat.temperatures()[0];
+    let th = *tool.thermal().unwrap();
+    let l = heat.ledger();
+    println!(
+        "tool heat: automaton {t:.3} K, tool {:.3} K, given {:.4e} J, stored {:.4e} J",
+        th.temperature, th.given, l.stored
+    );
+    assert!(t > 293.2 && t < th.temperature);
+    assert!((th.given - l.stored).abs() <= 1e-9 * l.stored);
+    assert!((c_tool * (500.0 - th.temperature) - th.given).abs() <= 1e-9 * th.given);
+    assert!((l.boundary - l.stored).abs() <= 1e-9 * l.stored);
+    let bad = tool.set_thermal(ToolThermal {
+        temperature: f64::NAN,
+        capacity: None,
+        factor: 1.0,
+        conductivity: 121.0,
+        given: 0.0,
+    });
+    assert!(bad.unwrap_err().to_string().contains("tool temperature"));
+}

@@ -241,7 +241,27 @@ pub struct Tool<D: Dim> {
     heat: Vec<f64>,
     /// Slip work at the pin surface since the start (J) and the share kept by the tool (J).
     slip_work: f64,
+    /// Automata in contact at the last step.
+    touching: Vec<u32>,
+    thermal: Option<ToolThermal>,
     _dim: std::marker::PhantomData<D>,
+}
+
+/// The tool as a thermal body: its temperature, held fixed or a lumped heat capacity, and the
+/// contact conductance to each automaton it touches, `g_i = f λ_i A_i / (d_i/2)` (the
+/// automaton's half-cell resistance over its face area `A_i`, times a factor f).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ToolThermal {
+    /// Tool temperature (K).
+    pub temperature: f64,
+    /// Lumped heat capacity (J/K); `None` holds the temperature fixed.
+    pub capacity: Option<f64>,
+    /// Contact conductance factor f (–).
+    pub factor: f64,
+    /// Conductivity of the automata (W/(m·K)).
+    pub conductivity: f64,
+    /// Heat that went from the tool into the automata since the start (J).
+    pub given: f64,
 }
 
 impl<D: Dim> Tool<D> {
@@ -315,6 +335,8 @@ impl<D: Dim> Tool<D> {
             loads: ToolLoads::default(),
             heat: vec![0.0; n],
             slip_work: 0.0,
+            touching: Vec::new(),
+            thermal: None,
             _dim: std::marker::PhantomData,
         };
         Ok(tool)
@@ -400,6 +422,89 @@ impl<D: Dim> Tool<D> {
         std::mem::replace(&mut self.heat, vec![0.0; n])
     }
 
+    /// Make the tool a thermal body (see [`ToolThermal`]); validated.
+    pub fn set_thermal(&mut self, t: ToolThermal) -> Result<()> {
+        if !(t.temperature.is_finite() && t.temperature > 0.0) {
+            return Err(McaError::OutOfRange {
+                name: "tool temperature (K)",
+                value: t.temperature,
+                allowed: "finite and > 0",
+            });
+        }
+        if let Some(c) = t.capacity {
+            if !(c.is_finite() && c > 0.0) {
+                return Err(McaError::OutOfRange {
+                    name: "tool heat capacity (J/K)",
+                    value: c,
+                    allowed: "finite and > 0",
+                });
+            }
+        }
+        for (name, v) in [
+            ("tool contact conductance factor", t.factor),
+            ("conductivity λ (W/(m·K))", t.conductivity),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(McaError::OutOfRange {
+                    name,
+                    value: v,
+                    allowed: "finite and ≥ 0",
+                });
+            }
+        }
+        self.thermal = Some(t);
+        Ok(())
+    }
+
+    /// The tool's thermal state, if it is a thermal body.
+    pub fn thermal(&self) -> Option<&ToolThermal> {
+        self.thermal.as_ref()
+    }
+
+    /// Exchange heat over `dt` (s) with the automata touching the pin at the last step, through
+    /// `heat` (booked there as boundary heat); explicit, so refused when one contact would move
+    /// more than half the temperature difference in one step.
+    pub fn exchange_heat(
+        &mut self,
+        heat: &mut mca_thermal::Heat<D>,
+        sim: &Simulation<D>,
+        dt: f64,
+    ) -> Result<()> {
+        let Some(th) = self.thermal.as_mut() else {
+            return Ok(());
+        };
+        let h = sim.thickness();
+        let t = heat.temperatures();
+        let cap = heat.capacities();
+        let mut q = Vec::with_capacity(self.touching.len());
+        let mut total = 0.0;
+        for &i in &self.touching {
+            let i = i as usize;
+            let d = sim.diameters()[i];
+            let area = if D::N == 2 { d * h } else { d * d };
+            let g = th.factor * th.conductivity * area / (0.5 * d);
+            if g * dt > 0.5 * cap[i] {
+                return Err(McaError::Invalid(format!(
+                    "tool contact conductance {g:.3e} W/K over {dt:.3e} s exceeds half the heat                      capacity {:.3e} J/K of automaton {i}: lower the factor",
+                    cap[i]
+                )));
+            }
+            let qi = g * (th.temperature - t[i]) * dt;
+            total += qi;
+            q.push((i, qi));
+        }
+        if let Some(c) = th.capacity {
+            if total.abs() > 0.5 * c * th.temperature {
+                return Err(McaError::Invalid(format!(
+                    "one step moves {total:.3e} J through the tool of capacity {c:.3e} J/K: too                      small a capacity for an explicit exchange"
+                )));
+            }
+            th.temperature -= total / c;
+        }
+        th.given += total;
+        heat.exchange(&q)
+    }
+
     /// One step of the simulation with the pin's contact forces.
     pub fn step(&mut self, sim: &mut Simulation<D>) -> Result<()> {
         let dt = sim.dt();
@@ -419,6 +524,7 @@ impl<D: Dim> Tool<D> {
             ..ToolLoads::default()
         };
         let mut slip = 0.0;
+        self.touching.clear();
         for i in 0..x.len() {
             let xi = D::to3(&x[i]);
             let p = [xi[0] - c[0], xi[1] - c[1], xi[2] - c[2]];
@@ -466,6 +572,7 @@ impl<D: Dim> Tool<D> {
             }
             loads.torque -= q[0] * fi[1] - q[1] * fi[0];
             loads.contacts += 1;
+            self.touching.push(i as u32);
         }
         loads.power = -(loads.torque * w
             + loads.force[0] * vc[0]

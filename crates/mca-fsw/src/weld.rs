@@ -412,6 +412,8 @@ impl Weld {
         if self.tool_friction_heat {
             self.heat.add_heat(&q)?;
         }
+        let dt = sim.dt();
+        self.tool.exchange_heat(&mut self.heat, sim, dt)?;
         self.heat.couple(sim)?;
         let t = sim.time();
         if self.stage == Stage::Welding {
@@ -480,5 +482,144 @@ impl Weld {
             },
         });
         Ok(())
+    }
+}
+
+/// The welding metrics of a run (fsw-scenes.md, Metrics), evaluated by [`Weld::metrics`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct WeldMetrics {
+    /// Weld porosity in the band |y| < R behind the pin, from past the start hole to the pin's
+    /// wake, with that band's x range (m); `None` when the travel is too short for one.
+    pub porosity: Option<(f64, f64, f64)>,
+    /// Mass transfer over the welding stage (integral displacement / pin circumference).
+    pub mass_transfer: crate::metrics::MassTransfer,
+    /// Median d/L_tool of automata farther than one pin diameter from the joint: the part of the
+    /// integral displacement that is vibration, not transport.
+    pub vibration_floor: f64,
+    /// Mixing profile across the weld in the porosity band (y, fraction of plate 1, count).
+    pub mixing_profile: Vec<(f64, f64, usize)>,
+    /// Mixing index (0 unmixed, 1 fully mixed).
+    pub mixing_index: f64,
+    /// Stirred zone widths (95 % quantile, d ≥ 0.15 L_tool) on the advancing / retreating side.
+    pub stirred: crate::metrics::StirredWidth,
+    /// Peak temperature and its offset from the pin centre.
+    pub peak: crate::metrics::Peak<2>,
+    /// Where the peak sits: ("front"/"behind", "advancing"/"retreating").
+    pub peak_side: (&'static str, &'static str),
+    /// Slope of `N_l(S)` after one pin diameter of travel (or half the travel), pairs/m.
+    pub nl_slope: Option<f64>,
+    /// Mean tool loads over the second half of the welding stage.
+    pub mean_loads: ToolLoads,
+    /// Largest kinetic to stored energy ratio while welding.
+    pub kinetic_ratio: f64,
+}
+
+impl Weld {
+    /// Evaluate every welding metric now.
+    pub fn metrics(&self, plates: &Plates) -> Result<WeldMetrics> {
+        use crate::metrics as mt;
+        let me = |e: mt::MetricError| McaError::Invalid(e.to_string());
+        let sim = &self.work.sim;
+        let d = plates.spacing;
+        let r_pin = 0.5 * plates.pin_diameter;
+        let pin = self.tool.centre(sim.time());
+        let centres: Vec<[f64; 2]> = sim.positions().iter().map(|p| [p[0], p[1]]).collect();
+        let reference: Vec<[f64; 2]> = sim
+            .reference_positions()
+            .iter()
+            .map(|p| [p[0], p[1]])
+            .collect();
+        let radii: Vec<f64> = sim.diameters().iter().map(|d| 0.5 * d).collect();
+        let x_lo = plates.pin_start + r_pin + d;
+        let x_hi = pin[0] - r_pin - d;
+        let cell = d / 8.0;
+        let porosity = if x_hi > x_lo + 2.0 * d {
+            let region = mt::WeldRegion::new([x_lo, -r_pin], [x_hi, r_pin]).map_err(me)?;
+            let now = mt::solid_fraction(&centres, &radii, &region, cell).map_err(me)?;
+            // The intact packing, measured the same way on the reference configuration far
+            // ahead of the pin.
+            let w = x_hi - x_lo;
+            let x_ref = plates.length - 2.0 * d - w;
+            let intact_region =
+                mt::WeldRegion::new([x_ref, -r_pin], [x_ref + w, r_pin]).map_err(me)?;
+            let intact =
+                mt::solid_fraction(&reference, &radii, &intact_region, cell).map_err(me)?;
+            Some((mt::porosity(now, intact).map_err(me)?, x_lo, x_hi))
+        } else {
+            None
+        };
+        let l_tool = std::f64::consts::PI * plates.pin_diameter;
+        let dist = self.path.distances();
+        let mass_transfer = mt::mass_transfer(dist, l_tool, 0.05).map_err(me)?;
+        let mut far: Vec<f64> = reference
+            .iter()
+            .zip(dist)
+            .filter(|(p, _)| p[1].abs() > 2.0 * r_pin + 2.0 * d)
+            .map(|(_, &x)| x / l_tool)
+            .collect();
+        far.sort_by(f64::total_cmp);
+        let vibration_floor = far.get(far.len() / 2).copied().unwrap_or(0.0);
+        let (mx_lo, mx_hi) = match porosity {
+            Some((_, lo, hi)) => (lo, hi),
+            None => (plates.pin_start, pin[0]),
+        };
+        let mixing_profile = mt::mixing_profile(
+            &centres,
+            &self.work.plate,
+            1,
+            (mx_lo, mx_hi),
+            0,
+            (-2.0 * r_pin, 2.0 * r_pin, 24),
+        )
+        .map_err(me)?;
+        let mixing_index = mt::mixing_index(&mixing_profile);
+        let stirred = mt::stirred_width(
+            &reference,
+            dist,
+            0.15 * l_tool,
+            0.0,
+            1,
+            self.tool.advancing_sign(),
+            0.95,
+        )
+        .map_err(me)?;
+        let peak = mt::temperature_peak(self.heat.temperatures(), &centres, [pin[0], pin[1]])
+            .map_err(me)?;
+        let peak_side = mt::side_of(peak.offset, 0, 1, self.tool.advancing_sign());
+        let travel = self.pin_path();
+        let nl_slope = self
+            .bonds
+            .slope_after(plates.pin_diameter.min(0.5 * travel));
+        let half = &self.samples[self.samples.len() / 2..];
+        let mut mean_loads = ToolLoads::default();
+        if !half.is_empty() {
+            let k = 1.0 / half.len() as f64;
+            for s in half {
+                mean_loads.torque += k * s.loads.torque;
+                mean_loads.power += k * s.loads.power;
+                for a in 0..3 {
+                    mean_loads.force[a] += k * s.loads.force[a];
+                }
+            }
+            mean_loads.time = half[half.len() - 1].loads.time;
+        }
+        let kinetic_ratio = self
+            .samples
+            .iter()
+            .map(|s| s.kinetic_ratio)
+            .fold(0.0, f64::max);
+        Ok(WeldMetrics {
+            porosity,
+            mass_transfer,
+            vibration_floor,
+            mixing_profile,
+            mixing_index,
+            stirred,
+            peak,
+            peak_side,
+            nl_slope,
+            mean_loads,
+            kinetic_ratio,
+        })
     }
 }

@@ -536,6 +536,35 @@ impl<D: Dim> Heat<D> {
         Ok(())
     }
 
+    /// Exchange heat across the body's boundary with something outside it (a rigid tool in
+    /// contact): `q` (J, any sign) into each listed automaton, booked as boundary heat. Refuses a
+    /// non-finite amount or one that would take an automaton below 0 K.
+    pub fn exchange(&mut self, q: &[(usize, f64)]) -> Result<()> {
+        for &(i, qi) in q {
+            if i >= self.t.len() {
+                return Err(McaError::BadIndex {
+                    what: "automaton",
+                    index: i,
+                    len: self.t.len(),
+                });
+            }
+            if !qi.is_finite() || self.t[i] + qi / self.cap[i] <= 0.0 {
+                return Err(McaError::OutOfRange {
+                    name: "heat exchanged with an automaton (J)",
+                    value: qi,
+                    allowed: "finite, leaving the automaton above 0 K",
+                });
+            }
+        }
+        for &(i, qi) in q {
+            if !self.fixed[i] {
+                self.t[i] += qi / self.cap[i];
+                self.ledger.boundary += qi;
+            }
+        }
+        Ok(())
+    }
+
     /// Mechanical time gathered but not yet conducted (s).
     pub fn pending_time(&self) -> f64 {
         self.pending

@@ -30,10 +30,12 @@
 #![warn(missing_docs)]
 
 mod conduction;
+pub mod dem;
 pub mod experiments;
 mod heat;
 mod material;
 
 pub use conduction::ConductanceModel;
+pub use dem::{AdhesionSurface, CohesionClass, DemLaw, DemMaterial, DemSystem, DemTool, Surface};
 pub use heat::{Heat, HeatLedger, HeatSettings, Solver};
 pub use material::{Softening, ThermalMaterial};

@@ -1,0 +1,452 @@
+//! Shared by the 2D welding examples: one run of the study-A scene from a configuration, its
+//! pictures and its summary.
+#![allow(dead_code)]
+
+use crate::common;
+use mca::fsw::{ContactLaw, Kinematics, Plates, Protocol, Stage, Ultrasonic, Weld, WeldMetrics};
+use mca::prelude::*;
+use mca::thermal::{HeatSettings, Solver};
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub type R<T> = std::result::Result<T, String>;
+
+/// One welding run's settings.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub v_trans: f64,
+    pub omega: f64,
+    pub us_amplitude: f64,
+    pub us_frequency: f64,
+    pub us_across: bool,
+    pub spacing: f64,
+    pub mass_scaling: f64,
+    pub travel: f64,
+    pub threads: usize,
+    pub no_conduction: bool,
+    pub all_heat: bool,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            v_trans: 0.4,
+            omega: 1600.0 * std::f64::consts::PI,
+            us_amplitude: 0.0,
+            us_frequency: 40e3,
+            us_across: false,
+            spacing: 2.5e-4,
+            mass_scaling: 100.0,
+            travel: 5e-3,
+            threads: 1,
+            no_conduction: false,
+            all_heat: false,
+        }
+    }
+}
+
+impl Config {
+    pub fn plates(&self) -> Plates {
+        Plates {
+            spacing: self.spacing,
+            ..Plates::default()
+        }
+    }
+
+    pub fn ultrasonic(&self) -> Option<Ultrasonic> {
+        (self.us_amplitude != 0.0).then_some(Ultrasonic {
+            amplitude: self.us_amplitude,
+            frequency: self.us_frequency,
+            across: self.us_across,
+        })
+    }
+
+    /// Parse one shared option (`--v-trans` …); returns false if `k` is not one.
+    pub fn option(&mut self, k: &str, it: &mut impl Iterator<Item = String>) -> R<bool> {
+        let mut num = || -> R<f64> {
+            let v = it.next().ok_or(format!("{k} needs a value"))?;
+            let x: f64 = v.parse().map_err(|e| format!("{k} {v}: {e}"))?;
+            if !x.is_finite() {
+                return Err(format!("{k} must be finite, got {v}"));
+            }
+            Ok(x)
+        };
+        match k {
+            "--v-trans" => self.v_trans = num()?,
+            "--omega" => self.omega = num()?,
+            "--us-amplitude" => self.us_amplitude = num()?,
+            "--us-frequency" => self.us_frequency = num()?,
+            "--us-across" => self.us_across = true,
+            "--spacing" => self.spacing = num()?,
+            "--mass-scaling" => self.mass_scaling = num()?,
+            "--travel" => self.travel = num()?,
+            "--threads" => {
+                let t = num()?;
+                if t < 1.0 {
+                    return Err("--threads must be at least 1".into());
+                }
+                self.threads = t as usize;
+            }
+            "--no-conduction" => self.no_conduction = true,
+            "--all-heat" => self.all_heat = true,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+}
+
+pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
+  --omega W             pin angular velocity (rad/s, default 1600π)
+  --us-amplitude A      ultrasonic velocity amplitude (m/s, default 0: none)
+  --us-frequency F      ultrasonic frequency (Hz, default 40e3)
+  --us-across           vibrate across the weld instead of along it
+  --spacing D           automaton size (m)
+  --mass-scaling S      mass scaling factor ≥ 1
+  --travel L            pin travel in the welding stage (m)
+  --no-conduction       each automaton keeps its heat (the paper's setting)
+  --all-heat            heat also from pin friction, damping and contact friction (default:
+                        plastic work only, as in the paper)
+  --threads N           worker threads (default 1; results are identical for any N)";
+
+/// Build and run one weld; VTK frames into `vtk` if given. Returns the finished run and its
+/// wall time (s).
+pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld, f64)> {
+    let e = |e: McaError| e.to_string();
+    let plates = cfg.plates();
+    let settings = Settings {
+        mass_scaling: cfg.mass_scaling,
+        pair_damping: 0.1,
+        parallelism: if cfg.threads > 1 {
+            Parallelism::Threads(cfg.threads)
+        } else {
+            Parallelism::Sequential
+        },
+        ..Settings::default()
+    };
+    let work = mca::fsw::two_plates_2d(&plates, settings).map_err(e)?;
+    let kin = Kinematics {
+        omega: cfg.omega,
+        v_trans: cfg.v_trans,
+        start: 0.0,
+        ultrasonic: cfg.ultrasonic(),
+    };
+    let protocol = Protocol {
+        travel: cfg.travel,
+        ..Protocol::default()
+    };
+    let heat = HeatSettings {
+        dissipation_heat: cfg.all_heat,
+        solver: if cfg.no_conduction {
+            Solver::None
+        } else {
+            Solver::Explicit { safety: 0.9 }
+        },
+        ..HeatSettings::default()
+    };
+    let mut weld =
+        Weld::new(work, &plates, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
+    weld.tool_friction_heat = cfg.all_heat;
+    let total = weld.total_steps();
+    let mut series = match vtk {
+        Some((dir, _)) => {
+            Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw2d", false).map_err(e)?)
+        }
+        None => None,
+    };
+    let frame_every = vtk
+        .map(|(_, f)| (total / f.max(1) as u64).max(1))
+        .unwrap_or(u64::MAX);
+    let record_every = (total / 400).max(1);
+    let pb = common::progress(total, label);
+    let t0 = std::time::Instant::now();
+    let mut k = 0u64;
+    loop {
+        let stage = weld.step().map_err(e)?;
+        k += 1;
+        if stage == Stage::Welding && k % record_every == 0 {
+            weld.record().map_err(e)?;
+        }
+        if let Some(s) = series.as_mut() {
+            if k % frame_every == 0 || stage == Stage::Done {
+                let t = weld.heat.temperatures().to_vec();
+                let plate: Vec<f64> = weld.work.plate.iter().map(|&p| p as f64).collect();
+                s.write_with(
+                    &weld.work.sim,
+                    &[
+                        ("temperature", &t),
+                        ("plate", &plate),
+                        ("integral_displacement", weld.path.distances()),
+                    ],
+                )
+                .map_err(e)?;
+            }
+        }
+        if k % 256 == 0 {
+            pb.set_position(k.min(total));
+            pb.set_message(format!("{stage:?}"));
+        }
+        if stage == Stage::Done {
+            break;
+        }
+    }
+    pb.finish_and_clear();
+    Ok((weld, t0.elapsed().as_secs_f64()))
+}
+
+/// The summary of a finished run, as printed and written to `summary.txt`.
+pub fn summary(cfg: &Config, weld: &Weld, m: &WeldMetrics, wall: f64) -> String {
+    let sim = &weld.work.sim;
+    let r_pin = 0.5 * cfg.plates().pin_diameter;
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "V_trans = {} m/s, ω = {:.2} rad/s, V_rot/V_trans = {:.2}, d = {:.3e} m, mass scaling ×{}, \
+         {} automata, travel {:.3e} m, {} steps, wall {:.1} s",
+        cfg.v_trans,
+        cfg.omega,
+        cfg.omega * r_pin / cfg.v_trans,
+        cfg.spacing,
+        cfg.mass_scaling,
+        sim.len(),
+        cfg.travel,
+        sim.steps(),
+        wall
+    );
+    if let Some(u) = cfg.ultrasonic() {
+        let _ = writeln!(
+            t,
+            "ultrasonic: A_us = {} m/s, ν_us = {} Hz, D_us = {:.3e} m, {}",
+            u.amplitude,
+            u.frequency,
+            u.displacement(),
+            if u.across {
+                "across the weld"
+            } else {
+                "along the weld"
+            }
+        );
+    }
+    match m.porosity {
+        Some((p, lo, hi)) => {
+            let _ = writeln!(
+                t,
+                "weld porosity (|y| < R, x in [{:.2}, {:.2}] mm, raster d/8): {:.4}",
+                lo * 1e3,
+                hi * 1e3,
+                p
+            );
+        }
+        None => {
+            let _ = writeln!(
+                t,
+                "weld porosity: travel too short for a weld region behind the pin"
+            );
+        }
+    }
+    let mt = &m.mass_transfer;
+    let _ = writeln!(
+        t,
+        "mass transfer: {} automata with d/L_tool > 0.15, intense (≥ 0.5) {} = {:.4} of all {}; \
+         vibration floor (median d/L_tool far from the joint) {:.3}",
+        mt.counted,
+        mt.intense,
+        mt.intense_share,
+        sim.len(),
+        m.vibration_floor
+    );
+    let _ = writeln!(
+        t,
+        "mixing index across the weld (0 unmixed, 1 fully mixed): {:.4}",
+        m.mixing_index
+    );
+    let _ = writeln!(
+        t,
+        "stirred zone width (95 % quantile, d ≥ 0.15 L_tool): advancing {:.3} mm, retreating {:.3} mm",
+        m.stirred.advancing * 1e3,
+        m.stirred.retreating * 1e3
+    );
+    let _ = writeln!(
+        t,
+        "peak temperature {:.1} K at ({:+.3}, {:+.3}) mm from the pin centre: {} the pin, {} side",
+        m.peak.value,
+        m.peak.offset[0] * 1e3,
+        m.peak.offset[1] * 1e3,
+        m.peak_side.0,
+        m.peak_side.1
+    );
+    let _ = writeln!(
+        t,
+        "bonded pairs: {} now; N_l(S) slope {} pairs/m",
+        sim.bonded_count(),
+        m.nl_slope.map(|s| format!("{s:.4e}")).unwrap_or("–".into())
+    );
+    let l = m.mean_loads;
+    let _ = writeln!(
+        t,
+        "tool loads (mean over the second half): torque {:.4e} N·m, power {:.4e} W, force ({:.3e}, {:.3e}) N, per {:.3e} m of thickness",
+        l.torque,
+        l.power,
+        l.force[0],
+        l.force[1],
+        sim.thickness()
+    );
+    let ledger = weld.heat.ledger();
+    let _ = writeln!(
+        t,
+        "largest kinetic/stored energy ratio while welding {:.3e}; bonds broken {} / formed {}; \
+         heat: plastic {:.4e} J, other dissipation {:.4e} J, pin friction {:.4e} J, unheated {:.4e} J, imbalance {:.1e} J",
+        m.kinetic_ratio,
+        sim.broken_count(),
+        sim.formed_count(),
+        ledger.plastic,
+        ledger.dissipation,
+        ledger.external,
+        ledger.unheated,
+        ledger.imbalance()
+    );
+    t
+}
+
+/// The structure pictures of a finished run into `out` (`prefix` before each name).
+pub fn pictures(cfg: &Config, weld: &Weld, out: &Path, prefix: &str) -> R<Vec<String>> {
+    let sim = &weld.work.sim;
+    let plates = cfg.plates();
+    let d = plates.spacing;
+    let r_pin = 0.5 * plates.pin_diameter;
+    let pin = weld.tool.centre(sim.time());
+    let xy: Vec<(f64, f64)> = sim.positions().iter().map(|p| (p[0], p[1])).collect();
+    let window = (0.0, plates.length, -0.5 * plates.width, 0.5 * plates.width);
+    let decor = |legend: Vec<(String, (u8, u8, u8))>, bar: Option<(f64, f64, &'static str)>| {
+        common::MapDecor {
+            circles: vec![(pin[0], pin[1], r_pin)],
+            legend,
+            colorbar: bar,
+        }
+    };
+    let draw_r = 0.6 * d;
+    let name = |s: &str| format!("{prefix}{s}");
+    let mut written = Vec::new();
+    let colors: Vec<(u8, u8, u8)> = weld
+        .work
+        .plate
+        .iter()
+        .map(|&p| {
+            if p == 0 {
+                (40, 90, 200)
+            } else {
+                (235, 140, 30)
+            }
+        })
+        .collect();
+    common::disc_map(
+        &out.join(name("plates.png")),
+        &format!(
+            "Material by plate of origin, V_trans = {} m/s (white: pores)",
+            cfg.v_trans
+        ),
+        &xy,
+        &colors,
+        draw_r,
+        window,
+        &decor(
+            vec![
+                ("plate y < 0 (advancing)".into(), (40, 90, 200)),
+                ("plate y > 0 (retreating)".into(), (235, 140, 30)),
+            ],
+            None,
+        ),
+    )?;
+    written.push(name("plates.png"));
+    let temps = weld.heat.temperatures();
+    let (tlo, thi) = temps
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, &t| (a.0.min(t), a.1.max(t)));
+    let thi = thi.max(tlo + 1.0);
+    let tc: Vec<_> = temps
+        .iter()
+        .map(|&t| common::colormap((t - tlo) / (thi - tlo)))
+        .collect();
+    common::disc_map(
+        &out.join(name("temperature.png")),
+        &format!("Temperature (K), V_trans = {} m/s", cfg.v_trans),
+        &xy,
+        &tc,
+        draw_r,
+        window,
+        &decor(vec![], Some((tlo, thi, "T (K)"))),
+    )?;
+    written.push(name("temperature.png"));
+    let ep = sim.plastic_strain();
+    let ep_hi = ep.iter().cloned().fold(1e-6, f64::max);
+    let ec: Vec<_> = ep.iter().map(|&e| common::colormap(e / ep_hi)).collect();
+    common::disc_map(
+        &out.join(name("plastic_strain.png")),
+        "Equivalent plastic strain (von Mises)",
+        &xy,
+        &ec,
+        draw_r,
+        window,
+        &decor(vec![], Some((0.0, ep_hi, "ε_p"))),
+    )?;
+    written.push(name("plastic_strain.png"));
+    let bc: Vec<_> = sim
+        .bond_counts()
+        .iter()
+        .map(|&c| common::colormap(c as f64 / 6.0))
+        .collect();
+    common::disc_map(
+        &out.join(name("bonds.png")),
+        "Bonded neighbours per automaton (6 = intact, 0 = loose)",
+        &xy,
+        &bc,
+        draw_r,
+        window,
+        &decor(vec![], Some((0.0, 6.0, "bonds"))),
+    )?;
+    written.push(name("bonds.png"));
+    Ok(written)
+}
+
+/// Temperature statistics of the stirred zone (automata within two pin radii of the pin centre
+/// or, behind it, of the joint line in the pin's wake): mean and standard deviation (K), and the
+/// mean von Mises stress within two pin radii of the pin (Pa).
+pub fn zone_stats(cfg: &Config, weld: &Weld) -> (f64, f64, f64) {
+    let sim = &weld.work.sim;
+    let plates = cfg.plates();
+    let r = 0.5 * plates.pin_diameter;
+    let pin = weld.tool.centre(sim.time());
+    let t = weld.heat.temperatures();
+    let (mut s, mut s2, mut n, mut vm, mut nv) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (i, p) in sim.positions().iter().enumerate() {
+        let (dx, dy) = (p[0] - pin[0], p[1] - pin[1]);
+        let near = (dx * dx + dy * dy).sqrt() < 2.0 * r;
+        let wake = p[0] > plates.pin_start && p[0] < pin[0] && dy.abs() < 2.0 * r;
+        if near || wake {
+            s += t[i];
+            s2 += t[i] * t[i];
+            n += 1.0;
+        }
+        if near {
+            vm += sim.von_mises(i);
+            nv += 1.0;
+        }
+    }
+    let mean = s / n.max(1.0);
+    let var = (s2 / n.max(1.0) - mean * mean).max(0.0);
+    (mean, var.sqrt(), vm / nv.max(1.0))
+}
+
+/// A comma-separated list of numbers.
+pub fn list(k: &str, v: Option<String>) -> R<Vec<f64>> {
+    let v = v.ok_or(format!("{k} needs a value"))?;
+    v.split(',')
+        .map(|x| {
+            let y: f64 = x.trim().parse().map_err(|e| format!("{k} {x}: {e}"))?;
+            if y.is_finite() {
+                Ok(y)
+            } else {
+                Err(format!("{k}: {x} is not finite"))
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,129 @@
+//! A short 2D weld end to end: the protocol reaches its end with the pin where its kinematics put
+//! it, the heat ledger closes and the plastic heat equals the mechanical plastic work, bonds break
+//! and form, the metrics come out finite, and the run is bitwise identical on 1 and 2 threads.
+use mca::fsw::{two_plates_2d, ContactLaw, Kinematics, Plates, Protocol, Stage, Weld};
+use mca::prelude::*;
+use mca::thermal::HeatSettings;
+
+fn short_weld(threads: usize) -> (Weld, Plates) {
+    let plates = Plates {
+        spacing: 5e-4,
+        ..Plates::default()
+    };
+    let settings = Settings {
+        mass_scaling: 100.0,
+        pair_damping: 0.1,
+        parallelism: if threads > 1 {
+            Parallelism::Threads(threads)
+        } else {
+            Parallelism::Sequential
+        },
+        ..Settings::default()
+    };
+    let work = two_plates_2d(&plates, settings).unwrap();
+    let kin = Kinematics {
+        omega: 1600.0 * std::f64::consts::PI,
+        v_trans: 1.0,
+        start: 0.0,
+        ultrasonic: None,
+    };
+    let protocol = Protocol {
+        compression: 1e-3,
+        compression_time: 10e-6,
+        hold_time: 10e-6,
+        travel: 5e-3,
+    };
+    let mut weld = Weld::new(
+        work,
+        &plates,
+        kin,
+        ContactLaw::default(),
+        protocol,
+        HeatSettings::default(),
+    )
+    .unwrap();
+    let mut stages = vec![weld.stage()];
+    loop {
+        let s = weld.step().unwrap();
+        if s != *stages.last().unwrap() {
+            stages.push(s);
+        }
+        if s == Stage::Welding && weld.work.sim.steps() % 50 == 0 {
+            weld.record().unwrap();
+        }
+        if s == Stage::Done {
+            break;
+        }
+    }
+    assert_eq!(
+        stages,
+        vec![Stage::Compression, Stage::Hold, Stage::Welding, Stage::Done]
+    );
+    (weld, plates)
+}
+
+#[test]
+fn d2_short_weld_end_to_end() {
+    let (weld, plates) = short_weld(1);
+    let sim = &weld.work.sim;
+    // The pin travelled its distance (to within one step of travel).
+    let c = weld.tool.centre(sim.time());
+    let moved = c[0] - plates.pin_start;
+    assert!(
+        (moved - 5e-3).abs() <= 1.0 * sim.dt() + 1e-12,
+        "pin moved {moved} m"
+    );
+    // Heat: the ledger closes, and all of it is plastic work (β = 1) plus dissipation.
+    let l = weld.heat.ledger();
+    let mech = sim.energy();
+    println!(
+        "short weld: {} automata, {} steps, plastic work {:.4e} J, heat stored {:.4e} J \
+         (imbalance {:.1e}), broken {}, formed {}",
+        sim.len(),
+        sim.steps(),
+        mech.plastic,
+        l.stored,
+        l.imbalance(),
+        sim.broken_count(),
+        sim.formed_count()
+    );
+    assert!(mech.plastic > 0.0);
+    assert!((l.plastic - mech.plastic).abs() <= 1e-12 * mech.plastic);
+    assert!(l.imbalance().abs() <= 1e-9 * l.stored);
+    assert!(sim.broken_count() > 0 && sim.formed_count() > 0);
+    // N_l(S) falls while the pin stirs.
+    let first = weld.samples.first().unwrap().bonded;
+    let last = weld.samples.last().unwrap().bonded;
+    assert!(last < first, "bonded pairs {first} → {last}");
+    // The metrics are all defined.
+    let m = weld.metrics(&plates).unwrap();
+    let (p, lo, hi) = m.porosity.expect("a weld region behind the pin");
+    println!(
+        "porosity {p:.4} over x ∈ [{:.2}, {:.2}] mm, intense share {:.4}, mixing {:.3}, \
+         T peak {:.1} K, torque {:.3e} N·m, power {:.3e} W",
+        lo * 1e3,
+        hi * 1e3,
+        m.mass_transfer.intense_share,
+        m.mixing_index,
+        m.peak.value,
+        m.mean_loads.torque,
+        m.mean_loads.power
+    );
+    assert!(p.is_finite() && p > -0.2 && p < 1.0);
+    assert!(m.mixing_index > 0.0 && m.mixing_index <= 1.0);
+    assert!(m.peak.value > 293.15);
+    // The machine puts power in: the material resists the rotation.
+    assert!(m.mean_loads.power > 0.0 && m.mean_loads.torque * 1600.0 < 0.0);
+}
+
+#[test]
+fn d2_weld_is_bitwise_identical_on_two_threads() {
+    let (a, _) = short_weld(1);
+    let (b, _) = short_weld(2);
+    let (sa, sb) = (&a.work.sim, &b.work.sim);
+    assert!(sa.positions() == sb.positions());
+    assert!(sa.velocities() == sb.velocities());
+    assert!(a.heat.temperatures() == b.heat.temperatures());
+    assert_eq!(sa.broken_count(), sb.broken_count());
+    assert_eq!(sa.formed_count(), sb.formed_count());
+}
