@@ -117,10 +117,11 @@ fn d2_between_plates_pair_welds_for_good() {
 fn dem_bad_input_is_refused() {
     let law = DemLaw::illustrative(1e6, 0.5, 1e-3, 293.15, 500.0).unwrap();
     let mut s = two::<D2>(law.clone(), 0.0, [0, 0]);
-    s.set_temperatures(&[600.0, 600.0]).unwrap();
+    // The illustrative table covers up to 2 T_melt − T_amb = 706.85 K.
+    s.set_temperatures(&[800.0, 800.0]).unwrap();
     let e = s.step().unwrap_err().to_string();
     assert!(
-        e.contains("outside the adhesion table") && e.contains("600"),
+        e.contains("outside the adhesion table") && e.contains("800"),
         "{e}"
     );
     let e = DemSystem::<D2>::new(

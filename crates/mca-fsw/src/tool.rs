@@ -543,7 +543,9 @@ impl<D: Dim> Tool<D> {
             let vr = [vi[0] - vs[0], vi[1] - vs[1], vi[2] - vs[2]];
             let vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
             let (k, m) = (self.k[i], self.m[i]);
-            let eta = 2.0 * (k * m).sqrt();
+            // Stick viscosity, capped at m/dt so the explicit step cannot overshoot (inactive at
+            // the default step: 2√(k/m) dt ≈ 0.8).
+            let eta = (2.0 * (k * m).sqrt()).min(m / dt);
             let fnorm = (k * delta - self.law.damping * eta * vn).max(0.0);
             let vt = [vr[0] - vn * n[0], vr[1] - vn * n[1], vr[2] - vn * n[2]];
             let vt_abs = (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]).sqrt();

@@ -15,8 +15,9 @@
 //! cold, rising with T until it meets A, then A for good); **C**, contacts inside one plate's raw
 //! material (falling with T to where it meets A, then A for good). Switching to A is irreversible
 //! and remembered per pair even when the pair separates. `U_ij` is the mean of the two particles'
-//! integral displacements `∫|v| dt` (m): how much the material around the contact has been
-//! stirred. A temperature outside the tables is an error, never an extrapolation; U beyond the
+//! stirring displacements `U_i = ∫|v_i − v̄_i| dt` (m), `v̄_i` the mean velocity of its
+//! interacting neighbours: how much the material around the contact has been stirred (a rigid
+//! motion of the block does not count). A temperature outside the tables is an error, never an extrapolation; U beyond the
 //! last column uses the last column (the surfaces saturate).
 
 use mca_core::neighbor::all_pairs_within;
@@ -135,7 +136,8 @@ impl DemLaw {
     /// `γ₀` the cold raw adhesion (N), `θ = (T − T_amb)/(T_melt − T_amb)` and `s = 1 − e^{−U/U₀}`:
     /// A = γ₀ (1 − 0.8θ)(0.6 + 0.8 s) — falls with T, rises with U to 1.4 γ₀ cold;
     /// B = 1.6 γ₀ θ — zero cold, rising with T; C = γ₀ (1 − 0.9θ) — falls with T.
-    /// Tabulated over T ∈ [T_amb, T_melt] (11 points) and U ∈ [0, 5U₀] (11 points).
+    /// Tabulated over T ∈ [T_amb, 2T_melt − T_amb] (21 points; θ clamped to 1 above T_melt) and
+    /// U ∈ [0, 5U₀] (11 points).
     pub fn illustrative(
         stiffness: f64,
         gamma0: f64,
@@ -149,8 +151,8 @@ impl DemLaw {
                  {t_amb}, T_melt = {t_melt}, γ₀ = {gamma0}, U₀ = {u0}"
             )));
         }
-        let t: Vec<f64> = (0..=10)
-            .map(|k| t_amb + (t_melt - t_amb) * k as f64 / 10.0)
+        let t: Vec<f64> = (0..=20)
+            .map(|k| t_amb + 2.0 * (t_melt - t_amb) * k as f64 / 20.0)
             .collect();
         let u: Vec<f64> = (0..=10).map(|k| 5.0 * u0 * k as f64 / 10.0).collect();
         let th = |t: f64| ((t - t_amb) / (t_melt - t_amb)).clamp(0.0, 1.0);
@@ -225,8 +227,11 @@ pub struct DemTool {
     pub omega: f64,
     /// Translation velocity (m/s).
     pub velocity: [f64; 3],
-    /// Temperature (K) — held (the tool is a heat sink/source through contact).
+    /// Temperature (K), held: the tool exchanges heat through contact with conductance
+    /// `f × (4 λ R_i` in 3D, `2 λ h` in 2D`)`.
     pub temperature: f64,
+    /// The factor f (–; 0: an adiabatic tool).
+    pub conductance_factor: f64,
 }
 
 /// Material of the particles.
@@ -270,8 +275,11 @@ pub struct DemSystem<D: Dim> {
     u: Vec<f64>,
     lambda: f64,
     thickness: f64,
+    /// States of pairs that left the candidate list (switching to A is remembered).
     surface: HashMap<u64, PairState>,
+    /// Candidate pairs (sorted) and their states, aligned.
     pairs: Vec<(u32, u32)>,
+    states: Vec<Option<PairState>>,
     x_build: Vec<D::Vector>,
     skin: f64,
     dt: f64,
@@ -280,6 +288,8 @@ pub struct DemSystem<D: Dim> {
     tool: Option<DemTool>,
     heat_in: f64,
     heat_out: f64,
+    /// Heat made by damping, inter-particle friction and tool friction (J).
+    heat_parts: [f64; 3],
     reference_heat: f64,
     /// Mean adhesion of each particle's interacting pairs at the last step (N).
     gamma_mean: Vec<f64>,
@@ -386,6 +396,7 @@ impl<D: Dim> DemSystem<D> {
             thickness,
             surface: HashMap::new(),
             pairs: Vec::new(),
+            states: Vec::new(),
             x_build: x,
             skin: 0.5 * r_max,
             dt,
@@ -394,6 +405,7 @@ impl<D: Dim> DemSystem<D> {
             tool: None,
             heat_in: 0.0,
             heat_out: 0.0,
+            heat_parts: [0.0; 3],
             gamma_mean: vec![0.0; n],
             gamma_raw,
             contacts_searched: 0,
@@ -401,7 +413,7 @@ impl<D: Dim> DemSystem<D> {
         };
         s.search();
         // Pairs touching at the start: raw inside a plate, B across plates.
-        for &(i, j) in &s.pairs.clone() {
+        for (k, &(i, j)) in s.pairs.clone().iter().enumerate() {
             if s.gap(i as usize, j as usize) <= s.law.range * (s.r[i as usize] + s.r[j as usize]) {
                 let kind = if s.plate[i as usize] == s.plate[j as usize] {
                     Surface::C
@@ -409,14 +421,11 @@ impl<D: Dim> DemSystem<D> {
                     Surface::B
                 };
                 let delta = -s.gap(i as usize, j as usize);
-                s.surface.insert(
-                    key(i, j),
-                    PairState {
-                        surface: kind,
-                        delta,
-                        damping: 0.0,
-                    },
-                );
+                s.states[k] = Some(PairState {
+                    surface: kind,
+                    delta,
+                    damping: 0.0,
+                });
             }
         }
         Ok(s)
@@ -430,7 +439,17 @@ impl<D: Dim> DemSystem<D> {
         let pts: Vec<[f64; 3]> = self.x.iter().map(D::to3).collect();
         let r_max = self.r.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * r_max * (1.0 + self.law.range) + self.skin;
+        for (&(i, j), st) in self.pairs.iter().zip(&self.states) {
+            if let Some(st) = st {
+                self.surface.insert(key(i, j), *st);
+            }
+        }
         self.pairs = all_pairs_within::<D>(&pts, cutoff, &[None; 3]);
+        self.states = self
+            .pairs
+            .iter()
+            .map(|&(i, j)| self.surface.get(&key(i, j)).copied())
+            .collect();
         self.x_build.clone_from(&self.x);
         self.contacts_searched += 1;
     }
@@ -508,7 +527,9 @@ impl<D: Dim> DemSystem<D> {
         let positive = tool.radius.is_finite()
             && tool.radius > 0.0
             && tool.temperature.is_finite()
-            && tool.temperature > 0.0;
+            && tool.temperature > 0.0
+            && tool.conductance_factor.is_finite()
+            && tool.conductance_factor >= 0.0;
         if !(finite && positive) {
             return Err(McaError::Invalid(format!(
                 "DEM tool must have a positive radius and finite centre, velocity, ω and \
@@ -551,7 +572,6 @@ impl<D: Dim> DemSystem<D> {
             if !self.fixed[i] {
                 let a = self.f[i] * (0.5 * dt / self.m[i]);
                 self.v[i] += a;
-                self.u[i] += self.v[i].norm2().sqrt() * dt;
             }
             if !self.v[i].is_finite() {
                 return Err(McaError::Unstable {
@@ -574,6 +594,7 @@ impl<D: Dim> DemSystem<D> {
         let mut q = vec![0.0; n];
         let mut gsum = vec![0.0; n];
         let mut gcount = vec![0u32; n];
+        let mut vsum = vec![D::zero(); n];
         let k = self.law.stiffness;
         let mu = self.law.friction;
         // Conduction (explicit, seed model) uses the temperatures at the start of the step.
@@ -591,9 +612,8 @@ impl<D: Dim> DemSystem<D> {
                 continue;
             }
             let nrm = d * (1.0 / dist);
-            let kk = key(i, j);
             let delta = -s;
-            let state = self.surface.entry(kk).or_insert(PairState {
+            let state = self.states[idx].get_or_insert(PairState {
                 surface: if self.plate[iu] == self.plate[ju] {
                     Surface::C
                 } else {
@@ -631,6 +651,8 @@ impl<D: Dim> DemSystem<D> {
             gsum[ju] += gamma;
             gcount[iu] += 1;
             gcount[ju] += 1;
+            vsum[iu] += self.v[ju];
+            vsum[ju] += self.v[iu];
             let vr = self.v[ju] - self.v[iu];
             let ddot = -vr.dot(&nrm);
             let mij = self.m[iu] * self.m[ju] / (self.m[iu] + self.m[ju]);
@@ -647,22 +669,28 @@ impl<D: Dim> DemSystem<D> {
             // Damping work is heat: trapezoidal over the overlap change since the last step, so
             // it equals the kinetic energy the damping takes to second order.
             let fd = c * ddot;
-            let state = self.surface.get_mut(&kk).expect("inserted above");
+            let state = self.states[idx].as_mut().expect("set above");
             let wd = 0.5 * (state.damping + fd) * (delta - state.delta);
             state.surface = surf;
             state.delta = delta;
             state.damping = fd;
             q[iu] += 0.5 * wd;
             q[ju] += 0.5 * wd;
+            self.heat_parts[0] += wd;
             // Friction on the tangential slip, while pressed.
             if f_rep > 0.0 && mu > 0.0 {
                 let vt = vr - nrm * vr.dot(&nrm);
                 let vt_abs = vt.norm2().sqrt();
                 if vt_abs > 0.0 {
-                    let ft = (mu * f_rep).min(2.0 * (k * mij).sqrt() * vt_abs);
+                    // The viscous stick regularization, capped so that an explicit step cannot
+                    // overshoot with all neighbours pulling (a period-2 tangential mode would
+                    // otherwise pump energy, invisible at whole steps).
+                    let eta = (2.0 * (k * mij).sqrt()).min(0.05 * mij / dt);
+                    let ft = (mu * f_rep).min(eta * vt_abs);
                     fi += vt * (ft / vt_abs);
                     q[iu] += 0.5 * ft * vt_abs * dt;
                     q[ju] += 0.5 * ft * vt_abs * dt;
+                    self.heat_parts[1] += ft * vt_abs * dt;
                 }
             }
             self.f[iu] += fi;
@@ -702,11 +730,13 @@ impl<D: Dim> DemSystem<D> {
                 let vt_abs = (vt[0] * vt[0] + vt[1] * vt[1]).sqrt();
                 let mut fv = [fnorm * nn[0], fnorm * nn[1], 0.0];
                 if vt_abs > 0.0 {
-                    let ft = (mu * fnorm).min(2.0 * (k * self.m[i]).sqrt() * vt_abs);
+                    let eta = (2.0 * (k * self.m[i]).sqrt()).min(0.25 * self.m[i] / dt);
+                    let ft = (mu * fnorm).min(eta * vt_abs);
                     fv[0] -= ft * vt[0] / vt_abs;
                     fv[1] -= ft * vt[1] / vt_abs;
                     // Half the slip work heats the particle; the tool keeps the other half.
                     q[i] += 0.5 * ft * vt_abs * dt;
+                    self.heat_parts[2] += 0.5 * ft * vt_abs * dt;
                 }
                 let mut f = D::zero();
                 for a in 0..D::N.min(2) {
@@ -719,7 +749,7 @@ impl<D: Dim> DemSystem<D> {
                 } else {
                     2.0 * self.lambda * self.thickness
                 };
-                let h = g * (tool.temperature - t0[i]);
+                let h = tool.conductance_factor * g * (tool.temperature - t0[i]);
                 flux[i] += h;
                 self.heat_in += h * dt;
             }
@@ -738,9 +768,20 @@ impl<D: Dim> DemSystem<D> {
             } else {
                 0.0
             };
+            // Stirring: motion relative to the mean of the interacting neighbours (a rigid
+            // motion of the block does not count).
+            if gcount[i] > 0 && !self.fixed[i] {
+                let rel = self.v[i] - vsum[i] * (1.0 / gcount[i] as f64);
+                self.u[i] += rel.norm2().sqrt() * dt;
+            }
         }
         self.heat_in += q_total;
         Ok(())
+    }
+
+    /// Heat made so far by pair damping, inter-particle friction and tool friction (J).
+    pub fn heat_sources(&self) -> [f64; 3] {
+        self.heat_parts
     }
 
     /// Check the explicit conduction bound `min C_i / Σ g` against the step (s).
@@ -782,7 +823,7 @@ impl<D: Dim> DemSystem<D> {
     pub fn plates(&self) -> &[u8] {
         &self.plate
     }
-    /// Integral displacement `∫|v| dt` per particle (m).
+    /// Stirring displacement `U_i = ∫|v_i − v̄_i| dt` per particle (m).
     pub fn displacements(&self) -> &[f64] {
         &self.u
     }
@@ -797,8 +838,14 @@ impl<D: Dim> DemSystem<D> {
 
     /// Pairs following each surface now: (A, B, C).
     pub fn surface_counts(&self) -> (usize, usize, usize) {
+        let mut all = self.surface.clone();
+        for (&(i, j), st) in self.pairs.iter().zip(&self.states) {
+            if let Some(st) = st {
+                all.insert(key(i, j), *st);
+            }
+        }
         let mut c = (0, 0, 0);
-        for s in self.surface.values() {
+        for s in all.values() {
             match s.surface {
                 Surface::A => c.0 += 1,
                 Surface::B => c.1 += 1,
@@ -811,6 +858,11 @@ impl<D: Dim> DemSystem<D> {
     /// The surface of pair (i, j), if it ever interacted.
     pub fn surface_of(&self, i: usize, j: usize) -> Option<Surface> {
         let (a, b) = (i.min(j) as u32, i.max(j) as u32);
+        if let Ok(k) = self.pairs.binary_search(&(a, b)) {
+            if let Some(st) = self.states[k] {
+                return Some(st.surface);
+            }
+        }
         self.surface.get(&key(a, b)).map(|s| s.surface)
     }
 
