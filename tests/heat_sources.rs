@@ -313,3 +313,51 @@ fn d3_softening_lowers_the_flow_stress() {
     assert!(ep > 0.005);
     assert!((got / want - 1.0).abs() < 0.02);
 }
+
+/// Thermal softening by hardening curves at two temperatures (not separable: the hot curve has
+/// its own hardening): the flow stress follows the curve interpolated at the automata's
+/// temperature and plastic strain.
+#[test]
+fn d3_tabulated_yield_in_strain_and_temperature() {
+    use mca::core::plasticity::ThermalCurves;
+    let cold = Hardening::Bilinear {
+        yield_stress: 274e6,
+        modulus: 3.6e9,
+    };
+    let hot = Hardening::Table {
+        points: vec![(0.0, 120e6), (0.01, 140e6), (0.2, 150e6)],
+    };
+    let curves = ThermalCurves::new(vec![(293.15, cold), (700.0, hot)]).unwrap();
+    let mut sim = cell::<D3>(Settings::default());
+    let mut heat = Heat::new(
+        &mut sim,
+        &[ThermalMaterial::d16()],
+        HeatSettings {
+            initial_temperature: 450.0,
+            ..HeatSettings::default()
+        },
+    )
+    .unwrap();
+    heat.soften_curves(&mut sim, 0, curves.clone()).unwrap();
+    for _ in 0..1500 {
+        sim.deform_periodic(0, 2e-5).unwrap();
+        sim.step().unwrap();
+        heat.couple(&mut sim).unwrap();
+    }
+    let n = sim.len() as f64;
+    let s = common::mean_tensor(&sim);
+    let t = heat.temperatures().iter().sum::<f64>() / n;
+    let ep = sim.plastic_strain().iter().sum::<f64>() / n;
+    let want = curves.yield_stress(ep, t);
+    let got = s.xx - s.yy;
+    println!(
+        "σ_Y(ε_p, T) table: T = {t:.1} K, ε_p = {ep:.4}, flow stress {:.1} MPa, table {:.1} MPa",
+        got / 1e6,
+        want / 1e6
+    );
+    assert!(ep > 0.005);
+    assert!((got / want - 1.0).abs() < 0.02);
+    // Beyond the curves' range: refused at the coupling step.
+    let e = ThermalCurves::new(vec![(300.0, Hardening::Perfect { yield_stress: 1e8 })]);
+    assert!(e.is_err());
+}

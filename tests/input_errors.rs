@@ -194,6 +194,7 @@ fn plastic_materials() {
         let m = b.material(Material::duralumin_d16().with_plasticity(Plasticity {
             hardening: h,
             temperature_factor: None,
+            thermal_curves: None,
         }));
         b.body(
             "a",

@@ -261,7 +261,7 @@ pub fn summary(cfg: &Config, weld: &Weld, m: &WeldMetrics, wall: f64) -> String 
     );
     let _ = writeln!(
         t,
-        "stirred zone width (95 % quantile, d ≥ 0.15 L_tool): advancing {:.3} mm, retreating {:.3} mm",
+        "stirred zone width (95 % quantile of the initial distance from the joint of automata moved > d): advancing {:.3} mm, retreating {:.3} mm",
         m.stirred.advancing * 1e3,
         m.stirred.retreating * 1e3
     );

@@ -150,6 +150,7 @@ impl Material {
                 modulus: (800e6 - 274e6) / ep_t,
             },
             temperature_factor: None,
+            thermal_curves: None,
         });
         m
     }

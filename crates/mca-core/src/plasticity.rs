@@ -155,6 +155,68 @@ impl Hardening {
 /// crate uses for thermal softening.
 pub type TemperatureFactor = Arc<dyn Fn(f64) -> f64 + Send + Sync>;
 
+/// Hardening curves at several temperatures, `σ_Y(ε_p, T)` linear in T between them (and, on
+/// each curve, piecewise linear in ε_p, so the blend is piecewise linear too and the radial
+/// return stays exact). Outside the table the nearest curve is used; the thermal crate refuses
+/// such temperatures before they reach the return.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThermalCurves {
+    curves: Vec<(f64, Hardening)>,
+}
+
+impl ThermalCurves {
+    /// Curves `(T (K), σ_Y(ε_p))` with T strictly increasing, at least two, each valid.
+    pub fn new(curves: Vec<(f64, Hardening)>) -> Result<Self> {
+        if curves.len() < 2 {
+            return Err(McaError::Invalid(format!(
+                "σ_Y(ε_p, T) needs curves at two temperatures at least, got {}",
+                curves.len()
+            )));
+        }
+        for (k, (t, h)) in curves.iter().enumerate() {
+            if !(t.is_finite() && *t >= 0.0) {
+                return Err(McaError::OutOfRange {
+                    name: "temperature of a hardening curve (K)",
+                    value: *t,
+                    allowed: "finite and ≥ 0",
+                });
+            }
+            if k > 0 && *t <= curves[k - 1].0 {
+                return Err(McaError::Invalid(format!(
+                    "hardening curve temperatures must increase: {t} K follows {} K",
+                    curves[k - 1].0
+                )));
+            }
+            h.validate()?;
+        }
+        Ok(ThermalCurves { curves })
+    }
+
+    /// The temperature range covered (K).
+    pub fn range(&self) -> (f64, f64) {
+        (self.curves[0].0, self.curves[self.curves.len() - 1].0)
+    }
+
+    /// The segment of the blended curve at `(ep, t)`: yield stress (Pa), slope (Pa) and the
+    /// strain where the segment ends (see [`Hardening::segment`]).
+    pub fn segment(&self, ep: f64, t: f64) -> (f64, f64, f64) {
+        let c = &self.curves;
+        let k = c.partition_point(|(tk, _)| *tk <= t).clamp(1, c.len() - 1) - 1;
+        let w = ((t - c[k].0) / (c[k + 1].0 - c[k].0)).clamp(0.0, 1.0);
+        let (a, b) = (c[k].1.segment(ep), c[k + 1].1.segment(ep));
+        (
+            (1.0 - w) * a.0 + w * b.0,
+            (1.0 - w) * a.1 + w * b.1,
+            a.2.min(b.2),
+        )
+    }
+
+    /// `σ_Y(ε_p, T)` (Pa).
+    pub fn yield_stress(&self, ep: f64, t: f64) -> f64 {
+        self.segment(ep, t).0
+    }
+}
+
 /// The plastic part of a material.
 #[derive(Clone)]
 pub struct Plasticity {
@@ -162,6 +224,9 @@ pub struct Plasticity {
     pub hardening: Hardening,
     /// Optional temperature factor on σ_Y (1 when absent).
     pub temperature_factor: Option<TemperatureFactor>,
+    /// Optional hardening curves by temperature; when present they replace `hardening` and the
+    /// factor.
+    pub thermal_curves: Option<ThermalCurves>,
 }
 
 impl std::fmt::Debug for Plasticity {
@@ -169,6 +234,7 @@ impl std::fmt::Debug for Plasticity {
         f.debug_struct("Plasticity")
             .field("hardening", &self.hardening)
             .field("temperature_factor", &self.temperature_factor.is_some())
+            .field("thermal_curves", &self.thermal_curves)
             .finish()
     }
 }
@@ -177,6 +243,7 @@ impl PartialEq for Plasticity {
     fn eq(&self, o: &Self) -> bool {
         self.hardening == o.hardening
             && self.temperature_factor.is_some() == o.temperature_factor.is_some()
+            && self.thermal_curves == o.thermal_curves
     }
 }
 
@@ -187,6 +254,7 @@ impl Plasticity {
         Ok(Plasticity {
             hardening,
             temperature_factor: None,
+            thermal_curves: None,
         })
     }
 }
@@ -207,8 +275,27 @@ pub struct Return {
 /// piecewise-linear curves.
 #[inline]
 pub fn radial_return(h: &Hardening, sigma_int: f64, ep: f64, g: f64, tf: f64) -> Return {
-    let (sy0, _, _) = h.segment(ep);
-    if sigma_int <= sy0 * tf {
+    radial_return_with(
+        |e| {
+            let (sy, hh, end) = h.segment(e);
+            (sy * tf, hh * tf, end)
+        },
+        sigma_int,
+        ep,
+        g,
+    )
+}
+
+/// [`radial_return`] on any piecewise-linear curve given by its `segment(ε_p) → (σ_Y, slope,
+/// segment end)` (a blended `σ_Y(ε_p, T)` at the automaton's temperature, say).
+pub fn radial_return_with(
+    segment: impl Fn(f64) -> (f64, f64, f64),
+    sigma_int: f64,
+    ep: f64,
+    g: f64,
+) -> Return {
+    let (sy0, _, _) = segment(ep);
+    if sigma_int <= sy0 {
         return Return {
             factor: 1.0,
             dep: 0.0,
@@ -219,8 +306,7 @@ pub fn radial_return(h: &Hardening, sigma_int: f64, ep: f64, g: f64, tf: f64) ->
     let mut trial = sigma_int; // σ_int − 3G (e − ep)
     let mut work = 0.0;
     loop {
-        let (sy, hh, end) = h.segment(e);
-        let (sy, hh) = (sy * tf, hh * tf);
+        let (sy, hh, end) = segment(e);
         let d = (trial - sy) / (3.0 * g + hh);
         if e + d <= end || !end.is_finite() {
             let d = d.max(0.0);

@@ -1557,9 +1557,23 @@ impl<D: Dim> Simulation<D> {
             let (mut alpha, mut beta) = (1.0, 0.0);
             let lam = mat.lame();
             let zz_coupling = lam / (lam + 2.0 * g);
+            let temp = pl.temperature.get(i).copied().unwrap_or(293.15);
             for _ in 0..if plane_stress { 12 } else { 1 } {
-                let r =
-                    crate::plasticity::radial_return(&p.hardening, s.von_mises(), pl.ep[i], g, tf);
+                let r = match &p.thermal_curves {
+                    Some(tc) => crate::plasticity::radial_return_with(
+                        |e| tc.segment(e, temp),
+                        s.von_mises(),
+                        pl.ep[i],
+                        g,
+                    ),
+                    None => crate::plasticity::radial_return(
+                        &p.hardening,
+                        s.von_mises(),
+                        pl.ep[i],
+                        g,
+                        tf,
+                    ),
+                };
                 if r.dep == 0.0 {
                     break;
                 }
@@ -2123,13 +2137,37 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
+    /// Install (or remove) hardening curves by temperature `σ_Y(ε_p, T)` on material `material`.
+    pub fn set_thermal_curves(
+        &mut self,
+        material: usize,
+        curves: Option<crate::plasticity::ThermalCurves>,
+    ) -> Result<()> {
+        let len = self.materials.len();
+        let m = self.materials.get_mut(material).ok_or(McaError::BadIndex {
+            what: "material",
+            index: material,
+            len,
+        })?;
+        match m.plasticity.as_mut() {
+            Some(p) => {
+                p.thermal_curves = curves;
+                Ok(())
+            }
+            None => Err(McaError::Invalid(format!(
+                "material '{}' is elastic: hardening curves by temperature need plasticity",
+                m.name
+            ))),
+        }
+    }
+
     /// Whether any material's yield stress depends on temperature (a thermal model then feeds
     /// its temperatures back with [`Self::set_temperatures`]).
     pub fn temperature_dependent(&self) -> bool {
         self.materials.iter().any(|m| {
             m.plasticity
                 .as_ref()
-                .is_some_and(|p| p.temperature_factor.is_some())
+                .is_some_and(|p| p.temperature_factor.is_some() || p.thermal_curves.is_some())
         })
     }
 

@@ -500,7 +500,9 @@ pub struct WeldMetrics {
     pub mixing_profile: Vec<(f64, f64, usize)>,
     /// Mixing index (0 unmixed, 1 fully mixed).
     pub mixing_index: f64,
-    /// Stirred zone widths (95 % quantile, d ≥ 0.15 L_tool) on the advancing / retreating side.
+    /// Stirred zone widths on the advancing / retreating side: the 95 % quantile of the initial
+    /// distance from the joint of the automata now farther than one automaton size from where
+    /// they started (m).
     pub stirred: crate::metrics::StirredWidth,
     /// Peak temperature and its offset from the pin centre.
     pub peak: crate::metrics::Peak<2>,
@@ -573,10 +575,17 @@ impl Weld {
         )
         .map_err(me)?;
         let mixing_index = mt::mixing_index(&mixing_profile);
+        // Stirred: carried more than one automaton size away from where it started (the
+        // integral displacement is polluted by vibration, see `vibration_floor`).
+        let net: Vec<f64> = centres
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+            .collect();
         let stirred = mt::stirred_width(
             &reference,
-            dist,
-            0.15 * l_tool,
+            &net,
+            d,
             0.0,
             1,
             self.tool.advancing_sign(),

@@ -163,7 +163,8 @@ pub struct Heat<D: Dim> {
     ledger: HeatLedger,
     /// `Σ C_i T_i` at the reference (J), moved when the user sets temperatures.
     reference: f64,
-    softening: Vec<(usize, Softening)>,
+    /// Materials whose yield stress depends on temperature, with the range (K) it is defined on.
+    softening: Vec<(usize, (f64, f64))>,
     updates: u64,
     _dim: std::marker::PhantomData<D>,
 }
@@ -355,7 +356,23 @@ impl<D: Dim> Heat<D> {
         softening.validate()?;
         sim.set_temperature_factor(material, Some(softening.to_factor()))?;
         self.softening.retain(|(m, _)| *m != material);
-        self.softening.push((material, softening));
+        self.softening.push((material, softening.range()));
+        Ok(())
+    }
+
+    /// Thermal softening of material `material` by hardening curves at several temperatures,
+    /// `σ_Y(ε_p, T)` linear in T between them (not separable); every coupling step checks that
+    /// the temperatures stay inside the curves' range.
+    pub fn soften_curves(
+        &mut self,
+        sim: &mut Simulation<D>,
+        material: usize,
+        curves: mca_core::plasticity::ThermalCurves,
+    ) -> Result<()> {
+        let range = curves.range();
+        sim.set_thermal_curves(material, Some(curves))?;
+        self.softening.retain(|(m, _)| *m != material);
+        self.softening.push((material, range));
         Ok(())
     }
 
@@ -573,9 +590,8 @@ impl<D: Dim> Heat<D> {
     fn check_range(&self, sim: &Simulation<D>) -> Result<()> {
         for (i, &t) in self.t.iter().enumerate() {
             let m = sim.material_of(i);
-            for (sm, s) in &self.softening {
-                let (lo, hi) = s.range();
-                if *sm == m && !(lo..=hi).contains(&t) {
+            for &(sm, (lo, hi)) in &self.softening {
+                if sm == m && !(lo..=hi).contains(&t) {
                     return Err(McaError::Invalid(format!(
                         "automaton {i} reached {t:.2} K, outside the softening table of material \
                          '{}' ({lo} K to {hi} K): extend the table",
