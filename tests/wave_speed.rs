@@ -4,62 +4,11 @@
 mod common;
 use mca::prelude::*;
 
-/// Give a bar periodic along x the velocity field of a standing longitudinal wave of wavelength
-/// `lambda` (m) and measure its speed (m/s) from two periods of the mode amplitude's zero crossings.
-fn standing_wave<D: Dim>(sim: &mut Simulation<D>, lambda: f64) -> f64 {
-    let k = 2.0 * std::f64::consts::PI / lambda;
-    let x0: Vec<f64> = sim.positions().iter().map(|p| p[0]).collect();
-    for i in 0..sim.len() {
-        let mut v = D::zero();
-        v[0] = 1e-3 * (k * x0[i]).sin();
-        sim.set_velocity(i, v).unwrap();
-    }
-    let mode = |sim: &Simulation<D>| -> f64 {
-        sim.velocities()
-            .iter()
-            .zip(&x0)
-            .map(|(v, x)| v[0] * (k * x).sin())
-            .sum()
-    };
-    let mut prev = mode(sim);
-    let mut crossings = Vec::new();
-    while crossings.len() < 5 {
-        let t0 = sim.time();
-        sim.step().unwrap();
-        let a = mode(sim);
-        if a.signum() != prev.signum() {
-            crossings.push(t0 + sim.dt() * prev / (prev - a));
-        }
-        prev = a;
-    }
-    let period = (crossings[4] - crossings[0]) / 2.0;
-    2.0 * std::f64::consts::PI / period / k
-}
+use mca::core::experiments::{confined_wave_speed, standing_wave};
 
 /// Measured wave speed (m/s) for a wavelength of `cells` lattice periods along x.
 fn wave_speed<D: Dim>(m: &Material, cells: usize) -> (f64, f64) {
-    let d = 1e-3;
-    let packing = common::packing::<D>();
-    let per = packing.cell_periods(d);
-    let lambda = per[0] * cells as f64;
-    let mut b = SceneBuilder::<D>::new();
-    b.periodic(0, 0.0, lambda).unwrap();
-    b.periodic(1, 0.0, 2.0 * per[1]).unwrap();
-    if D::N == 3 {
-        b.periodic(2, 0.0, 2.0 * per[2]).unwrap();
-    }
-    let id = b.material(m.clone());
-    let lat = Lattice::new(packing, d).unwrap();
-    b.body(
-        "bar",
-        &Region::cuboid([-d; 3], [lambda + d, 3.0 * per[1], 3.0 * per[2] + d]),
-        &lat,
-        id,
-    )
-    .unwrap();
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    let c = standing_wave(&mut sim, lambda);
-    (c, lambda / d)
+    confined_wave_speed::<D>(m, 1e-3, cells, Settings::default()).unwrap()
 }
 
 fn case<D: Dim>() {
@@ -114,7 +63,7 @@ fn free_bar_speed<D: Dim>(width_d: f64, cells: usize) -> (f64, f64) {
     )
     .unwrap();
     let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    (standing_wave(&mut sim, lambda), c0)
+    (standing_wave(&mut sim, lambda).unwrap(), c0)
 }
 
 /// E4, free thin bar: `√(E/ρ)` within 2 % in 2D plane stress (strip 13 d wide, λ = 200 d). In 3D

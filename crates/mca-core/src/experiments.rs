@@ -53,6 +53,10 @@ pub struct TensionSetup {
     /// Stop early once the transmitted stress has fallen below this fraction of its maximum after
     /// bonds started to break (fracture).
     pub stop_after_drop: f64,
+    /// Mass scaling factor (`Settings::mass_scaling`, default 1).
+    pub mass_scaling: f64,
+    /// Fraction of the critical step (`Settings::step_fraction`, default 0.5).
+    pub step_fraction: f64,
 }
 
 impl Default for TensionSetup {
@@ -65,6 +69,8 @@ impl Default for TensionSetup {
             relax: 10,
             stop_after_drop: 0.5,
             finite_strain: true,
+            mass_scaling: 1.0,
+            step_fraction: 0.5,
         }
     }
 }
@@ -109,6 +115,8 @@ pub fn periodic_bar_tension<D: Dim>(
         Settings {
             local_damping: 0.8,
             finite_strain: setup.finite_strain,
+            mass_scaling: setup.mass_scaling,
+            step_fraction: setup.step_fraction,
             ..Settings::default()
         },
     )?;
@@ -166,4 +174,78 @@ pub fn periodic_bar_tension<D: Dim>(
         }
     }
     Ok(out)
+}
+
+/// Give a bar periodic along x the velocity field of a standing longitudinal wave of wavelength
+/// `lambda` (m) and measure its speed (m/s) from two periods of the mode amplitude's zero
+/// crossings.
+pub fn standing_wave<D: Dim>(sim: &mut Simulation<D>, lambda: f64) -> Result<f64> {
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let x0: Vec<f64> = sim.positions().iter().map(|p| p[0]).collect();
+    for i in 0..sim.len() {
+        let mut v = D::zero();
+        v[0] = 1e-3 * (k * x0[i]).sin();
+        sim.set_velocity(i, v)?;
+    }
+    let mode = |sim: &Simulation<D>| -> f64 {
+        sim.velocities()
+            .iter()
+            .zip(&x0)
+            .map(|(v, x)| v[0] * (k * x).sin())
+            .sum()
+    };
+    let mut prev = mode(sim);
+    let mut crossings = Vec::new();
+    let limit = 1_000_000u64;
+    while crossings.len() < 5 {
+        if sim.steps() > limit {
+            return Err(crate::McaError::Invalid(format!(
+                "no wave period found in {limit} steps"
+            )));
+        }
+        let t0 = sim.time();
+        sim.step()?;
+        let a = mode(sim);
+        if a.signum() != prev.signum() {
+            crossings.push(t0 + sim.dt() * prev / (prev - a));
+        }
+        prev = a;
+    }
+    let period = (crossings[4] - crossings[0]) / 2.0;
+    Ok(2.0 * std::f64::consts::PI / period / k)
+}
+
+/// E4, the confined bar: a bar periodic in every direction (uniaxial strain) of automaton size
+/// `d` (m), a wavelength of `cells` lattice periods along x (3D fcc, 2D hexagonal); returns the
+/// measured wave speed (m/s) and the wavelength in automaton sizes. `settings` sets the step.
+pub fn confined_wave_speed<D: Dim>(
+    material: &Material,
+    d: f64,
+    cells: usize,
+    settings: Settings,
+) -> Result<(f64, f64)> {
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    let per = packing.cell_periods(d);
+    let lambda = per[0] * cells as f64;
+    let mut b = SceneBuilder::<D>::new();
+    b.periodic(0, 0.0, lambda)?;
+    b.periodic(1, 0.0, 2.0 * per[1])?;
+    if D::N == 3 {
+        b.periodic(2, 0.0, 2.0 * per[2])?;
+    }
+    let id = b.material(material.clone());
+    let lat = Lattice::new(packing, d)?;
+    b.body(
+        "bar",
+        &Region::cuboid([-d; 3], [lambda + d, 3.0 * per[1], 3.0 * per[2] + d]),
+        &lat,
+        id,
+    )?;
+    let mut sim = Simulation::new(b.build()?, settings)?;
+    let c = standing_wave(&mut sim, lambda)?;
+    Ok((c, lambda / d))
 }

@@ -196,8 +196,6 @@ struct PairScratch<D: Dim> {
     d1: D::Vector,
     r1: f64,
     fd: f64,
-    /// Mechanical energy the pair dissipated this step (J): viscous damping and friction slip.
-    heat: f64,
 }
 
 /// Per-pair kinematics of the step kept for the passes after the pair law (plastic correction,
@@ -210,6 +208,8 @@ struct PairMotion<D: Dim> {
     dr: f64,
     /// Tangential relative displacement (m).
     dut: D::Vector,
+    /// Mechanical energy the pair dissipated this step (J): viscous damping and friction slip.
+    heat: f64,
 }
 
 /// How a bond broke, by the stress triaxiality `η = σ_m/σ_int` of the contact when it started:
@@ -320,7 +320,9 @@ fn law_step<D: Dim, const MOTION: bool>(
 ) -> [f64; 3] {
     if p.kind == PairKind::Open {
         s.fd = 0.0;
-        s.heat = 0.0;
+        if let Some(m) = m {
+            m.heat = 0.0;
+        }
         return [0.0; 3];
     }
     let side = |i: usize| {
@@ -338,13 +340,13 @@ fn law_step<D: Dim, const MOTION: bool>(
     let r0 = p.r;
     let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, c.law);
     s.fd = o.damping_force;
-    s.heat = o.damped + o.slip;
     if !MOTION {
     } else if let Some(m) = m {
         *m = PairMotion {
             deq: o.strain_increment(r0),
             dr: o.dr,
             dut: o.du_t,
+            heat: o.damped + o.slip,
         };
     }
     if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
@@ -767,7 +769,7 @@ impl<D: Dim> Simulation<D> {
         self.adj = adj;
         self.scratch
             .resize(self.pairs.len(), PairScratch::default());
-        if self.plastic.is_some() || self.fracture {
+        if self.plastic.is_some() || self.fracture || self.heat.is_some() {
             self.motion.resize(self.pairs.len(), PairMotion::default());
         }
     }
@@ -1215,10 +1217,11 @@ impl<D: Dim> Simulation<D> {
             }
             if let Some(h) = self.heat.as_mut() {
                 // Each pair's dissipation, split equally between its two automata.
-                for (p, s) in self.pairs.iter().zip(&self.scratch) {
-                    if s.heat != 0.0 {
-                        h.dissipated[p.i as usize] += 0.5 * s.heat;
-                        h.dissipated[p.j as usize] += 0.5 * s.heat;
+                // (Scenes with heat keep the per-pair kinematics, `motion`.)
+                for (p, m) in self.pairs.iter().zip(&self.motion) {
+                    if m.heat != 0.0 {
+                        h.dissipated[p.i as usize] += 0.5 * m.heat;
+                        h.dissipated[p.j as usize] += 0.5 * m.heat;
                     }
                 }
             }
@@ -1387,7 +1390,9 @@ impl<D: Dim> Simulation<D> {
             let p = &mut self.pairs[k];
             if p.kind == PairKind::Open {
                 self.scratch[k].fd = 0.0;
-                self.scratch[k].heat = 0.0;
+                if let Some(m) = self.motion.get_mut(k) {
+                    m.heat = 0.0;
+                }
                 continue;
             }
             let (i, j) = (p.i as usize, p.j as usize);
@@ -1414,12 +1419,12 @@ impl<D: Dim> Simulation<D> {
             // Keep the split of the bond at the contact point in proportion.
             p.q_ij = split * p.r;
             self.scratch[k].fd = o.damping_force;
-            self.scratch[k].heat = o.damped + o.slip;
             if let Some(m) = self.motion.get_mut(k) {
                 *m = PairMotion {
                     deq: o.strain_increment(kin.r1),
                     dr: kin.dr_work,
                     dut: kin.du_t_work,
+                    heat: o.damped + o.slip,
                 };
             }
             if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
@@ -2094,6 +2099,7 @@ impl<D: Dim> Simulation<D> {
                 plastic: vec![0.0; n],
                 dissipated: vec![0.0; n],
             });
+            self.motion.resize(self.pairs.len(), PairMotion::default());
         }
     }
 

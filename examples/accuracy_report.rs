@@ -1,0 +1,596 @@
+//! Speed against error: for each shortcut — coarser automata, longer steps, mass scaling,
+//! implicit heat steps — how much error it costs and how much time it saves, on the validation
+//! cases and on the welding metrics. Writes `docs/accuracy.md` with tables and PNG plots of error
+//! against wall time, the machine and the command in the header.
+//!
+//! ```text
+//! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~6 min)
+//! cargo run --release --example accuracy_report               # the full studies (~40 min)
+//! cargo run --release --example accuracy_report -- --smoke --out target/accuracy   # seconds: finite numbers, orders
+//! ```
+mod common;
+mod fsw_common;
+
+use fsw_common::Config;
+use mca::core::experiments::{confined_wave_speed, periodic_bar_tension, TensionSetup};
+use mca::prelude::*;
+use mca::thermal::{experiments as hx, Heat, HeatSettings, Solver, ThermalMaterial};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+type R<T> = std::result::Result<T, String>;
+
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Level {
+    Smoke,
+    Quick,
+    Full,
+}
+
+fn main() {
+    if let Err(e) = go() {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// A study: a table (header, rows) and points (wall s, error) for the Pareto plot.
+struct Study {
+    id: &'static str,
+    title: String,
+    what: String,
+    header: Vec<&'static str>,
+    rows: Vec<Vec<String>>,
+    pareto: Vec<(f64, f64)>,
+    error_label: &'static str,
+    notes: String,
+}
+
+fn observed_order(h: &[f64], e: &[f64]) -> Vec<f64> {
+    (1..h.len())
+        .map(|k| (e[k - 1].abs() / e[k].abs()).ln() / (h[k - 1] / h[k]).ln())
+        .collect()
+}
+
+fn go() -> R<()> {
+    let mut level = Level::Full;
+    let mut out: Option<String> = None;
+    let mut it = std::env::args().skip(1);
+    while let Some(k) = it.next() {
+        match k.as_str() {
+            "--smoke" => level = Level::Smoke,
+            "--quick" => level = Level::Quick,
+            "--full" => level = Level::Full,
+            "--out" => out = Some(it.next().ok_or("--out needs a value")?),
+            "--help" | "-h" => {
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~6 min)\n  --full   (default) the full studies (~40 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)");
+                return Ok(());
+            }
+            other => return Err(format!("unknown option {other}; try --help")),
+        }
+    }
+    let (doc_dir, fig_dir) = match &out {
+        Some(d) => {
+            let p = common::output_dir(d)?;
+            (p.clone(), p)
+        }
+        None => (
+            common::output_dir("docs")?,
+            common::output_dir("docs/figures")?,
+        ),
+    };
+    let t0 = Instant::now();
+    let mut studies = vec![
+        heat_resolution(level)?,
+        heat_step(level)?,
+        wave_resolution(level)?,
+        step_fraction(level)?,
+    ];
+    if level != Level::Smoke {
+        studies.push(tension(level)?);
+        studies.push(weld_mass_scaling(level)?);
+        studies.push(weld_resolution(level)?);
+    }
+    write_report(
+        &studies,
+        level,
+        &doc_dir,
+        &fig_dir,
+        t0.elapsed().as_secs_f64(),
+    )
+}
+
+fn fmt(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 1e-2 && x.abs() < 1e4 {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+// --- heat -------------------------------------------------------------------------------
+
+/// H1 on a slab of fixed physical length at several resolutions (2D hexagonal).
+fn h1_run(layers: usize, solver: Solver) -> R<(f64, f64, Vec<f64>)> {
+    let length = 6e-3;
+    let h = length / (layers - 1) as f64;
+    let d = h / (0.5 * 3f64.sqrt());
+    let s = hx::slab::<D2>(d, layers).map_err(|e| e.to_string())?;
+    let mut sim = s.sim;
+    let th = ThermalMaterial::d16();
+    let alpha = th.conductivity / (sim.materials()[0].density * th.specific_heat);
+    let time = (length / 10.0).powi(2) / alpha;
+    let settings = HeatSettings {
+        solver,
+        ..HeatSettings::default()
+    };
+    let mut heat = Heat::new(&mut sim, &[th], settings).map_err(|e| e.to_string())?;
+    heat.fix_temperature(&sim, s.face, 393.15)
+        .map_err(|e| e.to_string())?;
+    let t0 = Instant::now();
+    heat.advance(&sim, time).map_err(|e| e.to_string())?;
+    let wall = t0.elapsed().as_secs_f64();
+    let x: Vec<f64> = sim.positions().iter().map(|p| p[s.axis]).collect();
+    let err = hx::slab_error(&x, heat.temperatures(), time, alpha, 293.15, 393.15);
+    Ok((err, wall, heat.temperatures().to_vec()))
+}
+
+fn heat_resolution(level: Level) -> R<Study> {
+    let layers: Vec<usize> = match level {
+        Level::Smoke => vec![13, 25, 49],
+        Level::Quick => vec![13, 25, 49, 97],
+        Level::Full => vec![13, 25, 49, 97, 193],
+    };
+    let mut rows = Vec::new();
+    let (mut hs, mut es, mut pareto) = (Vec::new(), Vec::new(), Vec::new());
+    for &n in &layers {
+        let (e, wall, _) = h1_run(n, Solver::Explicit { safety: 0.9 })?;
+        let h = 6e-3 / (n - 1) as f64;
+        hs.push(h);
+        es.push(e);
+        pareto.push((wall, e));
+        rows.push(vec![n.to_string(), fmt(h * 1e3), fmt(e), fmt(wall)]);
+    }
+    let ord = observed_order(&hs, &es);
+    for (k, o) in ord.iter().enumerate() {
+        rows[k + 1].push(format!("{o:.2}"));
+    }
+    rows[0].push("–".into());
+    if !ord.iter().all(|o| o.is_finite() && *o > 1.5) {
+        return Err(format!(
+            "H1 resolution: the error does not fall at second order: orders {ord:?}"
+        ));
+    }
+    Ok(Study {
+        id: "heat_resolution",
+        title: "Resolution — heat (H1 slab, 2D hexagonal, consistent conductance, explicit)".into(),
+        what: "A 6 mm slab, face held 100 K above from t = 0, at a diffusion length of 1.2 mm: L2 error of T1 − T0 against erf.".into(),
+        header: vec!["lattice planes", "plane spacing (mm)", "L2 error", "wall (s)", "observed order"],
+        rows,
+        pareto,
+        error_label: "L2 error of T1 − T0",
+        notes: "Second order in the plane spacing, as a two-point flux on a regular packing must be.".into(),
+    })
+}
+
+fn heat_step(level: Level) -> R<Study> {
+    let layers = if level == Level::Smoke { 25 } else { 49 };
+    // The reference for the time error: explicit at 1/50 of its bound (its own time error is
+    // then far below the implicit steps').
+    let (_, _, t_ref) = h1_run(layers, Solver::Explicit { safety: 0.02 })?;
+    let (e_ex, wall_ex, _) = h1_run(layers, Solver::Explicit { safety: 0.9 })?;
+    let th = ThermalMaterial::d16();
+    let alpha = th.conductivity / (2780.0 * th.specific_heat);
+    let time = (6e-3f64 / 10.0).powi(2) / alpha;
+    // Backward Euler converges at first order once the steps resolve the start (the held face is
+    // a jump at t = 0); from 20 steps over the interval on.
+    let steps: Vec<usize> = match level {
+        Level::Smoke => vec![20, 40, 80],
+        _ => vec![10, 20, 40, 80, 160, 320],
+    };
+    let mut rows = vec![vec![
+        "explicit at 0.9 of the bound".into(),
+        "–".into(),
+        fmt(e_ex),
+        "–".into(),
+        fmt(wall_ex),
+        "–".into(),
+    ]];
+    let (mut hs, mut es, mut pareto) = (Vec::new(), Vec::new(), vec![(wall_ex, e_ex)]);
+    for &n in &steps {
+        let dt = time / n as f64;
+        let (e, wall, t) = h1_run(layers, Solver::Implicit { dt })?;
+        let diff = (t
+            .iter()
+            .zip(t_ref.iter())
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            / t.len() as f64)
+            .sqrt()
+            / 100.0;
+        hs.push(dt);
+        es.push(diff);
+        pareto.push((wall, e));
+        rows.push(vec![
+            "implicit".into(),
+            fmt(dt),
+            fmt(e),
+            fmt(diff),
+            fmt(wall),
+        ]);
+    }
+    let ord = observed_order(&hs, &es);
+    rows[1].push("–".into());
+    for (k, o) in ord.iter().enumerate() {
+        rows[k + 2].push(format!("{o:.2}"));
+    }
+    if !ord
+        .iter()
+        .skip(if level == Level::Smoke { 0 } else { 1 })
+        .all(|o| o.is_finite() && *o > 0.8)
+    {
+        return Err(format!(
+            "implicit heat: the time error does not fall at first order: {ord:?}"
+        ));
+    }
+    Ok(Study {
+        id: "heat_step",
+        title: format!("Heat: explicit sub-cycled against implicit backward Euler ({layers} planes)"),
+        what: "The same H1 slab; the implicit step against the explicit solution (its time error alone) and against erf.".into(),
+        header: vec!["solver", "thermal step (s)", "L2 error vs erf", "time error (vs explicit at 0.02 of the bound)", "wall (s)", "observed order"],
+        rows,
+        pareto,
+        error_label: "L2 error vs erf",
+        notes: "Backward Euler is first order in time; the explicit solver at 0.9 of its bound is both the most accurate and, at this size, the cheapest. The implicit solver pays off when the thermal bound is far below the interval to cover with few steps.".into(),
+    })
+}
+
+// --- mechanics ----------------------------------------------------------------------------
+
+fn wave_resolution(level: Level) -> R<Study> {
+    let cells: Vec<usize> = match level {
+        Level::Smoke => vec![5, 10, 20],
+        Level::Quick => vec![5, 10, 20, 40],
+        Level::Full => vec![5, 10, 20, 40, 80],
+    };
+    let m = Material::duralumin_d16();
+    let cp = m.c_p();
+    let mut rows = Vec::new();
+    let (mut hs, mut es, mut pareto) = (Vec::new(), Vec::new(), Vec::new());
+    for &c in &cells {
+        let t0 = Instant::now();
+        let (speed, per_d) = confined_wave_speed::<D2>(&m, 1e-3, c, Settings::default())
+            .map_err(|e| e.to_string())?;
+        let wall = t0.elapsed().as_secs_f64();
+        let e = speed / cp - 1.0;
+        hs.push(1.0 / per_d);
+        es.push(e);
+        pareto.push((wall, e.abs()));
+        rows.push(vec![format!("{per_d:.1}"), fmt(e), fmt(wall)]);
+    }
+    let ord = observed_order(&hs, &es);
+    rows[0].push("–".into());
+    for (k, o) in ord.iter().enumerate() {
+        rows[k + 1].push(format!("{o:.2}"));
+    }
+    if !ord.iter().all(|o| o.is_finite() && *o > 1.5) {
+        return Err(format!(
+            "E4 resolution: the error does not fall at second order: {ord:?}"
+        ));
+    }
+    Ok(Study {
+        id: "wave_resolution",
+        title: "Resolution — elastic waves (E4, 2D hexagonal, confined bar)".into(),
+        what: "A standing longitudinal wave; relative error of its speed against c_p.".into(),
+        header: vec![
+            "automata per wavelength",
+            "relative error",
+            "wall (s)",
+            "observed order",
+        ],
+        rows,
+        pareto,
+        error_label: "|c/c_p − 1|",
+        notes: "Second order in d/λ (dispersion of the discrete lattice).".into(),
+    })
+}
+
+fn step_fraction(level: Level) -> R<Study> {
+    let fractions: Vec<f64> = match level {
+        Level::Smoke => vec![0.25, 0.5, 0.9],
+        _ => vec![0.1, 0.25, 0.5, 0.9],
+    };
+    let m = Material::duralumin_d16();
+    let cp = m.c_p();
+    let mut rows = Vec::new();
+    let mut pareto = Vec::new();
+    for &f in &fractions {
+        let t0 = Instant::now();
+        let (speed, _) = confined_wave_speed::<D2>(
+            &m,
+            1e-3,
+            10,
+            Settings {
+                step_fraction: f,
+                ..Settings::default()
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        let wall = t0.elapsed().as_secs_f64();
+        let e = speed / cp - 1.0;
+        if !e.is_finite() {
+            return Err(format!("step fraction {f}: non-finite wave speed"));
+        }
+        pareto.push((wall, e.abs()));
+        rows.push(vec![fmt(f), fmt(e), fmt(wall)]);
+    }
+    Ok(Study {
+        id: "step_fraction",
+        title: "Time step — fraction of the critical step (E4, 10 automata per wavelength)".into(),
+        what: "The same standing wave at several steps; above 1 the run is refused (N2) or blows up (N1).".into(),
+        header: vec!["fraction of critical", "relative error of c", "wall (s)"],
+        rows,
+        pareto,
+        error_label: "|c/c_p − 1|",
+        notes: "Velocity Verlet's phase error (ω Δt)²/24 stiffens the wave slightly as the step grows, partly cancelling the lattice dispersion (which softens it): at this resolution the error is dominated by space, so the step can go to 0.9 of critical for waves. The default 0.5 is kept for the rotational modes and contacts (N1).".into(),
+    })
+}
+
+fn tension(level: Level) -> R<Study> {
+    let mat = Material::duralumin_d16_plastic();
+    let e_mod = mat.young();
+    let curve = mat.plasticity.clone().expect("plastic").hardening;
+    let target = |s: f64| curve.uniaxial_stress(e_mod, s);
+    let cases: Vec<(f64, f64)> = match level {
+        Level::Smoke => vec![],
+        Level::Quick => vec![
+            (1e-3, 1.0),
+            (0.6e-3, 1.0),
+            (1e-3, 10.0),
+            (1e-3, 100.0),
+            (1e-3, 1000.0),
+        ],
+        Level::Full => vec![
+            (1.5e-3, 1.0),
+            (1e-3, 1.0),
+            (0.6e-3, 1.0),
+            (0.4e-3, 1.0),
+            (1e-3, 10.0),
+            (1e-3, 100.0),
+            (1e-3, 1000.0),
+        ],
+    };
+    let mut rows = Vec::new();
+    let mut pareto = Vec::new();
+    let mut base: Option<f64> = None;
+    for &(d, s) in &cases {
+        let setup = TensionSetup {
+            spacing: d,
+            width: 10e-3,
+            max_strain: 0.05,
+            increments: 500,
+            relax: 10,
+            mass_scaling: s,
+            ..TensionSetup::default()
+        };
+        let t0 = Instant::now();
+        let samples = periodic_bar_tension::<D2>(mat.clone(), &setup, |_, _| {})
+            .map_err(|e| e.to_string())?;
+        let wall = t0.elapsed().as_secs_f64();
+        let at = |x: f64| samples.iter().find(|p| p.strain >= x - 1e-9).copied();
+        let (Some(a), Some(b)) = (at(0.02), at(0.05)) else {
+            return Err("tension: the run ended before 5 % strain".into());
+        };
+        let e2 = a.stress_interior / target(a.strain) - 1.0;
+        let e5 = b.stress_interior / target(b.strain) - 1.0;
+        if d == 1e-3 && s == 1.0 {
+            base = Some(b.stress_interior);
+        }
+        let change = base.map(|b0| b.stress_interior / b0 - 1.0).unwrap_or(0.0);
+        pareto.push((wall, e5.abs()));
+        rows.push(vec![
+            fmt(d * 1e3),
+            fmt(s),
+            fmt(e2),
+            fmt(e5),
+            fmt(change),
+            fmt(wall),
+        ]);
+    }
+    Ok(Study {
+        id: "tension",
+        title: "Resolution and mass scaling — D16 tension (P1, 2D plane stress, finite strain)".into(),
+        what: "A periodic bar 10 mm wide pulled to 5 % true strain in 500 increments of 10 relaxation steps; interior stress against the target curve.".into(),
+        header: vec!["d (mm)", "mass scaling", "error at 2 %", "error at 5 %", "σ(5 %) change vs s = 1, d = 1 mm", "wall (s)"],
+        rows,
+        pareto,
+        error_label: "|error at 5 %|",
+        notes: "Mass scaling multiplies the step by √s, so the same number of relaxation steps covers √s more time: at fixed steps it costs nothing in time and, in this quasi-static test, little in the curve.".into(),
+    })
+}
+
+// --- welding --------------------------------------------------------------------------------
+
+fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64)> {
+    let (weld, wall) = fsw_common::run(
+        cfg,
+        None,
+        &format!(
+            "weld d = {} mm, s = {}",
+            cfg.spacing * 1e3,
+            cfg.mass_scaling
+        ),
+    )?;
+    let m = weld.metrics(&cfg.plates()).map_err(|e| e.to_string())?;
+    let por = m.porosity.map(|p| p.0).unwrap_or(f64::NAN);
+    let ke = m.kinetic_ratio;
+    Ok((
+        vec![
+            fmt(cfg.spacing * 1e3),
+            fmt(cfg.mass_scaling),
+            weld.work.sim.len().to_string(),
+            fmt(por),
+            fmt(m.mass_transfer.intense_share),
+            fmt(m.mixing_index),
+            fmt(m.peak.value),
+            fmt(ke),
+            fmt(wall),
+        ],
+        wall,
+        por,
+    ))
+}
+
+fn weld_mass_scaling(level: Level) -> R<Study> {
+    let scales: Vec<f64> = match level {
+        Level::Full => vec![1.0, 10.0, 100.0, 1000.0],
+        _ => vec![10.0, 100.0, 1000.0],
+    };
+    let mut rows = Vec::new();
+    let mut pareto = Vec::new();
+    let mut runs = Vec::new();
+    for &s in &scales {
+        let cfg = Config {
+            spacing: 5e-4,
+            mass_scaling: s,
+            v_trans: 1.0,
+            travel: 6e-3,
+            threads: 2,
+            ..Config::default()
+        };
+        let (row, wall, por) = weld_row(&cfg)?;
+        rows.push(row);
+        runs.push((wall, por));
+    }
+    let reference = runs[0].1;
+    for &(wall, por) in &runs {
+        pareto.push((wall, (por - reference).abs().max(1e-4)));
+    }
+    Ok(Study {
+        id: "weld_mass_scaling",
+        title: "Mass scaling — the 2D welding scene (d = 0.5 mm, V_trans = 1 m/s, 6 mm travel)".into(),
+        what: format!("Porosity, intense-transfer share, mixing, peak temperature and the kinetic/stored energy ratio against the mass scaling factor; the Pareto error is the porosity change against s = {}.", scales[0]),
+        header: vec!["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"],
+        rows,
+        pareto,
+        error_label: "|porosity − porosity(smallest s)|",
+        notes: "The kinetic/stored energy ratio is the indicator: it grows with s as inertia becomes comparable to the stresses (ρ_s V_rot² against σ_y).".into(),
+    })
+}
+
+fn weld_resolution(level: Level) -> R<Study> {
+    let ds: Vec<f64> = match level {
+        Level::Full => vec![5e-4, 4e-4, 3e-4, 2.5e-4],
+        _ => vec![5e-4, 4e-4],
+    };
+    let mut rows = Vec::new();
+    let mut runs = Vec::new();
+    for &d in &ds {
+        let cfg = Config {
+            spacing: d,
+            v_trans: 0.4,
+            travel: 5.5e-3,
+            threads: 2,
+            ..Config::default()
+        };
+        let (row, wall, por) = weld_row(&cfg)?;
+        rows.push(row);
+        runs.push((wall, por));
+    }
+    let finest = runs[runs.len() - 1].1;
+    let pareto = runs
+        .iter()
+        .map(|&(w, p)| (w, (p - finest).abs().max(1e-4)))
+        .collect();
+    Ok(Study {
+        id: "weld_resolution",
+        title: "Resolution — the 2D welding metrics (V_trans = 0.4 m/s, mass scaling 100, 5.5 mm travel)".into(),
+        what: "At what resolution do porosity and mass transfer stop changing? The Pareto error is the porosity change against the finest run.".into(),
+        header: vec!["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"],
+        rows,
+        pareto,
+        error_label: "|porosity − porosity(finest)|",
+        notes: "This is the study that fixes the `--paper` profile; until the metrics change by less than a few percent between two resolutions, the paper profile's d = 0.1 mm is a choice, not a measured convergence.".into(),
+    })
+}
+
+// --- report ---------------------------------------------------------------------------------
+
+fn write_report(
+    studies: &[Study],
+    level: Level,
+    doc_dir: &Path,
+    fig_dir: &Path,
+    wall: f64,
+) -> R<()> {
+    let machine = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let flag = match level {
+        Level::Smoke => " -- --smoke",
+        Level::Quick => " -- --quick",
+        Level::Full => "",
+    };
+    let mut md = String::new();
+    let _ = writeln!(md, "# Speed against error\n");
+    let _ = writeln!(md, "Regenerate: `cargo run --release --example accuracy_report{flag}` ({:.0} s on {machine}, {cores} cores). Each study: a table and a plot of log₁₀ error against log₁₀ wall time (a Pareto view: down and left is better). Wall times are single measurements on a shared machine: compare them as ratios within one study.\n", wall);
+    let _ = writeln!(md, "Studies not yet available: sleeping regions and selective neighbour search (the performance issue builds them).\n");
+    let rel = |p: &PathBuf| -> String {
+        p.strip_prefix(doc_dir)
+            .map(|q| q.display().to_string())
+            .unwrap_or_else(|_| p.display().to_string())
+    };
+    for s in studies {
+        let _ = writeln!(md, "## {}\n\n{}\n", s.title, s.what);
+        let _ = writeln!(md, "| {} |", s.header.join(" | "));
+        let _ = writeln!(md, "|{}", "---|".repeat(s.header.len()));
+        for r in &s.rows {
+            let _ = writeln!(md, "| {} |", r.join(" | "));
+        }
+        let png = fig_dir.join(format!("accuracy_{}.png", s.id));
+        let pts: Vec<(f64, f64)> = s
+            .pareto
+            .iter()
+            .filter(|(w, e)| *w > 0.0 && *e > 0.0)
+            .map(|&(w, e)| (w.log10(), e.log10()))
+            .collect();
+        common::line_plot(
+            &png,
+            &s.title.chars().take(70).collect::<String>(),
+            "log10 wall time (s)",
+            &format!("log10 {}", s.error_label),
+            &[common::Series {
+                label: s.id,
+                points: pts,
+                color: (200, 30, 30),
+                thin: false,
+            }],
+        )?;
+        let _ = writeln!(md, "\n{}\n\n![{}]({})\n", s.notes, s.id, rel(&png));
+    }
+    let _ = writeln!(md, "## Recommended defaults\n");
+    let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 (study *Time step*), the margin is for spins and contacts (validation N1).");
+    let _ = writeln!(md, "- Heat: explicit with automatic super-cycling at 0.9 of the bound (`Solver::Explicit`), the most accurate and, up to 10⁵ automata here, the cheapest; implicit when a long interval must be covered in few steps (study *Heat*).");
+    let _ = writeln!(md, "- Mass scaling: ×100 for quasi-static tension and the quick welding profiles; watch the kinetic/stored ratio (study *Mass scaling*); none for vibration studies (the wave speed falls as √s).");
+    let _ = writeln!(md, "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the welding metrics have not converged at the quick resolutions (study *Resolution — the 2D welding metrics*).");
+    let path = doc_dir.join("accuracy.md");
+    std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;
+    println!(
+        "wrote {} ({} studies, {:.0} s)",
+        path.display(),
+        studies.len(),
+        wall
+    );
+    Ok(())
+}
