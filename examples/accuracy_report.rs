@@ -582,7 +582,7 @@ fn write_report(
     let _ = writeln!(md, "## Recommended defaults\n");
     let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 (study *Time step*), the margin is for spins and contacts (validation N1).");
     let _ = writeln!(md, "- Heat: explicit with automatic super-cycling at 0.9 of the bound (`Solver::Explicit`), the most accurate and, up to 10⁵ automata here, the cheapest; implicit when a long interval must be covered in few steps (study *Heat*).");
-    let _ = writeln!(md, "- Mass scaling: ×100 for quasi-static tension and the quick welding profiles; watch the kinetic/stored ratio (study *Mass scaling*); none for vibration studies (the wave speed falls as √s).");
+    let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*), but **not in welding**: the weld porosity moves from 0.03 (×10) to 0.12 (×100) while the kinetic/stored ratio stays ≤ 0.05 (study *Mass scaling — the 2D welding scene*), so the quick welding profiles' ×100 buys speed at the price of biased porosity; quantitative welding runs should use ≤ ×10, and none for vibration studies (the wave speed falls as √s).");
     let _ = writeln!(md, "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the welding metrics have not converged at the quick resolutions (study *Resolution — the 2D welding metrics*).");
     let path = doc_dir.join("accuracy.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;

@@ -117,6 +117,27 @@ fn go() -> R<()> {
         sys.dt()
     );
     let before: Vec<(f64, f64)> = sites.iter().map(|p| (p[0], p[1])).collect();
+    // VTK frames for ParaView: the state at 10 times, atomically written, with a .pvd index.
+    let vtk_dir = dir.join("vtk");
+    std::fs::create_dir_all(&vtk_dir).map_err(|e| format!("{}: {e}", vtk_dir.display()))?;
+    let mut frames: Vec<(f64, String)> = Vec::new();
+    let write_frame = |sys: &DemSystem<D2>, frames: &mut Vec<(f64, String)>| -> R<()> {
+        let name = format!("dem_{:05}.vtu", frames.len());
+        mca::core::output::vtk::write_atomic(&vtk_dir.join(&name), sys.vtu().as_bytes())
+            .map_err(|e| e.to_string())?;
+        frames.push((sys.time(), name));
+        let mut pvd = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\">\n<Collection>\n",
+        );
+        for (t, f) in frames.iter() {
+            let _ = writeln!(pvd, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{f}\"/>");
+        }
+        pvd.push_str("</Collection>\n</VTKFile>\n");
+        mca::core::output::vtk::write_atomic(&vtk_dir.join("dem.pvd"), pvd.as_bytes())
+            .map_err(|e| e.to_string())
+    };
+    write_frame(&sys, &mut frames)?;
+    let frame_every = (total / 10).max(1);
     let pb = common::progress(total, "DEM weld");
     let t0 = std::time::Instant::now();
     let mut moving = false;
@@ -128,6 +149,9 @@ fn go() -> R<()> {
             moving = true;
         }
         sys.step().map_err(|e| e.to_string())?;
+        if (step + 1) % frame_every == 0 {
+            write_frame(&sys, &mut frames)?;
+        }
         if step % 500 == 0 {
             pb.set_position(step);
             if std::env::var("DEM_DEBUG").is_ok() {
@@ -267,6 +291,6 @@ fn go() -> R<()> {
         );
     }
     std::fs::write(dir.join("particles.csv"), csv).map_err(|e| e.to_string())?;
-    println!("wrote {}: plates_before.png plates_after.png cohesion_map.png temperature.png summary.txt particles.csv", dir.display());
+    println!("wrote {}: plates_before.png plates_after.png cohesion_map.png temperature.png summary.txt particles.csv vtk/dem.pvd", dir.display());
     Ok(())
 }

@@ -72,7 +72,7 @@ fn go() -> R<()> {
         };
         let (weld, wall) = fsw_common::run(
             &c,
-            None,
+            Some((&dir.join(format!("vtk_v{v:.2}")), 5)),
             &format!("V = {v} m/s ({}/{})", k + 1, speeds.len()),
         )?;
         let m = weld.metrics(&c.plates()).map_err(|e| e.to_string())?;
@@ -193,6 +193,6 @@ fn go() -> R<()> {
         "automata per 0.05 bin",
         &series,
     )?;
-    println!("wrote {}: regimes.csv, porosity_vs_v.png, porosity_vs_ratio.png, intense_vs_v.png, temperature_vs_v.png, mass_transfer.png, v*_plates.png …", dir.display());
+    println!("wrote {}: regimes.csv, porosity_vs_v.png, porosity_vs_ratio.png, intense_vs_v.png, temperature_vs_v.png, mass_transfer.png, v*_plates.png …, vtk_v*/fsw2d.pvd", dir.display());
     Ok(())
 }

@@ -89,7 +89,12 @@ fn go() -> R<()> {
             k + 1,
             runs.len()
         );
-        let (weld, wall) = fsw_common::run(&c, None, &label)?;
+        let vtk_dir = if a == 0.0 {
+            dir.join("vtk_none")
+        } else {
+            dir.join(format!("vtk_a{a}_f{:.0}k", f / 1e3))
+        };
+        let (weld, wall) = fsw_common::run(&c, Some((&vtk_dir, 5)), &label)?;
         let m = weld.metrics(&c.plates()).map_err(|e| e.to_string())?;
         print!("{}", fsw_common::summary(&c, &weld, &m, wall));
         let (tm, ts, vm) = fsw_common::zone_stats(&c, &weld);

@@ -60,7 +60,21 @@ struct Run {
 }
 
 fn run_one<D: Dim>(layers: usize, model: ConductanceModel, solver: Solver) -> R<Run> {
-    let s = experiments::slab::<D>(1e-4, layers).map_err(|e| e.to_string())?;
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    run_on::<D>(packing, layers, model, solver)
+}
+
+fn run_on<D: Dim>(
+    packing: Packing,
+    layers: usize,
+    model: ConductanceModel,
+    solver: Solver,
+) -> R<Run> {
+    let s = experiments::slab_of::<D>(packing, 1e-4, layers).map_err(|e| e.to_string())?;
     let (mut sim, axis) = (s.sim, s.axis);
     let th = ThermalMaterial::d16();
     let alpha = th.conductivity / (sim.materials()[0].density * th.specific_heat);
@@ -123,6 +137,25 @@ fn run<D: Dim>(a: &Args, out: &std::path::Path) -> R<()> {
         );
     }
     let _ = imp.updates;
+    // The effective diffusivity of both models on each packing of the dimension.
+    let packings: &[Packing] = if D::N == 2 {
+        &[Packing::Hexagonal, Packing::Square]
+    } else {
+        &[Packing::Fcc, Packing::SimpleCubic]
+    };
+    for &p in packings {
+        for model in [ConductanceModel::Consistent, ConductanceModel::Seed] {
+            let r = run_on::<D>(p, a.layers, model, explicit)?;
+            let (af, resid) = experiments::fit_diffusivity(&r.x, &r.t, r.time, r.alpha, T0, T1);
+            println!(
+                "  {:?} packing, {:?} model: effective α = {:.4} λ/(ρc) (fit residual {:.1e})",
+                p,
+                model,
+                af / r.alpha,
+                resid
+            );
+        }
+    }
     // CSV: x, analytic, consistent, seed.
     let csv = out.join(format!("profile_{}d.csv", D::N));
     let mut f = std::fs::File::create(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;

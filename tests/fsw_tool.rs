@@ -12,6 +12,10 @@ fn kinematics_displacement_is_the_integral_of_velocity() {
         omega: 100.0,
         v_trans: 0.3,
         start: 1e-4,
+        plunge: Some(mca::fsw::Plunge {
+            speed: 0.02,
+            duration: 2e-4,
+        }),
         ultrasonic: Some(Ultrasonic {
             amplitude: 2.0,
             frequency: 30e3,
@@ -30,7 +34,13 @@ fn kinematics_displacement_is_the_integral_of_velocity() {
         (x - exact).abs() < 1e-9 * exact.abs().max(1e-6),
         "{x} vs {exact}"
     );
-    assert_eq!(k.displacement(0.5e-4), [0.0; 3]);
+    // The plunge: 0.02 m/s down for 0.2 ms, then held.
+    let z: f64 = (0..n)
+        .map(|s| k.velocity((s as f64 + 0.5) * h)[2] * h)
+        .sum();
+    assert!((z - k.displacement(t_end)[2]).abs() < 1e-9 * 4e-6);
+    assert!((k.displacement(t_end)[2] + 4e-6).abs() < 1e-18);
+    assert_eq!(k.displacement(0.5e-4)[0], 0.0);
     assert!((k.path(t_end) - 0.3 * 4e-4).abs() < 1e-15);
     let u = k.ultrasonic.unwrap();
     assert!((u.displacement() - 2.0 / (2.0 * std::f64::consts::PI * 30e3)).abs() < 1e-18);
@@ -87,6 +97,7 @@ fn single_contact_friction_torque_and_power() {
         omega,
         v_trans: 0.0,
         start: 0.0,
+        plunge: None,
         ultrasonic: None,
     };
     // The automaton at the origin; the pin centre at −(R + d/2 − δ) along x.
@@ -157,6 +168,7 @@ fn welding_scene_refuses_bad_input() {
         omega: w,
         v_trans: v,
         start: 0.0,
+        plunge: None,
         ultrasonic: None,
     };
     let weld = |k: Kinematics, p: Protocol| {
@@ -234,6 +246,7 @@ fn tool_exchanges_heat_through_contact() {
         omega: 0.0,
         v_trans: 0.0,
         start: 0.0,
+        plunge: None,
         ultrasonic: None,
     };
     let r_pin = 2e-3;

@@ -25,6 +25,7 @@ fn short_weld(threads: usize) -> (Weld, Plates) {
         omega: 1600.0 * std::f64::consts::PI,
         v_trans: 1.0,
         start: 0.0,
+        plunge: None,
         ultrasonic: None,
     };
     let protocol = Protocol {

@@ -128,6 +128,7 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld, f
         omega: cfg.omega,
         v_trans: cfg.v_trans,
         start: 0.0,
+        plunge: None,
         ultrasonic: cfg.ultrasonic(),
     };
     let protocol = Protocol {

@@ -10,7 +10,9 @@ pub mod metrics;
 pub mod tool;
 pub mod weld;
 
-pub use tool::{ContactLaw, Kinematics, PinShape, Slip, Tool, ToolLoads, ToolThermal, Ultrasonic};
+pub use tool::{
+    ContactLaw, Kinematics, PinShape, Plunge, Slip, Tool, ToolLoads, ToolThermal, Ultrasonic,
+};
 pub use weld::{
     two_plates_2d, Faces, Plates, Protocol, Sample, Stage, Weld, WeldMetrics, Workpiece,
 };

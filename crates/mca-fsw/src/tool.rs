@@ -101,8 +101,20 @@ pub struct Kinematics {
     pub v_trans: f64,
     /// Time the translation (and the vibration) starts (s; +∞: not yet).
     pub start: f64,
+    /// Optional plunge along −z from t = 0 (3D tools).
+    pub plunge: Option<Plunge>,
     /// Optional ultrasonic vibration.
     pub ultrasonic: Option<Ultrasonic>,
+}
+
+/// The plunge of the tool into the plates: along −z at `speed` (m/s) for `duration` (s) from
+/// t = 0, then held at that depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plunge {
+    /// Plunge speed (m/s, positive downwards).
+    pub speed: f64,
+    /// Plunge duration (s).
+    pub duration: f64,
 }
 
 impl Kinematics {
@@ -128,6 +140,16 @@ impl Kinematics {
                 allowed: "a time, or +∞ for not yet",
             });
         }
+        if let Some(p) = self.plunge {
+            finite("plunge speed (m/s)", p.speed)?;
+            if !(p.duration.is_finite() && p.duration >= 0.0) {
+                return Err(McaError::OutOfRange {
+                    name: "plunge duration (s)",
+                    value: p.duration,
+                    allowed: "finite and ≥ 0",
+                });
+            }
+        }
         if let Some(u) = self.ultrasonic {
             finite("ultrasonic amplitude A_us (m/s)", u.amplitude)?;
             if !(u.frequency.is_finite() && u.frequency > 0.0) {
@@ -145,6 +167,9 @@ impl Kinematics {
     pub fn displacement(&self, t: f64) -> [f64; 3] {
         let tau = (t - self.start).max(0.0);
         let mut d = [self.v_trans * tau, 0.0, 0.0];
+        if let Some(p) = self.plunge {
+            d[2] = -p.speed * t.clamp(0.0, p.duration);
+        }
         if let Some(u) = self.ultrasonic {
             let w = 2.0 * std::f64::consts::PI * u.frequency;
             let s = u.amplitude / w * (1.0 - (w * tau).cos());
@@ -155,11 +180,15 @@ impl Kinematics {
 
     /// Velocity of the pin centre at time `t` (m/s).
     pub fn velocity(&self, t: f64) -> [f64; 3] {
+        let vz = match self.plunge {
+            Some(p) if t >= 0.0 && t < p.duration => -p.speed,
+            _ => 0.0,
+        };
         if t < self.start {
-            return [0.0; 3];
+            return [0.0, 0.0, vz];
         }
         let tau = t - self.start;
-        let mut v = [self.v_trans, 0.0, 0.0];
+        let mut v = [self.v_trans, 0.0, vz];
         if let Some(u) = self.ultrasonic {
             let w = 2.0 * std::f64::consts::PI * u.frequency;
             v[if u.across { 1 } else { 0 }] += u.amplitude * (w * tau).sin();

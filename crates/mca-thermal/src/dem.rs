@@ -883,6 +883,69 @@ impl<D: Dim> DemSystem<D> {
             .collect()
     }
 
+    /// The particles as VTK XML (`.vtu`, ParaView): points with radius, velocity, temperature,
+    /// plate, cohesion class (0 raw, 1 weaker, 2 harder) and stirring displacement.
+    pub fn vtu(&self) -> String {
+        use std::fmt::Write as _;
+        let n = self.x.len();
+        let mut s = String::with_capacity(n * 120);
+        let _ = write!(
+            s,
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" \
+             byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{n}\" \
+             NumberOfCells=\"{n}\">\n<Points>\n"
+        );
+        let array =
+            |s: &mut String, name: &str, comps: usize, vals: &mut dyn Iterator<Item = f64>| {
+                let _ = write!(
+                    s,
+                    "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" \
+                 format=\"ascii\">"
+                );
+                for v in vals {
+                    let _ = write!(s, "{v:e} ");
+                }
+                s.push_str("</DataArray>\n");
+            };
+        array(&mut s, "Points", 3, &mut self.x.iter().flat_map(D::to3));
+        s.push_str("</Points>\n<PointData Scalars=\"temperature\">\n");
+        array(&mut s, "radius", 1, &mut self.r.iter().copied());
+        array(&mut s, "velocity", 3, &mut self.v.iter().flat_map(D::to3));
+        array(&mut s, "temperature", 1, &mut self.t.iter().copied());
+        array(
+            &mut s,
+            "plate",
+            1,
+            &mut self.plate.iter().map(|&p| p as f64),
+        );
+        let classes = self.cohesion_map();
+        array(
+            &mut s,
+            "cohesion",
+            1,
+            &mut classes.iter().map(|c| match c {
+                CohesionClass::Raw => 0.0,
+                CohesionClass::Weaker => 1.0,
+                CohesionClass::Harder => 2.0,
+            }),
+        );
+        array(&mut s, "stirring", 1, &mut self.u.iter().copied());
+        s.push_str("</PointData>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">");
+        for i in 0..n {
+            let _ = write!(s, "{i} ");
+        }
+        s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">");
+        for i in 0..n {
+            let _ = write!(s, "{} ", i + 1);
+        }
+        s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">");
+        for _ in 0..n {
+            s.push_str("1 ");
+        }
+        s.push_str("</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+        s
+    }
+
     /// Heat balance (J): `(Σ C_i (T_i − T_i⁰), heat made + brought in by the tool, heat taken by
     /// the held particles)`; the first equals the second minus the third to round-off.
     pub fn heat_balance(&self) -> (f64, f64, f64) {

@@ -21,15 +21,34 @@ pub struct Slab<D: Dim> {
 /// the flow is one-dimensional: across the rows of the hexagonal packing in 2D (axis y), across
 /// the (100) planes of fcc in 3D (axis x), so that the held faces are planes of automata.
 pub fn slab<D: Dim>(d: f64, layers: usize) -> Result<Slab<D>> {
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    slab_of::<D>(packing, d, layers)
+}
+
+/// [`slab`] on any packing of the dimension: hexagonal (flow along y), square (y), fcc (x),
+/// simple cubic (x).
+pub fn slab_of<D: Dim>(packing: Packing, d: f64, layers: usize) -> Result<Slab<D>> {
     if layers < 3 {
         return Err(McaError::Invalid(format!(
             "a slab needs at least 3 lattice planes, got {layers}"
         )));
     }
-    let (packing, axis, h) = if D::N == 2 {
-        (Packing::Hexagonal, 1, 0.5 * 3f64.sqrt() * d)
-    } else {
-        (Packing::Fcc, 0, d / 2f64.sqrt())
+    if packing.dim() != D::N {
+        return Err(McaError::Invalid(format!(
+            "packing {packing:?} is {}D, the slab {}D",
+            packing.dim(),
+            D::N
+        )));
+    }
+    let (axis, h) = match packing {
+        Packing::Hexagonal => (1, 0.5 * 3f64.sqrt() * d),
+        Packing::Square => (1, d),
+        Packing::Fcc => (0, d / 2f64.sqrt()),
+        Packing::SimpleCubic => (0, d),
     };
     let per = packing.cell_periods(d);
     let length = (layers - 1) as f64 * h;
