@@ -173,6 +173,7 @@ fn go() -> R<()> {
         circles: vec![(c[0], c[1], r_pin)],
         legend,
         colorbar: bar,
+        labels: None,
     };
     let pc = |p: &[u8]| -> Vec<(u8, u8, u8)> {
         p.iter()

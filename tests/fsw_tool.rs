@@ -173,17 +173,10 @@ fn welding_scene_refuses_bad_input() {
     };
     let weld = |k: Kinematics, p: Protocol| {
         let work = two_plates_2d(&plates, Settings::default()).unwrap();
-        Weld::new(
-            work,
-            &plates,
-            k,
-            ContactLaw::default(),
-            p,
-            HeatSettings::default(),
-        )
-        .err()
-        .map(|e| e.to_string())
-        .unwrap_or_default()
+        Weld::new(work, k, ContactLaw::default(), p, HeatSettings::default())
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
     };
     assert!(weld(kin(f64::INFINITY, 1e3), Protocol::default()).contains("V_trans"));
     assert!(weld(kin(0.2, f64::NAN), Protocol::default()).contains("ω"));

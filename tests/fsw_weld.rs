@@ -5,7 +5,7 @@ use mca::fsw::{two_plates_2d, ContactLaw, Kinematics, Plates, Protocol, Stage, W
 use mca::prelude::*;
 use mca::thermal::HeatSettings;
 
-fn short_weld(threads: usize) -> (Weld, Plates) {
+fn short_weld(threads: usize) -> (Weld<D2>, Plates) {
     let plates = Plates {
         spacing: 5e-4,
         ..Plates::default()
@@ -36,7 +36,6 @@ fn short_weld(threads: usize) -> (Weld, Plates) {
     };
     let mut weld = Weld::new(
         work,
-        &plates,
         kin,
         ContactLaw::default(),
         protocol,
@@ -127,4 +126,67 @@ fn d2_weld_is_bitwise_identical_on_two_threads() {
     assert!(a.heat.temperatures() == b.heat.temperatures());
     assert_eq!(sa.broken_count(), sb.broken_count());
     assert_eq!(sa.formed_count(), sb.formed_count());
+}
+
+/// The 3D scene: the protocol runs, no automaton crosses the top and bottom walls by more than a
+/// fraction of its size, bonds break as the pin stirs, and the heat ledger closes.
+#[test]
+fn d3_short_weld_stays_between_the_walls() {
+    use mca::fsw::{two_plates_3d, Plates3};
+    let plates = Plates3 {
+        spacing: 8e-4,
+        ..Plates3::default()
+    };
+    let settings = Settings {
+        mass_scaling: 1000.0,
+        pair_damping: 0.1,
+        ..Settings::default()
+    };
+    let work = two_plates_3d(&plates, settings).unwrap();
+    let (lo, hi) = work.walls.unwrap();
+    let kin = Kinematics {
+        omega: 800.0,
+        v_trans: 0.5,
+        start: 0.0,
+        plunge: None,
+        ultrasonic: None,
+    };
+    let protocol = Protocol {
+        compression: 1e-3,
+        compression_time: 1e-3,
+        hold_time: 0.0,
+        travel: 1.5e-3,
+    };
+    let mut weld = Weld::new(
+        work,
+        kin,
+        ContactLaw::default(),
+        protocol,
+        HeatSettings::default(),
+    )
+    .unwrap();
+    let bonded0 = weld.work.sim.bonded_count();
+    while weld.step().unwrap() != Stage::Done {}
+    let sim = &weld.work.sim;
+    let d = plates.spacing;
+    let (zmin, zmax) = sim
+        .positions()
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[2]), a.1.max(p[2])));
+    println!(
+        "3D short weld: {} automata, {} steps, z ∈ [{:.4e}, {:.4e}] m within walls [{:.4e}, {:.4e}] m, \
+         bonded {} → {}",
+        sim.len(),
+        sim.steps(),
+        zmin,
+        zmax,
+        lo,
+        hi,
+        bonded0,
+        sim.bonded_count()
+    );
+    assert!(zmin - 0.5 * d > lo - 0.1 * d && zmax + 0.5 * d < hi + 0.1 * d);
+    assert!(sim.bonded_count() < bonded0 && sim.broken_count() > 0);
+    let l = weld.heat.ledger();
+    assert!(l.stored > 0.0 && l.imbalance().abs() <= 1e-9 * l.stored);
 }

@@ -143,6 +143,8 @@ pub struct MapDecor<'a> {
     pub legend: Vec<(String, (u8, u8, u8))>,
     /// A colour bar: (low value, high value, label); colours from [`colormap`].
     pub colorbar: Option<(f64, f64, &'a str)>,
+    /// Axis labels (default: x along the weld, y).
+    pub labels: Option<(&'a str, &'a str)>,
 }
 
 /// A map of automata drawn as filled discs of `radius` (m) — with radius ≥ d/√3 an intact
@@ -180,8 +182,8 @@ pub fn disc_map(
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("x along the weld (mm)")
-        .y_desc("y (mm)")
+        .x_desc(decor.labels.map(|l| l.0).unwrap_or("x along the weld (mm)"))
+        .y_desc(decor.labels.map(|l| l.1).unwrap_or("y (mm)"))
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(|e| err(&e))?;

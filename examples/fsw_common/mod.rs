@@ -110,7 +110,7 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
 
 /// Build and run one weld; VTK frames into `vtk` if given. Returns the finished run and its
 /// wall time (s).
-pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld, f64)> {
+pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2>, f64)> {
     let e = |e: McaError| e.to_string();
     let plates = cfg.plates();
     let settings = Settings {
@@ -144,8 +144,7 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld, f
         },
         ..HeatSettings::default()
     };
-    let mut weld =
-        Weld::new(work, &plates, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
+    let mut weld = Weld::new(work, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
     weld.tool_friction_heat = cfg.all_heat;
     let total = weld.total_steps();
     let mut series = match vtk {
@@ -195,7 +194,7 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld, f
 }
 
 /// The summary of a finished run, as printed and written to `summary.txt`.
-pub fn summary(cfg: &Config, weld: &Weld, m: &WeldMetrics, wall: f64) -> String {
+pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> String {
     let sim = &weld.work.sim;
     let r_pin = 0.5 * cfg.plates().pin_diameter;
     let mut t = String::new();
@@ -309,7 +308,7 @@ pub fn summary(cfg: &Config, weld: &Weld, m: &WeldMetrics, wall: f64) -> String 
 }
 
 /// The structure pictures of a finished run into `out` (`prefix` before each name).
-pub fn pictures(cfg: &Config, weld: &Weld, out: &Path, prefix: &str) -> R<Vec<String>> {
+pub fn pictures(cfg: &Config, weld: &Weld<D2>, out: &Path, prefix: &str) -> R<Vec<String>> {
     let sim = &weld.work.sim;
     let plates = cfg.plates();
     let d = plates.spacing;
@@ -322,6 +321,7 @@ pub fn pictures(cfg: &Config, weld: &Weld, out: &Path, prefix: &str) -> R<Vec<St
             circles: vec![(pin[0], pin[1], r_pin)],
             legend,
             colorbar: bar,
+            labels: None,
         }
     };
     let draw_r = 0.6 * d;
@@ -411,7 +411,7 @@ pub fn pictures(cfg: &Config, weld: &Weld, out: &Path, prefix: &str) -> R<Vec<St
 /// Temperature statistics of the stirred zone (automata within two pin radii of the pin centre
 /// or, behind it, of the joint line in the pin's wake): mean and standard deviation (K), and the
 /// mean von Mises stress within two pin radii of the pin (Pa).
-pub fn zone_stats(cfg: &Config, weld: &Weld) -> (f64, f64, f64) {
+pub fn zone_stats(cfg: &Config, weld: &Weld<D2>) -> (f64, f64, f64) {
     let sim = &weld.work.sim;
     let plates = cfg.plates();
     let r = 0.5 * plates.pin_diameter;

@@ -835,7 +835,10 @@ impl<D: Dim> Simulation<D> {
             return Err(self.diagnose_nonfinite());
         }
         let scale = self.ledger.external.abs();
-        if !self.cell_deformed && scale > 0.0 && ke > 1e2 * scale {
+        // Round-off kinetic energy at the very start (contacts touching at zero overlap) is not
+        // a runaway: the check starts above the energy of every automaton moving at 1 nm/s.
+        let floor = 0.5e-18 * self.mass.iter().sum::<f64>();
+        if !self.cell_deformed && scale > 0.0 && ke > 1e2 * scale && ke > floor {
             let (i, v) = self.fastest();
             return Err(McaError::Unstable {
                 step: self.steps,

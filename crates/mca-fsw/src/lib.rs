@@ -14,5 +14,6 @@ pub use tool::{
     ContactLaw, Kinematics, PinShape, Plunge, Slip, Tool, ToolLoads, ToolThermal, Ultrasonic,
 };
 pub use weld::{
-    two_plates_2d, Faces, Plates, Protocol, Sample, Stage, Weld, WeldMetrics, Workpiece,
+    two_plates_2d, two_plates_3d, Faces, Plates, Plates3, Protocol, Sample, Stage, Weld,
+    WeldMetrics, Workpiece,
 };

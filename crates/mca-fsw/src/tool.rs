@@ -273,6 +273,7 @@ pub struct Tool<D: Dim> {
     /// Automata in contact at the last step.
     touching: Vec<u32>,
     thermal: Option<ToolThermal>,
+    walls: Option<(f64, f64)>,
     _dim: std::marker::PhantomData<D>,
 }
 
@@ -366,6 +367,7 @@ impl<D: Dim> Tool<D> {
             slip_work: 0.0,
             touching: Vec::new(),
             thermal: None,
+            walls: None,
             _dim: std::marker::PhantomData,
         };
         Ok(tool)
@@ -449,6 +451,21 @@ impl<D: Dim> Tool<D> {
     pub fn take_heat(&mut self) -> Vec<f64> {
         let n = self.heat.len();
         std::mem::replace(&mut self.heat, vec![0.0; n])
+    }
+
+    /// Non-crossable planes z = `lo` and z = `hi` (m, 3D only): frictionless penalty walls with
+    /// the pin's normal law (the backing plate and a stand-in for the shoulder).
+    pub fn set_walls(&mut self, (lo, hi): (f64, f64)) -> Result<()> {
+        if D::N != 3 {
+            return Err(McaError::Invalid("walls in z need a 3D scene".into()));
+        }
+        if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+            return Err(McaError::Invalid(format!(
+                "walls z = {lo} m and z = {hi} m: both finite, the upper above the lower"
+            )));
+        }
+        self.walls = Some((lo, hi));
+        Ok(())
     }
 
     /// Make the tool a thermal body (see [`ToolThermal`]); validated.
@@ -604,6 +621,26 @@ impl<D: Dim> Tool<D> {
             loads.torque -= q[0] * fi[1] - q[1] * fi[0];
             loads.contacts += 1;
             self.touching.push(i as u32);
+        }
+        if let Some((lo, hi)) = self.walls {
+            for i in 0..x.len() {
+                let z = D::to3(&x[i])[2];
+                let (below, above) = (lo - (z - self.r[i]), (z + self.r[i]) - hi);
+                let (delta, sign) = if below > 0.0 {
+                    (below, 1.0)
+                } else if above > 0.0 {
+                    (above, -1.0)
+                } else {
+                    continue;
+                };
+                let (k, m) = (self.k[i], self.m[i]);
+                let vz = D::to3(&v[i])[2];
+                let c = self.law.damping * (2.0 * (k * m).sqrt()).min(m / dt);
+                let fz = (k * delta - c * vz * sign).max(0.0) * sign;
+                let mut fv = D::zero();
+                fv[2] = fz;
+                f[i] += fv;
+            }
         }
         loads.power = -(loads.torque * w
             + loads.force[0] * vc[0]

@@ -109,21 +109,28 @@ impl Faces {
     }
 }
 
-/// The built 2D workpiece: the simulation, each automaton's plate of origin (0: y < 0, 1: y > 0)
-/// and the face groups.
-pub struct Workpiece {
+/// A built workpiece (2D or 3D): the simulation, each automaton's plate of origin (0: y < 0,
+/// 1: y > 0), the face groups, the pin and the geometry the protocol needs.
+pub struct Workpiece<D: Dim> {
     /// The simulation of both plates.
-    pub sim: Simulation<D2>,
+    pub sim: Simulation<D>,
     /// Plate of origin per automaton (0: the y < 0 plate, 1: the y > 0 plate).
     pub plate: Vec<u8>,
     /// Face groups.
     pub faces: Faces,
     /// Pin centre at the start (m).
     pub pin_centre: [f64; 3],
+    /// The pin.
+    pub pin: PinShape,
+    /// Length of the plates along the weld, x (m).
+    pub length: f64,
+    /// Non-crossable planes z = lo and z = hi (m; 3D: the backing plate and the shoulder's
+    /// stand-in), if any.
+    pub walls: Option<(f64, f64)>,
 }
 
 /// Build the two plates of the 2D scene (plane strain, thickness h = d) with a hole for the pin.
-pub fn two_plates_2d(plates: &Plates, settings: Settings) -> Result<Workpiece> {
+pub fn two_plates_2d(plates: &Plates, settings: Settings) -> Result<Workpiece<D2>> {
     plates.validate()?;
     let d = plates.spacing;
     let row = 0.5 * 3f64.sqrt() * d;
@@ -199,6 +206,9 @@ pub fn two_plates_2d(plates: &Plates, settings: Settings) -> Result<Workpiece> {
         plate,
         faces,
         pin_centre: centre,
+        pin: PinShape::disc(plates.pin_diameter),
+        length: plates.length,
+        walls: None,
     })
 }
 
@@ -255,14 +265,14 @@ pub struct Sample {
     pub kinetic_ratio: f64,
 }
 
-/// A welding run: workpiece, tool, heat, protocol and the records.
-pub struct Weld {
+/// A welding run (2D or 3D): workpiece, tool, heat, protocol and the records.
+pub struct Weld<D: Dim> {
     /// The workpiece.
-    pub work: Workpiece,
+    pub work: Workpiece<D>,
     /// The tool.
-    pub tool: Tool<D2>,
+    pub tool: Tool<D>,
     /// The heat model.
-    pub heat: Heat<D2>,
+    pub heat: Heat<D>,
     /// The protocol.
     pub protocol: Protocol,
     /// Integral displacement over the welding stage (m).
@@ -280,13 +290,12 @@ pub struct Weld {
     v_trans: f64,
 }
 
-impl Weld {
-    /// Set up a run: the workpiece, a disc pin at its hole rotating at `omega` (rad/s) that will
-    /// travel at `v_trans` (m/s, with optional ultrasonic vibration) once stages 1–2 are over,
-    /// and the heat model (D16 handbook values; `heat` settings).
+impl<D: Dim> Weld<D> {
+    /// Set up a run: the workpiece, its pin rotating at `omega` (rad/s) that will travel at
+    /// `v_trans` (m/s, with optional ultrasonic vibration) once stages 1–2 are over, and the heat
+    /// model (D16 handbook values; `heat` settings).
     pub fn new(
-        work: Workpiece,
-        plates: &Plates,
+        work: Workpiece<D>,
         mut kin: Kinematics,
         law: ContactLaw,
         protocol: Protocol,
@@ -314,22 +323,19 @@ impl Weld {
                 });
             }
         }
-        if protocol.travel > plates.length - plates.pin_start - 0.5 * plates.pin_diameter {
+        if protocol.travel > work.length - work.pin_centre[0] - work.pin.radius() {
             return Err(McaError::Invalid(format!(
                 "a travel of {:.3e} m takes the pin out of the plates (it starts {:.3e} m from \
                  the left of a {:.3e} m plate)",
-                protocol.travel, plates.pin_start, plates.length
+                protocol.travel, work.pin_centre[0], work.length
             )));
         }
         let v_trans = kin.v_trans;
         kin.start = f64::INFINITY;
-        let tool = Tool::new(
-            &work.sim,
-            PinShape::disc(plates.pin_diameter),
-            work.pin_centre,
-            kin,
-            law,
-        )?;
+        let mut tool = Tool::new(&work.sim, work.pin, work.pin_centre, kin, law)?;
+        if let Some(w) = work.walls {
+            tool.set_walls(w)?;
+        }
         tool.check_clear_of(&work.sim, &work.faces.all())?;
         let mut work = work;
         let n = work.sim.len();
@@ -356,7 +362,7 @@ impl Weld {
         let sim = &mut self.work.sim;
         let f = self.work.faces;
         let t = self.protocol.compression_time.max(sim.dt());
-        let x: Vec<[f64; 3]> = sim.positions().iter().map(D2::to3).collect();
+        let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
         let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
         for p in &x {
             for k in 0..2 {
@@ -367,9 +373,9 @@ impl Weld {
         let half = [0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1])];
         let rate = self.protocol.compression / t;
         let mv = |vx: f64, vy: f64| Motion {
-            velocity: D2::vec([vx, vy, 0.0]),
+            velocity: D::vec([vx, vy, 0.0]),
             angular_velocity: Default::default(),
-            center: D2::zero(),
+            center: D::zero(),
         };
         sim.prescribe(f.left, mv(rate * half[0], 0.0))?;
         sim.prescribe(f.right, mv(-rate * half[0], 0.0))?;
@@ -419,10 +425,7 @@ impl Weld {
         if self.stage == Stage::Welding {
             self.path
                 .add(
-                    &sim.velocities()
-                        .iter()
-                        .map(|v| [v[0], v[1]])
-                        .collect::<Vec<_>>(),
+                    &sim.velocities().iter().map(D::to3).collect::<Vec<_>>(),
                     sim.dt(),
                 )
                 .map_err(|e| McaError::Invalid(e.to_string()))?;
@@ -516,8 +519,8 @@ pub struct WeldMetrics {
     pub kinetic_ratio: f64,
 }
 
-impl Weld {
-    /// Evaluate every welding metric now.
+impl Weld<D2> {
+    /// Evaluate every welding metric now (2D).
     pub fn metrics(&self, plates: &Plates) -> Result<WeldMetrics> {
         use crate::metrics as mt;
         let me = |e: mt::MetricError| McaError::Invalid(e.to_string());
@@ -631,4 +634,142 @@ impl Weld {
             kinetic_ratio,
         })
     }
+}
+
+/// The 3D scene of study A: two fcc plates butted along the joint y = 0, each `width` across,
+/// `length` along the weld (x, the paper's y) and `thickness` thick (z), a pin through the
+/// thickness in a hole at the joint, non-crossable planes at the top and bottom surfaces, the
+/// other lateral faces held. Defaults are the published scene; unpublished values are marked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plates3 {
+    /// Length along the weld, x (m; 18e-3).
+    pub length: f64,
+    /// Width of each plate across the weld, y (m; 6.5e-3).
+    pub width: f64,
+    /// Thickness, z (m; 2.5e-3).
+    pub thickness: f64,
+    /// Automaton size d (m). Not published; the quick profile uses 5e-4.
+    pub spacing: f64,
+    /// Pin radius (m). Not published: 1.5e-3, as the 2D pin.
+    pub pin_radius: f64,
+    /// Distance of the pin centre from the back face x = 0 (m; 6e-3).
+    pub pin_start: f64,
+    /// Material (as [`Plates`]).
+    pub material: Material,
+}
+
+impl Default for Plates3 {
+    fn default() -> Self {
+        Plates3 {
+            length: 18e-3,
+            width: 6.5e-3,
+            thickness: 2.5e-3,
+            spacing: 5e-4,
+            pin_radius: 1.5e-3,
+            pin_start: 6e-3,
+            material: Plates::default().material,
+        }
+    }
+}
+
+/// Build the 3D plates (fcc, cube axes along x, y, z) with a cylindrical hole for the pin; the
+/// faces x = 0, x = length and y = ±width are the held groups (`left`, `right`, `bottom`,
+/// `top`), the planes touching the lowest and highest automata are the walls.
+pub fn two_plates_3d(plates: &Plates3, settings: Settings) -> Result<Workpiece<D3>> {
+    let d = plates.spacing;
+    for (name, v) in [
+        ("plate length (m)", plates.length),
+        ("plate width (m)", plates.width),
+        ("plate thickness (m)", plates.thickness),
+        ("automaton size d (m)", d),
+        ("pin radius (m)", plates.pin_radius),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(McaError::OutOfRange {
+                name,
+                value: v,
+                allowed: "finite and > 0",
+            });
+        }
+    }
+    if plates.thickness < 3.0 * d || plates.width < 6.0 * d {
+        return Err(McaError::Invalid(format!(
+            "plates {:.3e} m thick and {:.3e} m wide need at least 3 and 6 automata of {d:.3e} m",
+            plates.thickness, plates.width
+        )));
+    }
+    let r = plates.pin_radius;
+    let clear = r + 2.0 * d;
+    if !(plates.pin_start >= clear
+        && plates.pin_start <= plates.length - clear
+        && clear <= plates.width)
+    {
+        return Err(McaError::Invalid(format!(
+            "the pin (radius {r:.3e} m at x = {:.3e} m) must lie inside the plates at least two \
+             automata from every held face",
+            plates.pin_start
+        )));
+    }
+    let a = 2f64.sqrt() * d;
+    let (l, w, t) = (plates.length, plates.width, plates.thickness);
+    let centre = [plates.pin_start, 0.0, 0.5 * t];
+    let mut b = SceneBuilder::<D3>::new();
+    let m = b.material(plates.material.clone());
+    // (100) planes at y = ±a/4 + k a/2: the joint falls between two planes a neighbour apart.
+    let lattice = Lattice::new(Packing::Fcc, d)?.with_origin([0.0, 0.25 * a, 0.25 * a]);
+    let hole = Region::Cylinder {
+        center: centre,
+        axis: [0.0, 0.0, 1.0],
+        radius: r + 0.5 * d,
+        half_length: t,
+    };
+    let lo = b.body(
+        "plate y<0",
+        &Region::cuboid([-0.01 * d, -w, 0.0], [l, 0.0, t]).minus(hole.clone()),
+        &lattice,
+        m,
+    )?;
+    let hi = b.body(
+        "plate y>0",
+        &Region::cuboid([-0.01 * d, 0.0, 0.0], [l, w, t]).minus(hole),
+        &lattice,
+        m,
+    )?;
+    b.interface(lo, hi, Interface::Contact);
+    let e = 0.6 * a;
+    let faces = Faces {
+        left: b.group("left", &Region::cuboid([-1.0; 3], [e, 1.0, 1.0])),
+        right: b.group(
+            "right",
+            &Region::cuboid([l - e - 0.01 * d, -1.0, -1.0], [1.0; 3]),
+        ),
+        bottom: b.group(
+            "bottom",
+            &Region::cuboid([e, -1.0, -1.0], [l - e - 0.01 * d, -w + e, 1.0]),
+        ),
+        top: b.group(
+            "top",
+            &Region::cuboid([e, w - e, -1.0], [l - e - 0.01 * d, 1.0, 1.0]),
+        ),
+    };
+    let sim = Simulation::new(b.build()?, settings)?;
+    let plate: Vec<u8> = (0..sim.len())
+        .map(|i| if sim.body_of(i) == lo { 0 } else { 1 })
+        .collect();
+    let z: Vec<f64> = sim.positions().iter().map(|p| p[2]).collect();
+    let zmin = z.iter().cloned().fold(f64::MAX, f64::min);
+    let zmax = z.iter().cloned().fold(f64::MIN, f64::max);
+    Ok(Workpiece {
+        sim,
+        plate,
+        faces,
+        pin_centre: centre,
+        pin: PinShape::Cylinder {
+            radius: r,
+            bottom: zmin - d,
+            top: zmax + d,
+        },
+        length: l,
+        walls: Some((zmin - 0.5 * d, zmax + 0.5 * d)),
+    })
 }
