@@ -354,7 +354,6 @@ fn tension(level: Level) -> R<Study> {
             (1e-3, 1000.0),
         ],
         Level::Full => vec![
-            (1.5e-3, 1.0),
             (1e-3, 1.0),
             (0.6e-3, 1.0),
             (0.4e-3, 1.0),

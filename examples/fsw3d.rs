@@ -160,9 +160,9 @@ fn go() -> R<()> {
     let n0 = nl.first().map(|x| x.2).unwrap_or(0);
     let at_start = nl
         .iter()
-        .filter(|x| x.1 == 0.0)
+        .rev()
+        .find(|x| x.1 == 0.0)
         .map(|x| x.2)
-        .last()
         .unwrap_or(n0);
     let slope = weld.bonds.slope_after(0.25 * travel);
     let mut csv = String::from("time_s,path_m,bonded_pairs\n");
