@@ -14,7 +14,7 @@
 //! ```
 mod common;
 
-use mca::fsw::{two_plates_3d, ContactLaw, Kinematics, Plates3, Protocol, Stage, Weld};
+use mca::fsw::{two_plates_3d, ContactLaw, Kinematics, PinShape, Plates3, Protocol, Stage, Weld};
 use mca::prelude::*;
 use mca::thermal::HeatSettings;
 use std::fmt::Write as _;
@@ -32,6 +32,7 @@ fn go() -> R<()> {
     let (mut d, mut s, mut revs, mut travel, mut v, mut omega, mut threads) =
         (6e-4, 1000.0, 1.0, 4e-3, 0.3, 800.0, 2usize);
     let mut out = "out/fsw3d".to_string();
+    let mut pin = "cylinder".to_string();
     let mut it = std::env::args().skip(1);
     let num = |k: &str, v: Option<String>| -> R<f64> {
         let v = v.ok_or(format!("{k} needs a value"))?;
@@ -59,16 +60,32 @@ fn go() -> R<()> {
             "--omega" => omega = num(&k, it.next())?,
             "--threads" => threads = num(&k, it.next())? as usize,
             "--out" => out = it.next().ok_or("--out needs a value")?,
+            "--pin" => pin = it.next().ok_or("--pin needs a value")?,
             "--help" | "-h" => {
-                println!("fsw3d: study A in 3D\n  --quick (default) d = 0.6 mm, mass scaling 1000, 1 revolution, 4 mm at 0.3 m/s\n  --paper d = 0.1 mm, no mass scaling, 5 revolutions, 10 mm\n  --spacing D --mass-scaling S --revolutions N --travel L --v-trans V (m/s) --omega W (1/s, 800) --threads N --out DIR");
+                println!("fsw3d: study A in 3D\n  --quick (default) d = 0.6 mm, mass scaling 1000, 1 revolution, 4 mm at 0.3 m/s\n  --paper d = 0.1 mm, no mass scaling, 5 revolutions, 10 mm\n  --spacing D --mass-scaling S --revolutions N --travel L --v-trans V (m/s) --omega W (1/s, 800) --threads N --out DIR\n  --pin cylinder|cone|pyramid|pyramid-wide|cone-wings|cylinder-wings (dimensions not published: see docs/fsw.md)");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
         }
     }
     let dir = common::output_dir(&out)?;
+    // Pin shapes (the paper gives them by name only): the cylinder of radius 1.5 mm; a cone
+    // from 0.75 mm at the bottom to 1.5 mm at the top; square pyramids of half-width 1.06 mm
+    // (diagonal 3 mm) and 1.5 mm, tapering to 0.6 of it at the bottom; and cone or cylinder
+    // cores with 3 fins 0.3 mm thick reaching 1.8 mm.
+    let t3 = Plates3::default().thickness;
+    let shape = match pin.as_str() {
+        "cylinder" => None,
+        "cone" => Some(PinShape::Cone { r_bottom: 0.75e-3, r_top: 1.5e-3, bottom: 0.0, top: t3 }),
+        "pyramid" => Some(PinShape::Pyramid { half_bottom: 0.64e-3, half_top: 1.06e-3, bottom: 0.0, top: t3 }),
+        "pyramid-wide" => Some(PinShape::Pyramid { half_bottom: 0.9e-3, half_top: 1.5e-3, bottom: 0.0, top: t3 }),
+        "cone-wings" => Some(PinShape::Winged { r_bottom: 0.75e-3, r_top: 1.5e-3, bottom: 0.0, top: t3, wings: 3, reach: 1.8e-3, thickness: 0.3e-3 }),
+        "cylinder-wings" => Some(PinShape::Winged { r_bottom: 1.5e-3, r_top: 1.5e-3, bottom: 0.0, top: t3, wings: 3, reach: 1.8e-3, thickness: 0.3e-3 }),
+        other => return Err(format!("unknown --pin {other}: cylinder, cone, pyramid, pyramid-wide, cone-wings or cylinder-wings")),
+    };
     let plates = Plates3 {
         spacing: d,
+        pin_shape: shape,
         ..Plates3::default()
     };
     let settings = Settings {
@@ -188,7 +205,10 @@ fn go() -> R<()> {
     )?;
     // Pictures.
     let pin = weld.tool.centre(sim.time());
-    let r_pin = plates.pin_radius;
+    let r_pin = plates
+        .pin_shape
+        .map(|s| s.radius())
+        .unwrap_or(plates.pin_radius);
     let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| [p[0], p[1], p[2]]).collect();
     let plate_c = |p: u8| {
         if p == 0 {

@@ -287,3 +287,71 @@ fn tool_exchanges_heat_through_contact() {
     });
     assert!(bad.unwrap_err().to_string().contains("tool temperature"));
 }
+
+/// Pin shapes: exact distances and normals on the cone, the pyramid (faces) and the fins.
+#[test]
+fn pin_shapes_distance_and_normal() {
+    // A cone of radius 1 at the bottom, 0.5 at the top, from z = 0 to z = 2.
+    let cone = PinShape::Cone {
+        r_bottom: 1.0,
+        r_top: 0.5,
+        bottom: 0.0,
+        top: 2.0,
+    };
+    cone.validate().unwrap();
+    // At mid-height the surface is at ρ = 0.75, its outward normal (2, 0, 0.5)/√4.25.
+    let (d, n) = cone.distance([2.0, 0.0, 1.0], 3);
+    let l = 4.25f64.sqrt();
+    let want = (2.0 - 0.75) * 2.0 / l;
+    assert!((d - want).abs() < 1e-12, "{d} vs {want}");
+    assert!((n[0] - 2.0 / l).abs() < 1e-12 && (n[2] - 0.5 / l).abs() < 1e-12);
+    let (d, _) = cone.distance([0.0, 0.0, 1.0], 3);
+    assert!((d + 0.75 * 2.0 / l).abs() < 1e-12, "inside: {d}");
+    let (d, n) = cone.distance([0.2, 0.0, 3.0], 3);
+    assert!(
+        (d - 1.0).abs() < 1e-12 && (n[2] - 1.0).abs() < 1e-12,
+        "above the top cap"
+    );
+    // A square pyramid frustum: half-width 1 at the bottom, 1 at the top (a box) from 0 to 2.
+    let pyr = PinShape::Pyramid {
+        half_bottom: 1.0,
+        half_top: 1.0,
+        bottom: 0.0,
+        top: 2.0,
+    };
+    let (d, n) = pyr.distance([1.5, 0.3, 1.0], 3);
+    assert!((d - 0.5).abs() < 1e-12 && (n[0] - 1.0).abs() < 1e-12);
+    assert!((pyr.radius() - 2f64.sqrt()).abs() < 1e-15);
+    // A cylinder core of radius 0.5 with 2 fins of thickness 0.2 reaching 1.5.
+    let wing = PinShape::Winged {
+        r_bottom: 0.5,
+        r_top: 0.5,
+        bottom: 0.0,
+        top: 2.0,
+        wings: 2,
+        reach: 1.5,
+        thickness: 0.2,
+    };
+    wing.validate().unwrap();
+    let (d, n) = wing.distance([1.0, 0.3, 1.0], 3);
+    assert!(
+        (d - 0.2).abs() < 1e-12 && (n[1] - 1.0).abs() < 1e-12,
+        "beside a fin: {d} {n:?}"
+    );
+    let (d, _) = wing.distance([0.0, 1.0, 1.0], 3);
+    assert!(
+        (d - 0.5).abs() < 1e-12,
+        "between the fins, off the core: {d}"
+    );
+    assert!(PinShape::Winged {
+        r_bottom: 0.5,
+        r_top: 0.5,
+        bottom: 0.0,
+        top: 2.0,
+        wings: 2,
+        reach: 0.4,
+        thickness: 0.2,
+    }
+    .validate()
+    .is_err());
+}

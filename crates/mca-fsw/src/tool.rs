@@ -19,6 +19,137 @@ pub enum PinShape {
         /// Highest z (m, ignored in 2D).
         top: f64,
     },
+    /// A truncated cone (a cone when one radius is 0) about z from `bottom` to `top` (m).
+    Cone {
+        /// Radius at the bottom (m).
+        r_bottom: f64,
+        /// Radius at the top (m).
+        r_top: f64,
+        /// Lowest z (m).
+        bottom: f64,
+        /// Highest z (m).
+        top: f64,
+    },
+    /// A truncated square pyramid, faces normal to ±x and ±y in the tool's frame (turning
+    /// with it), half-widths at the bottom and the top (m); its diagonal sets the swept width.
+    Pyramid {
+        /// Half-width at the bottom (m).
+        half_bottom: f64,
+        /// Half-width at the top (m).
+        half_top: f64,
+        /// Lowest z (m).
+        bottom: f64,
+        /// Highest z (m).
+        top: f64,
+    },
+    /// A cone or cylinder core with `wings` flat radial fins of `thickness` (m) reaching out to
+    /// `reach` (m) from the axis, the full height of the core.
+    Winged {
+        /// Core radius at the bottom (m).
+        r_bottom: f64,
+        /// Core radius at the top (m).
+        r_top: f64,
+        /// Lowest z (m).
+        bottom: f64,
+        /// Highest z (m).
+        top: f64,
+        /// Number of fins.
+        wings: u32,
+        /// Fin reach from the axis (m).
+        reach: f64,
+        /// Fin thickness (m).
+        thickness: f64,
+    },
+}
+
+/// Signed distance from `q` to the convex polygon `poly` (counter-clockwise) in a plane, with the
+/// outward unit normal of the nearest boundary point; `skip` marks edges that are not surface
+/// (the axis of an axisymmetric profile).
+fn polygon_distance(q: [f64; 2], poly: &[[f64; 2]], skip: &[bool]) -> (f64, [f64; 2]) {
+    let n = poly.len();
+    let mut inside = true;
+    let mut best = (f64::INFINITY, [1.0, 0.0]);
+    for k in 0..n {
+        let (a, b) = (poly[k], poly[(k + 1) % n]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let len = (e[0] * e[0] + e[1] * e[1]).sqrt();
+        let out = [e[1] / len, -e[0] / len];
+        let side = (q[0] - a[0]) * out[0] + (q[1] - a[1]) * out[1];
+        if side > 0.0 {
+            inside = false;
+        }
+        if skip[k] {
+            continue;
+        }
+        let t = (((q[0] - a[0]) * e[0] + (q[1] - a[1]) * e[1]) / (len * len)).clamp(0.0, 1.0);
+        let c = [a[0] + t * e[0], a[1] + t * e[1]];
+        let dv = [q[0] - c[0], q[1] - c[1]];
+        let dist = (dv[0] * dv[0] + dv[1] * dv[1]).sqrt();
+        if dist < best.0 {
+            let nrm = if dist > 1e-15 && side > 0.0 {
+                [dv[0] / dist, dv[1] / dist]
+            } else {
+                out
+            };
+            best = (dist, nrm);
+        }
+    }
+    if inside {
+        (-best.0, best.1)
+    } else {
+        best
+    }
+}
+
+/// Distance to an axisymmetric frustum about z (radii at `bottom` and `top`).
+fn frustum_distance(p: [f64; 3], rb: f64, rt: f64, bottom: f64, top: f64) -> (f64, [f64; 3]) {
+    let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    let radial = if rho > 0.0 {
+        [p[0] / rho, p[1] / rho]
+    } else {
+        [1.0, 0.0]
+    };
+    let poly = [[0.0, bottom], [rb, bottom], [rt, top], [0.0, top]];
+    let (d, n) = polygon_distance([rho, p[2]], &poly, &[false, false, false, true]);
+    (d, [n[0] * radial[0], n[0] * radial[1], n[1]])
+}
+
+/// Distance to a convex solid given by half-spaces `(unit normal, offset)` (`n·p ≤ offset`
+/// inside): the largest signed plane distance — exact inside and near faces, an underestimate
+/// near edges and corners (fine for the contact of automata much smaller than the pin).
+fn planes_distance(p: [f64; 3], planes: &[([f64; 3], f64)]) -> (f64, [f64; 3]) {
+    let mut best = (f64::NEG_INFINITY, [1.0, 0.0, 0.0]);
+    for &(n, off) in planes {
+        let d = n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - off;
+        if d > best.0 {
+            best = (d, n);
+        }
+    }
+    best
+}
+
+/// The half-spaces of a square frustum of half-widths `hb`, `ht`; 2D: a square of `hb`.
+fn pyramid_planes(hb: f64, ht: f64, bottom: f64, top: f64, dim: usize) -> Vec<([f64; 3], f64)> {
+    if dim == 2 {
+        return vec![
+            ([1.0, 0.0, 0.0], hb),
+            ([-1.0, 0.0, 0.0], hb),
+            ([0.0, 1.0, 0.0], hb),
+            ([0.0, -1.0, 0.0], hb),
+        ];
+    }
+    // Side x = h(z) = hb + s (z − bottom): normal (1, 0, −s)/√(1+s²), offset (hb − s·bottom)/√(1+s²).
+    let s = (ht - hb) / (top - bottom);
+    let l = (1.0 + s * s).sqrt();
+    let off = (hb - s * bottom) / l;
+    vec![
+        ([1.0 / l, 0.0, -s / l], off),
+        ([-1.0 / l, 0.0, -s / l], off),
+        ([0.0, 1.0 / l, -s / l], off),
+        ([0.0, -1.0 / l, -s / l], off),
+        ([0.0, 0.0, 1.0], top),
+        ([0.0, 0.0, -1.0], -bottom),
+    ]
 }
 
 impl PinShape {
@@ -35,7 +166,80 @@ impl PinShape {
     pub fn radius(&self) -> f64 {
         match *self {
             PinShape::Cylinder { radius, .. } => radius,
+            PinShape::Cone {
+                r_bottom, r_top, ..
+            } => r_bottom.max(r_top),
+            PinShape::Pyramid {
+                half_bottom,
+                half_top,
+                ..
+            } => 2f64.sqrt() * half_bottom.max(half_top),
+            PinShape::Winged {
+                r_bottom,
+                r_top,
+                reach,
+                ..
+            } => reach.max(r_bottom).max(r_top),
         }
+    }
+
+    /// Whether the shape is a body of revolution (its rotation does not move its surface).
+    pub fn axisymmetric(&self) -> bool {
+        matches!(self, PinShape::Cylinder { .. } | PinShape::Cone { .. })
+    }
+
+    /// Check the dimensions: positive, finite, top above bottom, fins reaching past the core.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: String| Err(McaError::Invalid(format!("pin shape {self:?}: {what}")));
+        let (lo, hi, sizes): (f64, f64, Vec<f64>) = match *self {
+            PinShape::Cylinder {
+                radius,
+                bottom,
+                top,
+            } => (bottom, top, vec![radius]),
+            PinShape::Cone {
+                r_bottom,
+                r_top,
+                bottom,
+                top,
+            } => {
+                if r_bottom.max(r_top) <= 0.0 {
+                    return bad("a cone needs one radius above zero".into());
+                }
+                (bottom, top, vec![r_bottom + r_top])
+            }
+            PinShape::Pyramid {
+                half_bottom,
+                half_top,
+                bottom,
+                top,
+            } => (
+                bottom,
+                top,
+                vec![half_bottom.max(half_top), half_bottom + 1.0, half_top + 1.0],
+            ),
+            PinShape::Winged {
+                r_bottom,
+                r_top,
+                bottom,
+                top,
+                wings,
+                reach,
+                thickness,
+            } => {
+                if wings == 0 || reach <= r_bottom.max(r_top) {
+                    return bad("fins must exist and reach beyond the core".into());
+                }
+                (bottom, top, vec![r_bottom.max(r_top), reach, thickness])
+            }
+        };
+        if sizes.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return bad("sizes must be finite and positive".into());
+        }
+        if lo.is_nan() || hi.is_nan() || hi <= lo {
+            return bad("the top must lie above the bottom".into());
+        }
+        Ok(())
     }
 
     /// For a point at `p` relative to the pin centre (m): its distance outside the pin surface
@@ -69,6 +273,59 @@ impl PinShape {
                     let l = (dr * dr + dz * dz).sqrt();
                     (l, [radial[0] * dr / l, radial[1] * dr / l, nz * dz / l])
                 }
+            }
+            PinShape::Cone {
+                r_bottom,
+                r_top,
+                bottom,
+                top,
+            } => {
+                if dim == 2 {
+                    return PinShape::disc(2.0 * r_bottom.max(r_top)).distance(p, 2);
+                }
+                frustum_distance(p, r_bottom, r_top, bottom, top)
+            }
+            PinShape::Pyramid {
+                half_bottom,
+                half_top,
+                bottom,
+                top,
+            } => planes_distance(p, &pyramid_planes(half_bottom, half_top, bottom, top, dim)),
+            PinShape::Winged {
+                r_bottom,
+                r_top,
+                bottom,
+                top,
+                wings,
+                reach,
+                thickness,
+            } => {
+                let mut best = if dim == 2 {
+                    PinShape::disc(2.0 * r_bottom.max(r_top)).distance(p, 2)
+                } else {
+                    frustum_distance(p, r_bottom, r_top, bottom, top)
+                };
+                for k in 0..wings {
+                    let a = 2.0 * std::f64::consts::PI * k as f64 / wings as f64;
+                    let (c, s) = (a.cos(), a.sin());
+                    // The fin's frame: u along it, w across it.
+                    let (u, w) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
+                    let mut planes = vec![
+                        ([1.0, 0.0, 0.0], reach),
+                        ([-1.0, 0.0, 0.0], 0.0),
+                        ([0.0, 1.0, 0.0], 0.5 * thickness),
+                        ([0.0, -1.0, 0.0], 0.5 * thickness),
+                    ];
+                    if dim == 3 {
+                        planes.push(([0.0, 0.0, 1.0], top));
+                        planes.push(([0.0, 0.0, -1.0], -bottom));
+                    }
+                    let (d, n) = planes_distance([u, w, p[2]], &planes);
+                    if d < best.0 {
+                        best = (d, [c * n[0] - s * n[1], s * n[0] + c * n[1], n[2]]);
+                    }
+                }
+                best
             }
         }
     }
@@ -306,6 +563,7 @@ impl<D: Dim> Tool<D> {
         law: ContactLaw,
     ) -> Result<Self> {
         kin.validate()?;
+        shape.validate()?;
         if !(shape.radius().is_finite() && shape.radius() > 0.0) {
             return Err(McaError::OutOfRange {
                 name: "pin radius (m)",
@@ -565,6 +823,9 @@ impl<D: Dim> Tool<D> {
         let vc = self.kin.velocity(t);
         let w = self.kin.omega;
         let reach = self.shape.radius() + self.r_max;
+        let axisym = self.shape.axisymmetric();
+        // The tool's turning angle (rotation from t = 0 at ω).
+        let (sa, ca) = (w * t).sin_cos();
         let mut loads = ToolLoads {
             time: t,
             ..ToolLoads::default()
@@ -577,7 +838,17 @@ impl<D: Dim> Tool<D> {
             if p[0].abs() > reach || p[1].abs() > reach {
                 continue;
             }
-            let (dist, n) = self.shape.distance(p, D::N);
+            let (dist, n) = if axisym {
+                self.shape.distance(p, D::N)
+            } else {
+                // In the tool's turning frame.
+                let pl = [ca * p[0] + sa * p[1], -sa * p[0] + ca * p[1], p[2]];
+                let (dd, nl) = self.shape.distance(pl, D::N);
+                (
+                    dd,
+                    [ca * nl[0] - sa * nl[1], sa * nl[0] + ca * nl[1], nl[2]],
+                )
+            };
             let delta = self.r[i] - dist;
             if delta <= 0.0 {
                 continue;

@@ -652,6 +652,9 @@ pub struct Plates3 {
     pub spacing: f64,
     /// Pin radius (m). Not published: 1.5e-3, as the 2D pin.
     pub pin_radius: f64,
+    /// Another pin shape (cone, pyramid, winged; z from 0 at the bottom surface); `None`: the
+    /// cylinder of `pin_radius` through the thickness. The hole clears its swept radius.
+    pub pin_shape: Option<PinShape>,
     /// Distance of the pin centre from the back face x = 0 (m; 6e-3).
     pub pin_start: f64,
     /// Material (as [`Plates`]).
@@ -666,6 +669,7 @@ impl Default for Plates3 {
             thickness: 2.5e-3,
             spacing: 5e-4,
             pin_radius: 1.5e-3,
+            pin_shape: None,
             pin_start: 6e-3,
             material: Plates::default().material,
         }
@@ -698,7 +702,13 @@ pub fn two_plates_3d(plates: &Plates3, settings: Settings) -> Result<Workpiece<D
             plates.thickness, plates.width
         )));
     }
-    let r = plates.pin_radius;
+    if let Some(shape) = plates.pin_shape {
+        shape.validate()?;
+    }
+    let r = plates
+        .pin_shape
+        .map(|s| s.radius())
+        .unwrap_or(plates.pin_radius);
     let clear = r + 2.0 * d;
     if !(plates.pin_start >= clear
         && plates.pin_start <= plates.length - clear
@@ -712,7 +722,8 @@ pub fn two_plates_3d(plates: &Plates3, settings: Settings) -> Result<Workpiece<D
     }
     let a = 2f64.sqrt() * d;
     let (l, w, t) = (plates.length, plates.width, plates.thickness);
-    let centre = [plates.pin_start, 0.0, 0.5 * t];
+    // The pin axis through z = 0 (the bottom surface): its shape is given in absolute z.
+    let centre = [plates.pin_start, 0.0, 0.0];
     let mut b = SceneBuilder::<D3>::new();
     let m = b.material(plates.material.clone());
     // (100) planes at y = ±a/4 + k a/2: the joint falls between two planes a neighbour apart.
@@ -764,11 +775,11 @@ pub fn two_plates_3d(plates: &Plates3, settings: Settings) -> Result<Workpiece<D
         plate,
         faces,
         pin_centre: centre,
-        pin: PinShape::Cylinder {
+        pin: plates.pin_shape.unwrap_or(PinShape::Cylinder {
             radius: r,
             bottom: zmin - d,
             top: zmax + d,
-        },
+        }),
         length: l,
         walls: Some((zmin - 0.5 * d, zmax + 0.5 * d)),
     })
