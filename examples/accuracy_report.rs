@@ -4,8 +4,8 @@
 //! against wall time, the machine and the command in the header.
 //!
 //! ```text
-//! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~6 min)
-//! cargo run --release --example accuracy_report               # the full studies (~40 min)
+//! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~3 min)
+//! cargo run --release --example accuracy_report               # the full studies (~12 min)
 //! cargo run --release --example accuracy_report -- --smoke --out target/accuracy   # seconds: finite numbers, orders
 //! ```
 mod common;
@@ -64,7 +64,7 @@ fn go() -> R<()> {
             "--full" => level = Level::Full,
             "--out" => out = Some(it.next().ok_or("--out needs a value")?),
             "--help" | "-h" => {
-                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~6 min)\n  --full   (default) the full studies (~40 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)");
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~3 min)\n  --full   (default) the full studies (~12 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
@@ -581,7 +581,7 @@ fn write_report(
     let _ = writeln!(md, "## Recommended defaults\n");
     let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 (study *Time step*), the margin is for spins and contacts (validation N1).");
     let _ = writeln!(md, "- Heat: explicit with automatic super-cycling at 0.9 of the bound (`Solver::Explicit`), the most accurate and, up to 10⁵ automata here, the cheapest; implicit when a long interval must be covered in few steps (study *Heat*).");
-    let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*), but **not in welding**: the weld porosity moves from 0.03 (×10) to 0.12 (×100) while the kinetic/stored ratio stays ≤ 0.05 (study *Mass scaling — the 2D welding scene*), so the quick welding profiles' ×100 buys speed at the price of biased porosity; quantitative welding runs should use ≤ ×10, and none for vibration studies (the wave speed falls as √s).");
+    let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*). In welding (study *Mass scaling — the 2D welding scene*) the porosity of the coarse weld reads 0.119 at ×1 and ×100 but 0.033 at ×10: at d = 0.5 mm the weld band holds so few automata that the porosity scatters more between runs than mass scaling moves it; what mass scaling does move is the peak temperature (534 K at ×1, 651 K at ×100, 784 K at ×1000) and, at ×1000, the intense share and the kinetic/stored ratio (0.35). ×100 is the quick profiles' choice (10× faster than ×1 for the same metrics within their scatter, temperatures +20 %); ×1000 is too much; none for vibration studies (the wave speed falls as √s).");
     let _ = writeln!(md, "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the welding metrics have not converged at the quick resolutions (study *Resolution — the 2D welding metrics*).");
     let path = doc_dir.join("accuracy.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;
