@@ -464,8 +464,9 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
         rows.push(row);
         runs.push((wall, por));
     }
+    // The reference run itself has no error estimate: it is left out of the plot.
     let reference = runs[0].1;
-    for &(wall, por) in &runs {
+    for &(wall, por) in &runs[1..] {
         pareto.push((wall, (por - reference).abs().max(1e-4)));
     }
     Ok(Study {
@@ -499,8 +500,9 @@ fn weld_resolution(level: Level) -> R<Study> {
         rows.push(row);
         runs.push((wall, por));
     }
+    // The finest run is the reference and has no error estimate: it is left out of the plot.
     let finest = runs[runs.len() - 1].1;
-    let pareto = runs
+    let pareto = runs[..runs.len() - 1]
         .iter()
         .map(|&(w, p)| (w, (p - finest).abs().max(1e-4)))
         .collect();
@@ -566,7 +568,8 @@ fn write_report(
             .collect();
         common::line_plot(
             &png,
-            &s.title.chars().take(70).collect::<String>(),
+            // The part before the parenthesis: titles are cut at whole words, never mid-number.
+            s.title.split(" (").next().unwrap_or(&s.title),
             "log10 wall time (s)",
             &format!("log10 {}", s.error_label),
             &[common::Series {
