@@ -6,6 +6,21 @@ use mca::fsw::{
 use mca::prelude::*;
 use mca::thermal::HeatSettings;
 
+/// One D16 automaton of size `d` (m) at the origin, held (2D plane strain).
+fn one_held_automaton(d: f64) -> Simulation<D2> {
+    let mut b = SceneBuilder::<D2>::new();
+    b.plane(PlaneMode::Strain, d).unwrap();
+    let m = b.material(Material::duralumin_d16());
+    let lattice = Lattice::new(Packing::Square, d).unwrap();
+    let one = b
+        .body("one", &Region::ball([0.0; 3], 0.3 * d), &lattice, m)
+        .unwrap();
+    let g = b.group_of_body("one", one);
+    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    sim.fix(g).unwrap();
+    sim
+}
+
 #[test]
 fn kinematics_displacement_is_the_integral_of_velocity() {
     let k = Kinematics {
@@ -74,16 +89,7 @@ fn cylinder_distance_and_normal() {
 #[test]
 fn single_contact_friction_torque_and_power() {
     let d = 1e-3;
-    let mut b = SceneBuilder::<D2>::new();
-    b.plane(PlaneMode::Strain, d).unwrap();
-    let m = b.material(Material::duralumin_d16());
-    let lattice = Lattice::new(Packing::Square, d).unwrap();
-    let one = b
-        .body("one", &Region::ball([0.0; 3], 0.3 * d), &lattice, m)
-        .unwrap();
-    let g = b.group_of_body("one", one);
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    sim.fix(g).unwrap();
+    let mut sim = one_held_automaton(d);
     let r_pin = 2e-3;
     let delta = 1e-6;
     // Fast enough to slip: ωR above μF_n / (2√(k m)).
@@ -225,16 +231,7 @@ fn tool_exchanges_heat_through_contact() {
     use mca::fsw::ToolThermal;
     use mca::thermal::{Heat, ThermalMaterial};
     let d = 1e-3;
-    let mut b = SceneBuilder::<D2>::new();
-    b.plane(PlaneMode::Strain, d).unwrap();
-    let m = b.material(Material::duralumin_d16());
-    let lattice = Lattice::new(Packing::Square, d).unwrap();
-    let one = b
-        .body("one", &Region::ball([0.0; 3], 0.3 * d), &lattice, m)
-        .unwrap();
-    let g = b.group_of_body("one", one);
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    sim.fix(g).unwrap();
+    let mut sim = one_held_automaton(d);
     let kin = Kinematics {
         omega: 0.0,
         v_trans: 0.0,

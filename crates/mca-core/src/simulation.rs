@@ -837,8 +837,12 @@ impl<D: Dim> Simulation<D> {
         let scale = self.ledger.external.abs();
         // Round-off kinetic energy at the very start (contacts touching at zero overlap) is not
         // a runaway: the check starts above the energy of every automaton moving at 1 nm/s.
-        let floor = 0.5e-18 * self.mass.iter().sum::<f64>();
-        if !self.cell_deformed && scale > 0.0 && ke > 1e2 * scale && ke > floor {
+        // (Summed only when the cheap tests fire: not a pass over the automata every step.)
+        if !self.cell_deformed
+            && scale > 0.0
+            && ke > 1e2 * scale
+            && ke > 0.5e-18 * self.mass.iter().sum::<f64>()
+        {
             let (i, v) = self.fastest();
             return Err(McaError::Unstable {
                 step: self.steps,
@@ -2128,22 +2132,29 @@ impl<D: Dim> Simulation<D> {
         material: usize,
         factor: Option<crate::plasticity::TemperatureFactor>,
     ) -> Result<()> {
+        self.plasticity_mut(material, "a temperature factor on its yield stress")?
+            .temperature_factor = factor;
+        Ok(())
+    }
+
+    /// The plasticity of material `material`, or an error naming `what` needs it.
+    fn plasticity_mut(
+        &mut self,
+        material: usize,
+        what: &str,
+    ) -> Result<&mut crate::plasticity::Plasticity> {
         let len = self.materials.len();
         let m = self.materials.get_mut(material).ok_or(McaError::BadIndex {
             what: "material",
             index: material,
             len,
         })?;
-        match m.plasticity.as_mut() {
-            Some(p) => {
-                p.temperature_factor = factor;
-                Ok(())
-            }
-            None => Err(McaError::Invalid(format!(
-                "material '{}' is elastic: a temperature factor on its yield stress needs plasticity",
-                m.name
-            ))),
-        }
+        let name = m.name.clone();
+        m.plasticity.as_mut().ok_or_else(|| {
+            McaError::Invalid(format!(
+                "material '{name}' is elastic: {what} needs plasticity"
+            ))
+        })
     }
 
     /// Install (or remove) hardening curves by temperature `σ_Y(ε_p, T)` on material `material`.
@@ -2152,22 +2163,9 @@ impl<D: Dim> Simulation<D> {
         material: usize,
         curves: Option<crate::plasticity::ThermalCurves>,
     ) -> Result<()> {
-        let len = self.materials.len();
-        let m = self.materials.get_mut(material).ok_or(McaError::BadIndex {
-            what: "material",
-            index: material,
-            len,
-        })?;
-        match m.plasticity.as_mut() {
-            Some(p) => {
-                p.thermal_curves = curves;
-                Ok(())
-            }
-            None => Err(McaError::Invalid(format!(
-                "material '{}' is elastic: hardening curves by temperature need plasticity",
-                m.name
-            ))),
-        }
+        self.plasticity_mut(material, "hardening curves by temperature")?
+            .thermal_curves = curves;
+        Ok(())
     }
 
     /// Whether any material's yield stress depends on temperature (a thermal model then feeds

@@ -341,6 +341,33 @@ impl PathIntegrator {
         Ok(())
     }
 
+    /// As [`PathIntegrator::add`] with the speeds |v_i| (m/s) given directly, one per automaton,
+    /// so a caller need not collect its velocities into an array every step. If it fails,
+    /// nothing is added.
+    pub fn add_speeds<I>(&mut self, speeds: I, dt: f64) -> Result<(), MetricError>
+    where
+        I: Iterator<Item = f64> + Clone,
+    {
+        nonneg("time step", dt, "s")?;
+        let mut n = 0;
+        for (k, s) in speeds.clone().enumerate() {
+            if !s.is_finite() {
+                return Err(MetricError::InvalidValue {
+                    what: format!("speeds[{k}]"),
+                    value: s,
+                    unit: "m/s",
+                    requirement: "must be finite".into(),
+                });
+            }
+            n += 1;
+        }
+        check_len("speeds", n, self.distances.len())?;
+        for (d, s) in self.distances.iter_mut().zip(speeds) {
+            *d += s * dt;
+        }
+        Ok(())
+    }
+
     /// Integral displacement of every automaton so far, m.
     pub fn distances(&self) -> &[f64] {
         &self.distances

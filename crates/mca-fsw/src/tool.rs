@@ -707,8 +707,19 @@ impl<D: Dim> Tool<D> {
     /// The friction heat given to each automaton since the last call (J; half of the slip
     /// work, the other half goes into the tool), and reset it.
     pub fn take_heat(&mut self) -> Vec<f64> {
-        let n = self.heat.len();
-        std::mem::replace(&mut self.heat, vec![0.0; n])
+        let q = self.heat.clone();
+        self.clear_heat();
+        q
+    }
+
+    /// The friction heat given to each automaton since the last [`Tool::clear_heat`] (J).
+    pub fn friction_heat(&self) -> &[f64] {
+        &self.heat
+    }
+
+    /// Reset the friction heat record (no allocation).
+    pub fn clear_heat(&mut self) {
+        self.heat.fill(0.0);
     }
 
     /// Non-crossable planes z = `lo` and z = `hi` (m, 3D only): frictionless penalty walls with

@@ -414,20 +414,21 @@ impl<D: Dim> Weld<D> {
         }
         let sim = &mut self.work.sim;
         self.tool.step(sim)?;
-        let q = self.tool.take_heat();
         if self.tool_friction_heat {
-            self.heat.add_heat(&q)?;
+            self.heat.add_heat(self.tool.friction_heat())?;
         }
+        self.tool.clear_heat();
         let dt = sim.dt();
         self.tool.exchange_heat(&mut self.heat, sim, dt)?;
         self.heat.couple(sim)?;
         let t = sim.time();
         if self.stage == Stage::Welding {
+            let speed = |v: &D::Vector| {
+                let a = D::to3(v);
+                (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+            };
             self.path
-                .add(
-                    &sim.velocities().iter().map(D::to3).collect::<Vec<_>>(),
-                    sim.dt(),
-                )
+                .add_speeds(sim.velocities().iter().map(speed), sim.dt())
                 .map_err(|e| McaError::Invalid(e.to_string()))?;
         }
         if t >= self.stage_end {

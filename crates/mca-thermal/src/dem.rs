@@ -295,6 +295,45 @@ pub struct DemSystem<D: Dim> {
     gamma_mean: Vec<f64>,
     gamma_raw: f64,
     contacts_searched: u64,
+    scratch: Scratch<D>,
+}
+
+/// The per-step work arrays of [`DemSystem::step`].
+struct Scratch<D: Dim> {
+    q: Vec<f64>,
+    gsum: Vec<f64>,
+    gcount: Vec<u32>,
+    vsum: Vec<D::Vector>,
+    t0: Vec<f64>,
+    flux: Vec<f64>,
+}
+
+impl<D: Dim> Default for Scratch<D> {
+    fn default() -> Self {
+        Scratch {
+            q: Vec::new(),
+            gsum: Vec::new(),
+            gcount: Vec::new(),
+            vsum: Vec::new(),
+            t0: Vec::new(),
+            flux: Vec::new(),
+        }
+    }
+}
+
+impl<D: Dim> Scratch<D> {
+    fn reset(&mut self, n: usize, t: &[f64]) {
+        for v in [&mut self.q, &mut self.gsum, &mut self.flux] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        self.gcount.clear();
+        self.gcount.resize(n, 0);
+        self.vsum.clear();
+        self.vsum.resize(n, D::zero());
+        self.t0.clear();
+        self.t0.extend_from_slice(t);
+    }
 }
 
 impl<D: Dim> DemSystem<D> {
@@ -409,6 +448,7 @@ impl<D: Dim> DemSystem<D> {
             gamma_mean: vec![0.0; n],
             gamma_raw,
             contacts_searched: 0,
+            scratch: Scratch::default(),
             law,
         };
         s.search();
@@ -591,15 +631,20 @@ impl<D: Dim> DemSystem<D> {
         for f in self.f.iter_mut() {
             *f = D::zero();
         }
-        let mut q = vec![0.0; n];
-        let mut gsum = vec![0.0; n];
-        let mut gcount = vec![0u32; n];
-        let mut vsum = vec![D::zero(); n];
+        // Per-step work arrays, kept between steps (no allocation in the step).
+        let mut work = std::mem::take(&mut self.scratch);
+        work.reset(n, &self.t);
+        let Scratch {
+            q,
+            gsum,
+            gcount,
+            vsum,
+            t0,
+            flux,
+        } = &mut work;
         let k = self.law.stiffness;
         let mu = self.law.friction;
-        // Conduction (explicit, seed model) uses the temperatures at the start of the step.
-        let t0 = self.t.clone();
-        let mut flux = vec![0.0; n];
+        // Conduction (explicit, seed model) uses the temperatures at the start of the step (t0).
         for idx in 0..self.pairs.len() {
             let (i, j) = self.pairs[idx];
             let (iu, ju) = (i as usize, j as usize);
@@ -776,6 +821,7 @@ impl<D: Dim> DemSystem<D> {
             }
         }
         self.heat_in += q_total;
+        self.scratch = work;
         Ok(())
     }
 
