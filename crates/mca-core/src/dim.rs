@@ -34,6 +34,7 @@ pub trait Linear:
     + AddAssign
     + SubAssign
     + MulAssign<f64>
+    + crate::checkpoint::Codec
 {
     /// Inner product.
     fn dot(&self, other: &Self) -> f64;
@@ -91,6 +92,8 @@ pub struct Sym3 {
     /// xz component.
     pub xz: f64,
 }
+
+crate::codec_struct!([] Sym3 { xx, yy, zz, xy, yz, xz });
 
 impl Sym3 {
     /// Isotropic tensor `p I`.
@@ -186,7 +189,7 @@ pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + '
     /// An angular quantity: a scalar about z in 2D, a 3-vector in 3D (rad, rad/s, N·m).
     type Angular: Linear;
     /// Orientation of an automaton: an angle (rad) in 2D, a unit quaternion in 3D.
-    type Rotation: Copy + Debug + Send + Sync + 'static;
+    type Rotation: Copy + Debug + Send + Sync + 'static + crate::checkpoint::Codec;
 
     /// The zero vector.
     fn zero() -> Self::Vector {

@@ -62,3 +62,5 @@ impl EnergyLedger {
         }
     }
 }
+
+crate::codec_struct!([] EnergyLedger { kinetic, stored, external, damping, friction, plastic, numerical, verlet });

@@ -79,6 +79,29 @@ pub enum McaError {
         /// A likely cause.
         cause: String,
     },
+    /// A checkpoint cannot be read: not a checkpoint, truncated, corrupted, or of another kind.
+    #[error("checkpoint {path}: {message}")]
+    Checkpoint {
+        /// The file (or `<memory>`).
+        path: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A checkpoint written in another format version.
+    #[error(
+        "checkpoint {path} is in format version {found}, this build of mca reads version \
+         {supported} only (written by {producer}); resume it with the mca version that wrote it"
+    )]
+    CheckpointVersion {
+        /// The file.
+        path: String,
+        /// Its format version.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+        /// The library that wrote it, as recorded in the file.
+        producer: String,
+    },
     /// Writing output failed.
     #[error("cannot write {path}: {message}")]
     Io {

@@ -115,3 +115,6 @@ pub fn bisector<D: Dim>(a: &D::Vector, b: &D::Vector) -> D::Vector {
     let s = *a + *b;
     s * (1.0 / s.norm2().sqrt())
 }
+
+crate::codec_struct!([D: Dim] FacePair<D> { d_ref, s0, b_prev });
+crate::codec_struct!([D: Dim] FaceState<D> { pairs, a_inv, f_prev, f_now, deps, omega0 });

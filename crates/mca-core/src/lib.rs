@@ -11,6 +11,7 @@
 //! Units are SI throughout; tension is positive.
 #![warn(missing_docs)]
 
+pub mod checkpoint;
 pub mod dim;
 pub mod energy;
 pub mod error;

@@ -298,3 +298,9 @@ mod tests {
         assert!((b.bulk / m.bulk - 1.0).abs() < 1e-12);
     }
 }
+
+crate::codec_enum!([] BreakLaw { 0 => Instantaneous, 1 => Stable { rate }, 2 => Unstable { crack_speed } });
+crate::codec_struct!([] Fracture { tensile, compressive, law });
+crate::codec_enum!([] PlaneMode { 0 => Strain, 1 => Stress });
+crate::codec_struct!([] LawCoefficients { g, k_m, d, track_zz, pm });
+crate::codec_struct!([] Material { name, bulk, shear, density, plasticity, fracture, bond_energy });

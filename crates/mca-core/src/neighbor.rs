@@ -246,3 +246,5 @@ mod tests {
         assert_eq!(got, want);
     }
 }
+
+crate::codec_struct!([] CellGrid { dims, lo, size, start, items, cell_of });

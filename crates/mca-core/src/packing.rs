@@ -243,3 +243,5 @@ mod tests {
         }
     }
 }
+
+crate::codec_enum!([] Packing { 0 => Hexagonal, 1 => Square, 2 => Fcc, 3 => SimpleCubic });

@@ -396,3 +396,7 @@ pub fn update_pair_with<D: Dim>(
         slip,
     }
 }
+
+crate::codec_enum!([] PairKind { 0 => Bonded, 1 => Contact, 2 => Open });
+crate::codec_struct!([D: Dim] Pair<D> { i, j, kind, n, r, q_ij, area, sig_i, sig_j, tau_i, tau_j, moment, aux, crack });
+crate::codec_struct!([D: Dim] Kinematics<D> { n1, nh, r1, dr, du_t, dr_work, du_t_work });

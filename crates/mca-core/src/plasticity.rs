@@ -385,3 +385,26 @@ mod tests {
         .contains("not increasing"));
     }
 }
+
+crate::codec_enum!([] Hardening {
+    0 => Perfect { yield_stress },
+    1 => Bilinear { yield_stress, modulus },
+    2 => Table { points },
+});
+crate::codec_struct!([] ThermalCurves { curves });
+
+/// The hardening and the curves; a temperature factor is a function and is not stored: the
+/// simulation records which materials had one and asks for it back on restore.
+impl crate::checkpoint::Codec for Plasticity {
+    fn put(&self, w: &mut crate::checkpoint::Writer) {
+        crate::checkpoint::Codec::put(&self.hardening, w);
+        crate::checkpoint::Codec::put(&self.thermal_curves, w);
+    }
+    fn get(r: &mut crate::checkpoint::Reader<'_>) -> Result<Self> {
+        Ok(Plasticity {
+            hardening: crate::checkpoint::Codec::get(r)?,
+            temperature_factor: None,
+            thermal_curves: crate::checkpoint::Codec::get(r)?,
+        })
+    }
+}

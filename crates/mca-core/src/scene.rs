@@ -431,3 +431,19 @@ impl<D: Dim> SceneBuilder<D> {
         })
     }
 }
+
+crate::codec_struct!([] PeriodicAxis { origin, length });
+
+macro_rules! id_codec {
+    ($($t:ident($inner:ty)),*) => {$(
+        impl crate::checkpoint::Codec for $t {
+            fn put(&self, w: &mut crate::checkpoint::Writer) {
+                crate::checkpoint::Codec::put(&self.0, w);
+            }
+            fn get(r: &mut crate::checkpoint::Reader<'_>) -> crate::Result<Self> {
+                Ok($t(<$inner as crate::checkpoint::Codec>::get(r)?))
+            }
+        }
+    )*};
+}
+id_codec!(MaterialId(u16), BodyId(u16), GroupId(usize));

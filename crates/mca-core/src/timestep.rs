@@ -209,3 +209,5 @@ pub(crate) fn scene_critical_step<D: Dim>(sim: &Simulation<D>) -> Result<Critica
     }
     best.ok_or_else(|| crate::McaError::Invalid("the scene has no automata".into()))
 }
+
+crate::codec_struct!([] CriticalStep { dt, spin, sound, mode });

@@ -968,3 +968,6 @@ mod tests {
         assert_eq!(e.to_string(), "temperatures[1] NaN K must be finite");
     }
 }
+
+mca_core::codec_struct!([] PathIntegrator { distances });
+mca_core::codec_struct!([] BondSeries { s, n });

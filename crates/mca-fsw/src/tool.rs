@@ -932,3 +932,23 @@ impl<D: Dim> Tool<D> {
         self.loads = loads;
     }
 }
+
+// ----- checkpoints ---------------------------------------------------------------------------
+
+mca_core::codec_enum!([] PinShape {
+    0 => Cylinder { radius, bottom, top },
+    1 => Cone { r_bottom, r_top, bottom, top },
+    2 => Pyramid { half_bottom, half_top, bottom, top },
+    3 => Winged { r_bottom, r_top, bottom, top, wings, reach, thickness },
+});
+mca_core::codec_struct!([] Ultrasonic { amplitude, frequency, across });
+mca_core::codec_struct!([] Plunge { speed, duration });
+mca_core::codec_struct!([] Kinematics { omega, v_trans, start, plunge, ultrasonic });
+mca_core::codec_enum!([] Slip { 0 => Friction { mu }, 1 => Stick });
+mca_core::codec_struct!([] ContactLaw { stiffness, damping, slip });
+mca_core::codec_struct!([] ToolLoads { time, torque, force, power, contacts });
+mca_core::codec_struct!([] ToolThermal { temperature, capacity, factor, conductivity, given });
+mca_core::codec_struct!([D: Dim] Tool<D> {
+    shape, centre0, kin, law, k, m, r, r_max, loads, heat, slip_work, touching, thermal, walls,
+    _dim,
+});

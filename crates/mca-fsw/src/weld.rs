@@ -785,3 +785,106 @@ pub fn two_plates_3d(plates: &Plates3, settings: Settings) -> Result<Workpiece<D
         walls: Some((zmin - 0.5 * d, zmax + 0.5 * d)),
     })
 }
+
+// ----- checkpoints ---------------------------------------------------------------------------
+
+mca_core::codec_struct!([] Faces { left, right, bottom, top });
+mca_core::codec_struct!([] Protocol { compression, compression_time, hold_time, travel });
+mca_core::codec_enum!([] Stage { 0 => Compression, 1 => Hold, 2 => Welding, 3 => Done });
+mca_core::codec_struct!([] Sample { path, bonded, loads, t_max, kinetic_ratio });
+
+impl<D: Dim> Weld<D> {
+    /// The kind recorded in weld checkpoints (`Weld<D2>`, `Weld<D3>`).
+    pub fn checkpoint_kind() -> String {
+        format!("Weld<D{}>", D::N)
+    }
+
+    /// A complete checkpoint of the run: simulation (automata, pairs and their history), heat
+    /// model, tool pose, clock and state, protocol stage and every record (format:
+    /// `mca_core::checkpoint`). [`Weld::restore`] and stepping on gives bitwise the run that
+    /// never stopped.
+    pub fn checkpoint(&self) -> Vec<u8> {
+        use mca_core::checkpoint::Codec;
+        let mut w = mca_core::checkpoint::Writer::new();
+        let Weld {
+            work,
+            tool,
+            heat,
+            protocol,
+            path,
+            bonds,
+            samples,
+            tool_friction_heat,
+            stage,
+            stage_end,
+            weld_start,
+            v_trans,
+        } = self;
+        let Workpiece {
+            sim,
+            plate,
+            faces,
+            pin_centre,
+            pin,
+            length,
+            walls,
+        } = work;
+        heat.encode(&mut w);
+        sim.encode(&mut w);
+        plate.put(&mut w);
+        faces.put(&mut w);
+        pin_centre.put(&mut w);
+        pin.put(&mut w);
+        length.put(&mut w);
+        walls.put(&mut w);
+        tool.put(&mut w);
+        protocol.put(&mut w);
+        path.put(&mut w);
+        bonds.put(&mut w);
+        samples.put(&mut w);
+        tool_friction_heat.put(&mut w);
+        stage.put(&mut w);
+        stage_end.put(&mut w);
+        weld_start.put(&mut w);
+        v_trans.put(&mut w);
+        w.finish(&Self::checkpoint_kind())
+    }
+
+    /// Restore a run from [`Weld::checkpoint`]'s bytes; `path` names the file in messages.
+    pub fn restore(bytes: &[u8], path: &str) -> Result<Self> {
+        use mca_core::checkpoint::{Codec, Reader};
+        let mut r = Reader::open(bytes, &Self::checkpoint_kind(), path)?;
+        let heat = Heat::decode(&mut r)?;
+        let sim = Simulation::decode(&mut r, &heat.factors())?;
+        heat.check_against(&sim, &r)?;
+        let work = Workpiece {
+            sim,
+            plate: Codec::get(&mut r)?,
+            faces: Codec::get(&mut r)?,
+            pin_centre: Codec::get(&mut r)?,
+            pin: Codec::get(&mut r)?,
+            length: Codec::get(&mut r)?,
+            walls: Codec::get(&mut r)?,
+        };
+        let weld = Weld {
+            work,
+            tool: Codec::get(&mut r)?,
+            heat,
+            protocol: Codec::get(&mut r)?,
+            path: Codec::get(&mut r)?,
+            bonds: Codec::get(&mut r)?,
+            samples: Codec::get(&mut r)?,
+            tool_friction_heat: Codec::get(&mut r)?,
+            stage: Codec::get(&mut r)?,
+            stage_end: Codec::get(&mut r)?,
+            weld_start: Codec::get(&mut r)?,
+            v_trans: Codec::get(&mut r)?,
+        };
+        let n = weld.work.sim.len();
+        if weld.work.plate.len() != n || weld.path.distances().len() != n {
+            return Err(r.bad("the weld records do not fit the simulation stored with them"));
+        }
+        r.finish()?;
+        Ok(weld)
+    }
+}

@@ -279,3 +279,6 @@ pub(crate) fn stable_step(sys: &System<'_>, sum: &mut [f64]) -> f64 {
     }
     dt
 }
+
+mca_core::codec_enum!([] ConductanceModel { 0 => Consistent, 1 => Seed });
+mca_core::codec_struct!([] Link { i, j, g });

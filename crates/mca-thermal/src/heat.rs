@@ -3,6 +3,7 @@
 
 use crate::conduction::{self, ConductanceModel, Implicit, Link, System};
 use crate::material::{Softening, ThermalMaterial};
+use mca_core::checkpoint::{Codec, Reader, Writer};
 use mca_core::{Dim, GroupId, McaError, Result, Simulation};
 
 /// How conduction is integrated in time.
@@ -165,6 +166,9 @@ pub struct Heat<D: Dim> {
     reference: f64,
     /// Materials whose yield stress depends on temperature, with the range (K) it is defined on.
     softening: Vec<(usize, (f64, f64))>,
+    /// The softening laws installed as temperature factors, kept to install them again on
+    /// restore (a factor is a function, not stored by the core's checkpoint).
+    laws: Vec<(usize, Softening)>,
     updates: u64,
     _dim: std::marker::PhantomData<D>,
 }
@@ -219,6 +223,7 @@ impl<D: Dim> Heat<D> {
             ledger: HeatLedger::default(),
             reference,
             softening: Vec::new(),
+            laws: Vec::new(),
             updates: 0,
             _dim: std::marker::PhantomData,
         };
@@ -357,6 +362,8 @@ impl<D: Dim> Heat<D> {
         sim.set_temperature_factor(material, Some(softening.to_factor()))?;
         self.softening.retain(|(m, _)| *m != material);
         self.softening.push((material, softening.range()));
+        self.laws.retain(|(m, _)| *m != material);
+        self.laws.push((material, softening));
         Ok(())
     }
 
@@ -373,6 +380,7 @@ impl<D: Dim> Heat<D> {
         sim.set_thermal_curves(material, Some(curves))?;
         self.softening.retain(|(m, _)| *m != material);
         self.softening.push((material, range));
+        self.laws.retain(|(m, _)| *m != material);
         Ok(())
     }
 
@@ -640,5 +648,141 @@ impl<D: Dim> Heat<D> {
     /// Conductances (W/K) of the pairs that conducted at the last update, as `(i, j, g)`.
     pub fn conductances(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
         self.links.iter().map(|l| (l.i as usize, l.j as usize, l.g))
+    }
+}
+
+// ----- checkpoints ---------------------------------------------------------------------------
+
+mca_core::codec_enum!([] Solver {
+    0 => Explicit { safety },
+    1 => ExplicitFixed { dt },
+    2 => Implicit { dt },
+    3 => None,
+});
+mca_core::codec_struct!([] HeatSettings {
+    model, contact_factor, taylor_quinney, solver, initial_temperature, dissipation_heat,
+});
+mca_core::codec_struct!([] HeatLedger { plastic, dissipation, external, boundary, stored, unheated });
+
+impl<D: Dim> Heat<D> {
+    /// The kind recorded in checkpoints of a simulation with its heat model.
+    pub fn checkpoint_kind() -> String {
+        format!("Thermal<D{}>", D::N)
+    }
+
+    /// A complete checkpoint of `sim` with this heat model (format: `mca_core::checkpoint`).
+    /// Restore it with [`Heat::restore`].
+    pub fn checkpoint(&self, sim: &Simulation<D>) -> Vec<u8> {
+        let mut w = Writer::new();
+        self.encode(&mut w);
+        sim.encode(&mut w);
+        w.finish(&Self::checkpoint_kind())
+    }
+
+    /// Restore a simulation and its heat model from [`Heat::checkpoint`]'s bytes; the softening
+    /// laws are installed again on the simulation.
+    pub fn restore(bytes: &[u8]) -> Result<(Simulation<D>, Heat<D>)> {
+        let mut r = Reader::open(bytes, &Self::checkpoint_kind(), "<memory>")?;
+        let heat = Heat::decode(&mut r)?;
+        let sim = Simulation::decode(&mut r, &heat.factors())?;
+        heat.check_against(&sim, &r)?;
+        r.finish()?;
+        Ok((sim, heat))
+    }
+
+    /// The temperature factors to give back to [`Simulation::decode`] (material, factor).
+    pub fn factors(&self) -> Vec<(usize, mca_core::plasticity::TemperatureFactor)> {
+        self.laws.iter().map(|(m, l)| (*m, l.to_factor())).collect()
+    }
+
+    /// Check that a decoded heat model fits the simulation decoded with it.
+    pub fn check_against(&self, sim: &Simulation<D>, r: &Reader<'_>) -> Result<()> {
+        let n = sim.len();
+        if [
+            self.t.len(),
+            self.cap.len(),
+            self.lambda.len(),
+            self.fixed.len(),
+            self.conv.len(),
+            self.t_amb.len(),
+        ]
+        .iter()
+        .any(|&l| l != n)
+            || self
+                .links
+                .iter()
+                .any(|l| l.i as usize >= n || l.j as usize >= n)
+        {
+            return Err(r.bad("the heat model does not fit the simulation stored with it"));
+        }
+        Ok(())
+    }
+
+    /// Append the heat model's state to a checkpoint payload. The implicit solver's
+    /// factorizations are not stored: they are rebuilt, identically, from the stored matrix.
+    pub fn encode(&self, w: &mut Writer) {
+        let Heat {
+            settings,
+            t,
+            cap,
+            lambda,
+            fixed,
+            conv,
+            t_amb,
+            links,
+            pending,
+            pending_steps,
+            every,
+            implicit: _,
+            scratch,
+            ledger,
+            reference,
+            softening,
+            laws,
+            updates,
+            _dim,
+        } = self;
+        settings.put(w);
+        t.put(w);
+        cap.put(w);
+        lambda.put(w);
+        fixed.put(w);
+        conv.put(w);
+        t_amb.put(w);
+        links.put(w);
+        pending.put(w);
+        pending_steps.put(w);
+        every.put(w);
+        scratch.put(w);
+        ledger.put(w);
+        reference.put(w);
+        softening.put(w);
+        laws.put(w);
+        updates.put(w);
+    }
+
+    /// Read a heat model written by [`Heat::encode`].
+    pub fn decode(r: &mut Reader<'_>) -> Result<Self> {
+        Ok(Heat {
+            settings: Codec::get(r)?,
+            t: Codec::get(r)?,
+            cap: Codec::get(r)?,
+            lambda: Codec::get(r)?,
+            fixed: Codec::get(r)?,
+            conv: Codec::get(r)?,
+            t_amb: Codec::get(r)?,
+            links: Codec::get(r)?,
+            pending: Codec::get(r)?,
+            pending_steps: Codec::get(r)?,
+            every: Codec::get(r)?,
+            implicit: Implicit::default(),
+            scratch: Codec::get(r)?,
+            ledger: Codec::get(r)?,
+            reference: Codec::get(r)?,
+            softening: Codec::get(r)?,
+            laws: Codec::get(r)?,
+            updates: Codec::get(r)?,
+            _dim: std::marker::PhantomData,
+        })
     }
 }

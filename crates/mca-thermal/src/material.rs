@@ -195,3 +195,6 @@ mod tests {
         assert!(ThermalMaterial::new(121.0, 0.0).is_err());
     }
 }
+
+mca_core::codec_enum!([] Softening { 0 => JohnsonCook { t_ref, t_melt, m }, 1 => Table(points) });
+mca_core::codec_struct!([] ThermalMaterial { conductivity, specific_heat });
