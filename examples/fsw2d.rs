@@ -85,7 +85,12 @@ fn go() -> R<()> {
         return Err(format!("--v-trans must be > 0 m/s, got {}", cfg.v_trans));
     }
     // The output folder is checked before anything is computed.
+    if let Some(r) = &cfg.resume {
+        // Resume into the run's own folder.
+        out = r.clone();
+    }
     let dir = common::output_dir(&out)?;
+    cfg.checkpoints = Some(dir.join("checkpoints"));
     let plates = cfg.plates();
     println!(
         "fsw2d --{profile}: d = {:.3e} m, mass scaling ×{}, V_trans = {} m/s, ω = {:.1} rad/s, travel {:.3e} m",

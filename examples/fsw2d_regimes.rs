@@ -58,7 +58,12 @@ fn go() -> R<()> {
     if let Some(v) = speeds.iter().find(|&&v| v <= 0.0) {
         return Err(format!("every speed must be > 0 m/s, got {v}"));
     }
+    if let Some(r) = &cfg.resume {
+        // Resume into the run's own folder.
+        out = r.clone();
+    }
     let dir = common::output_dir(&out)?;
+    cfg.checkpoints = Some(dir.join("checkpoints"));
     let r_pin = 0.5 * cfg.plates().pin_diameter;
     let mut table = String::from(
         "v_trans_m_s,v_rot_over_v_trans,porosity,intense_share,transferred,vibration_floor,mixing_index,width_advancing_m,width_retreating_m,t_peak_K,peak_along,peak_across,t_zone_mean_K,t_zone_std_K,nl_slope_per_m,torque_Nm,power_W,kinetic_ratio,wall_s\n",

@@ -61,7 +61,12 @@ fn go() -> R<()> {
     if let Some(f) = freqs.iter().find(|&&f| f <= 0.0) {
         return Err(format!("every frequency must be > 0 Hz, got {f}"));
     }
+    if let Some(r) = &cfg.resume {
+        // Resume into the run's own folder.
+        out = r.clone();
+    }
     let dir = common::output_dir(&out)?;
+    cfg.checkpoints = Some(dir.join("checkpoints"));
     let mut runs: Vec<(f64, f64)> = Vec::new();
     for &a in &amps {
         if a == 0.0 {

@@ -25,6 +25,14 @@ pub struct Config {
     pub threads: usize,
     pub no_conduction: bool,
     pub all_heat: bool,
+    /// Checkpoint folder of the run (`<out>/checkpoints`), set by the example; `None`: none.
+    pub checkpoints: Option<std::path::PathBuf>,
+    /// Checkpoint every this many steps (default: by time only).
+    pub checkpoint_every: Option<u64>,
+    /// Checkpoint every this many wall-clock seconds (default 300).
+    pub checkpoint_seconds: f64,
+    /// `--resume DIR`: continue the run whose output folder is DIR.
+    pub resume: Option<String>,
 }
 
 impl Default for Config {
@@ -41,6 +49,10 @@ impl Default for Config {
             threads: 1,
             no_conduction: false,
             all_heat: false,
+            checkpoints: None,
+            checkpoint_every: None,
+            checkpoint_seconds: 300.0,
+            resume: None,
         }
     }
 }
@@ -59,6 +71,25 @@ impl Config {
             frequency: self.us_frequency,
             across: self.us_across,
         })
+    }
+
+    /// The settings that fix the physics of a run (not threads, output or checkpoints): a
+    /// resumed run must have been started with the same ones.
+    pub fn physics_key(&self) -> String {
+        format!(
+            "v_trans {:e} omega {:e} us {:e} {:e} {} spacing {:e} ms {:e} travel {:e} \
+             no_conduction {} all_heat {}",
+            self.v_trans,
+            self.omega,
+            self.us_amplitude,
+            self.us_frequency,
+            self.us_across,
+            self.spacing,
+            self.mass_scaling,
+            self.travel,
+            self.no_conduction,
+            self.all_heat
+        )
     }
 
     /// Parse one shared option (`--v-trans` …); returns false if `k` is not one.
@@ -87,6 +118,21 @@ impl Config {
                 }
                 self.threads = t as usize;
             }
+            "--checkpoint-every" => {
+                let n = num()?;
+                if n < 1.0 {
+                    return Err("--checkpoint-every must be at least 1 step".into());
+                }
+                self.checkpoint_every = Some(n as u64);
+            }
+            "--checkpoint-seconds" => {
+                let t = num()?;
+                if t <= 0.0 {
+                    return Err("--checkpoint-seconds must be > 0".into());
+                }
+                self.checkpoint_seconds = t;
+            }
+            "--resume" => self.resume = Some(it.next().ok_or("--resume needs a folder")?),
             "--no-conduction" => self.no_conduction = true,
             "--all-heat" => self.all_heat = true,
             _ => return Ok(false),
@@ -106,7 +152,83 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
   --no-conduction       each automaton keeps its heat (the paper's setting)
   --all-heat            heat also from pin friction, damping and contact friction (default:
                         plastic work only, as in the paper)
-  --threads N           worker threads (default 1; results are identical for any N)";
+  --threads N           worker threads (default 1; results are identical for any N)
+  --checkpoint-every N  also checkpoint every N steps (default: every 300 s of wall time, and
+                        at the end), into <out>/checkpoints
+  --checkpoint-seconds S  checkpoint every S seconds of wall time (default 300)
+  --resume DIR          continue the run whose output folder is DIR from its newest complete
+                        checkpoint (same physics options; threads may differ)";
+
+/// The kind of the examples' run checkpoints: the weld, the wall time so far, the VTK series.
+pub const RUN_KIND: &str = "fsw2d-run";
+
+/// The file-name-safe form of a run label.
+pub fn slug(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+fn run_checkpoint(
+    key: &str,
+    wall: f64,
+    weld: &Weld<D2>,
+    series: &Option<mca::core::output::vtk::VtkSeries>,
+) -> Vec<u8> {
+    use mca::core::checkpoint::{Codec, Writer};
+    let mut w = Writer::new();
+    key.to_string().put(&mut w);
+    wall.put(&mut w);
+    weld.encode(&mut w);
+    series.put(&mut w);
+    w.finish(RUN_KIND)
+}
+
+type Resumed = (
+    Weld<D2>,
+    f64,
+    Option<mca::core::output::vtk::VtkSeries>,
+    u64,
+);
+
+/// The newest complete run checkpoint in `dir`, if any, checked against the physics key.
+fn resume_from(dir: &Path, key: &str) -> R<Option<Resumed>> {
+    use mca::core::checkpoint::{CheckpointDir, Codec, Reader};
+    let e = |e: McaError| e.to_string();
+    let Some(l) = CheckpointDir::latest(dir, RUN_KIND).map_err(e)? else {
+        return Ok(None);
+    };
+    for (p, why) in &l.skipped {
+        eprintln!("skipping checkpoint {}: {why}", p.display());
+    }
+    let name = l.path.display().to_string();
+    let mut r = Reader::open(&l.bytes, RUN_KIND, &name).map_err(e)?;
+    let stored: String = Codec::get(&mut r).map_err(e)?;
+    if stored != key {
+        return Err(format!(
+            "{name} was written by a run with other physics settings:\n  checkpoint: {stored}\n  \
+             now:        {key}\ngive the same options as the run being resumed"
+        ));
+    }
+    let wall: f64 = Codec::get(&mut r).map_err(e)?;
+    let weld = Weld::<D2>::decode(&mut r).map_err(e)?;
+    let series = Codec::get(&mut r).map_err(e)?;
+    r.finish().map_err(e)?;
+    eprintln!("resuming from {name} (step {})", l.step);
+    Ok(Some((weld, wall, series, l.step)))
+}
+
+/// FNV-1a of the weld's checkpoint: two runs with the same fingerprint are bitwise the same.
+pub fn fingerprint(weld: &Weld<D2>) -> String {
+    format!("{:016x}", mca::core::checkpoint::fnv1a(&weld.checkpoint()))
+}
 
 /// Build and run one weld; VTK frames into `vtk` if given. Returns the finished run and its
 /// wall time (s).
@@ -123,7 +245,6 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
         },
         ..Settings::default()
     };
-    let work = mca::fsw::two_plates_2d(&plates, settings).map_err(e)?;
     let kin = Kinematics {
         omega: cfg.omega,
         v_trans: cfg.v_trans,
@@ -144,25 +265,59 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
         },
         ..HeatSettings::default()
     };
-    let mut weld = Weld::new(work, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
-    weld.tool_friction_heat = cfg.all_heat;
-    let total = weld.total_steps();
-    let mut series = match vtk {
-        Some((dir, _)) => {
-            Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw2d", false).map_err(e)?)
+    let key = cfg.physics_key();
+    let ckpt_dir = cfg.checkpoints.as_ref().map(|d| d.join(slug(label)));
+    let resumed = match (&cfg.resume, &ckpt_dir) {
+        (Some(_), Some(d)) if d.exists() => resume_from(d, &key)?,
+        _ => None,
+    };
+    let (mut weld, wall0, mut series) = match resumed {
+        Some((mut weld, wall, series, _)) => {
+            weld.work
+                .sim
+                .set_parallelism(settings.parallelism)
+                .map_err(e)?;
+            (weld, wall, series)
         }
+        None => {
+            let work = mca::fsw::two_plates_2d(&plates, settings).map_err(e)?;
+            let mut weld =
+                Weld::new(work, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
+            weld.tool_friction_heat = cfg.all_heat;
+            let series = match vtk {
+                Some((dir, _)) => {
+                    Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw2d", false).map_err(e)?)
+                }
+                None => None,
+            };
+            (weld, 0.0, series)
+        }
+    };
+    let mut ckpt = match &ckpt_dir {
+        Some(d) => Some(
+            mca::core::checkpoint::CheckpointDir::new(
+                d,
+                2,
+                mca::core::checkpoint::Schedule {
+                    every_steps: cfg.checkpoint_every,
+                    every_seconds: Some(cfg.checkpoint_seconds),
+                },
+            )
+            .map_err(e)?,
+        ),
         None => None,
     };
+    let total = weld.total_steps();
     let frame_every = vtk
         .map(|(_, f)| (total / f.max(1) as u64).max(1))
         .unwrap_or(u64::MAX);
     let record_every = (total / 400).max(1);
     let pb = common::progress(total, label);
     let t0 = std::time::Instant::now();
-    let mut k = 0u64;
-    loop {
-        let stage = weld.step().map_err(e)?;
-        k += 1;
+    let mut stage = weld.stage();
+    while stage != Stage::Done {
+        stage = weld.step().map_err(e)?;
+        let k = weld.work.sim.steps();
         if stage == Stage::Welding && k % record_every == 0 {
             weld.record().map_err(e)?;
         }
@@ -181,16 +336,20 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
                 .map_err(e)?;
             }
         }
+        if let Some(c) = ckpt.as_mut() {
+            if stage == Stage::Done || c.due(k) {
+                let wall = wall0 + t0.elapsed().as_secs_f64();
+                c.write(k, &run_checkpoint(&key, wall, &weld, &series))
+                    .map_err(e)?;
+            }
+        }
         if k % 256 == 0 {
             pb.set_position(k.min(total));
             pb.set_message(format!("{stage:?}"));
         }
-        if stage == Stage::Done {
-            break;
-        }
     }
     pb.finish_and_clear();
-    Ok((weld, t0.elapsed().as_secs_f64()))
+    Ok((weld, wall0 + t0.elapsed().as_secs_f64()))
 }
 
 /// The summary of a finished run, as printed and written to `summary.txt`.
@@ -211,6 +370,11 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
         cfg.travel,
         sim.steps(),
         wall
+    );
+    let _ = writeln!(
+        t,
+        "state fingerprint {} (FNV-1a of the final checkpoint: equal for bitwise-equal runs)",
+        fingerprint(weld)
     );
     if let Some(u) = cfg.ultrasonic() {
         let _ = writeln!(

@@ -467,6 +467,10 @@ macro_rules! codec_enum {
 /// Write `bytes` to `path` atomically: `path.tmp`, flushed to disk, renamed over `path`, the
 /// directory flushed. A process killed at any point leaves the old file or the new one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, bytes, false)
+}
+
+fn write_atomic_with(path: &Path, bytes: &[u8], stall: bool) -> Result<()> {
     let io = |e: std::io::Error, p: &Path| McaError::Io {
         path: p.display().to_string(),
         message: e.to_string(),
@@ -474,7 +478,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = tmp_path(path);
     {
         let mut f = std::fs::File::create(&tmp).map_err(|e| io(e, &tmp))?;
-        let stall = stall_here();
         if stall {
             // Fault injection for the kill test: half the file, on disk, then wait to be killed.
             f.write_all(&bytes[..bytes.len() / 2])
@@ -509,7 +512,7 @@ fn tmp_path(path: &Path) -> PathBuf {
 }
 
 /// The environment variable of the fault-injection hook: `MCA_CHECKPOINT_STALL=n` makes the
-/// n-th atomic write of this process (counted from 1) stop half-way, with half the temporary
+/// n-th [`CheckpointDir::write`] of this process (counted from 1) stop half-way, with half the temporary
 /// file on disk, and wait forever — so a test can kill the process in the middle of a write.
 pub const STALL_ENV: &str = "MCA_CHECKPOINT_STALL";
 
@@ -619,7 +622,7 @@ impl CheckpointDir {
     /// Write the checkpoint of step `step` atomically and drop the oldest beyond `keep`.
     pub fn write(&mut self, step: u64, bytes: &[u8]) -> Result<PathBuf> {
         let path = self.dir.join(format!("ckpt-{step:012}.mca"));
-        write_atomic(&path, bytes)?;
+        write_atomic_with(&path, bytes, stall_here())?;
         self.last_write = std::time::Instant::now();
         let files = self.files()?;
         if files.len() > self.keep {

@@ -804,8 +804,22 @@ impl<D: Dim> Weld<D> {
     /// `mca_core::checkpoint`). [`Weld::restore`] and stepping on gives bitwise the run that
     /// never stopped.
     pub fn checkpoint(&self) -> Vec<u8> {
-        use mca_core::checkpoint::Codec;
         let mut w = mca_core::checkpoint::Writer::new();
+        self.encode(&mut w);
+        w.finish(&Self::checkpoint_kind())
+    }
+
+    /// Restore a run from [`Weld::checkpoint`]'s bytes; `path` names the file in messages.
+    pub fn restore(bytes: &[u8], path: &str) -> Result<Self> {
+        let mut r = mca_core::checkpoint::Reader::open(bytes, &Self::checkpoint_kind(), path)?;
+        let weld = Self::decode(&mut r)?;
+        r.finish()?;
+        Ok(weld)
+    }
+
+    /// Append the whole run to a checkpoint payload (for a program that stores more beside it).
+    pub fn encode(&self, w: &mut mca_core::checkpoint::Writer) {
+        use mca_core::checkpoint::Codec;
         let Weld {
             work,
             tool,
@@ -829,62 +843,59 @@ impl<D: Dim> Weld<D> {
             length,
             walls,
         } = work;
-        heat.encode(&mut w);
-        sim.encode(&mut w);
-        plate.put(&mut w);
-        faces.put(&mut w);
-        pin_centre.put(&mut w);
-        pin.put(&mut w);
-        length.put(&mut w);
-        walls.put(&mut w);
-        tool.put(&mut w);
-        protocol.put(&mut w);
-        path.put(&mut w);
-        bonds.put(&mut w);
-        samples.put(&mut w);
-        tool_friction_heat.put(&mut w);
-        stage.put(&mut w);
-        stage_end.put(&mut w);
-        weld_start.put(&mut w);
-        v_trans.put(&mut w);
-        w.finish(&Self::checkpoint_kind())
+        heat.encode(w);
+        sim.encode(w);
+        plate.put(w);
+        faces.put(w);
+        pin_centre.put(w);
+        pin.put(w);
+        length.put(w);
+        walls.put(w);
+        tool.put(w);
+        protocol.put(w);
+        path.put(w);
+        bonds.put(w);
+        samples.put(w);
+        tool_friction_heat.put(w);
+        stage.put(w);
+        stage_end.put(w);
+        weld_start.put(w);
+        v_trans.put(w);
     }
 
-    /// Restore a run from [`Weld::checkpoint`]'s bytes; `path` names the file in messages.
-    pub fn restore(bytes: &[u8], path: &str) -> Result<Self> {
-        use mca_core::checkpoint::{Codec, Reader};
-        let mut r = Reader::open(bytes, &Self::checkpoint_kind(), path)?;
-        let heat = Heat::decode(&mut r)?;
-        let sim = Simulation::decode(&mut r, &heat.factors())?;
-        heat.check_against(&sim, &r)?;
+    /// Read a run written by [`Weld::encode`].
+    pub fn decode(r: &mut mca_core::checkpoint::Reader<'_>) -> Result<Self> {
+        use mca_core::checkpoint::Codec;
+        let heat = Heat::decode(r)?;
+        let sim = Simulation::decode(r, &heat.factors())?;
+        heat.check_against(&sim, r)?;
         let work = Workpiece {
             sim,
-            plate: Codec::get(&mut r)?,
-            faces: Codec::get(&mut r)?,
-            pin_centre: Codec::get(&mut r)?,
-            pin: Codec::get(&mut r)?,
-            length: Codec::get(&mut r)?,
-            walls: Codec::get(&mut r)?,
+            plate: Codec::get(r)?,
+            faces: Codec::get(r)?,
+            pin_centre: Codec::get(r)?,
+            pin: Codec::get(r)?,
+            length: Codec::get(r)?,
+            walls: Codec::get(r)?,
         };
         let weld = Weld {
             work,
-            tool: Codec::get(&mut r)?,
+            tool: Codec::get(r)?,
             heat,
-            protocol: Codec::get(&mut r)?,
-            path: Codec::get(&mut r)?,
-            bonds: Codec::get(&mut r)?,
-            samples: Codec::get(&mut r)?,
-            tool_friction_heat: Codec::get(&mut r)?,
-            stage: Codec::get(&mut r)?,
-            stage_end: Codec::get(&mut r)?,
-            weld_start: Codec::get(&mut r)?,
-            v_trans: Codec::get(&mut r)?,
+            protocol: Codec::get(r)?,
+            path: Codec::get(r)?,
+            bonds: Codec::get(r)?,
+            samples: Codec::get(r)?,
+            tool_friction_heat: Codec::get(r)?,
+            stage: Codec::get(r)?,
+            stage_end: Codec::get(r)?,
+            weld_start: Codec::get(r)?,
+            v_trans: Codec::get(r)?,
         };
         let n = weld.work.sim.len();
         if weld.work.plate.len() != n || weld.path.distances().len() != n {
             return Err(r.bad("the weld records do not fit the simulation stored with them"));
         }
-        r.finish()?;
         Ok(weld)
     }
 }

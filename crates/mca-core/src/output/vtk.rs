@@ -20,15 +20,7 @@ fn io_err(p: &Path, e: std::io::Error) -> McaError {
     }
 }
 
-/// Write `contents` to `path` atomically (temporary file, flush, rename).
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let tmp = path.with_extension("tmp");
-    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    f.write_all(contents).map_err(|e| io_err(&tmp, e))?;
-    f.sync_all().map_err(|e| io_err(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
-}
+pub use crate::checkpoint::write_atomic;
 
 fn data_array(out: &mut String, name: &str, comps: usize, values: impl Iterator<Item = f64>) {
     let _ = write!(
@@ -219,5 +211,26 @@ impl VtkSeries {
         pvd.push_str("</Collection>\n</VTKFile>\n");
         write_atomic(&self.dir.join(format!("{}.pvd", self.name)), pvd.as_bytes())?;
         Ok(path)
+    }
+}
+
+/// The series' folder, name, frames written and bond setting, so a resumed run continues the
+/// numbering and the `.pvd` index where its checkpoint left them.
+impl crate::checkpoint::Codec for VtkSeries {
+    fn put(&self, w: &mut crate::checkpoint::Writer) {
+        self.dir.display().to_string().put(w);
+        self.name.put(w);
+        self.frames.put(w);
+        self.with_bonds.put(w);
+    }
+    fn get(r: &mut crate::checkpoint::Reader<'_>) -> Result<Self> {
+        use crate::checkpoint::Codec;
+        let dir: String = Codec::get(r)?;
+        Ok(VtkSeries {
+            dir: PathBuf::from(dir),
+            name: Codec::get(r)?,
+            frames: Codec::get(r)?,
+            with_bonds: Codec::get(r)?,
+        })
     }
 }
