@@ -12,3 +12,5 @@ pub use mca_core as core;
 pub use mca_core::*;
 pub use mca_fsw as fsw;
 pub use mca_thermal as thermal;
+
+pub mod scene_file;

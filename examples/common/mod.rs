@@ -268,3 +268,17 @@ pub fn disc_map(
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
+
+/// The file-name-safe form of a run label.
+pub fn slug(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}

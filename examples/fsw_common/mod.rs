@@ -162,20 +162,6 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
 /// The kind of the examples' run checkpoints: the weld, the wall time so far, the VTK series.
 pub const RUN_KIND: &str = "fsw2d-run";
 
-/// The file-name-safe form of a run label.
-pub fn slug(label: &str) -> String {
-    label
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 fn run_checkpoint(
     key: &str,
     wall: f64,
@@ -266,7 +252,10 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
         ..HeatSettings::default()
     };
     let key = cfg.physics_key();
-    let ckpt_dir = cfg.checkpoints.as_ref().map(|d| d.join(slug(label)));
+    let ckpt_dir = cfg
+        .checkpoints
+        .as_ref()
+        .map(|d| d.join(common::slug(label)));
     let resumed = match (&cfg.resume, &ckpt_dir) {
         (Some(_), Some(d)) if d.exists() => resume_from(d, &key)?,
         _ => None,

@@ -79,6 +79,22 @@ pub enum McaError {
         /// A likely cause.
         cause: String,
     },
+    /// A scene would need more memory than allowed.
+    #[error(
+        "{what} would make the scene about {automata:.3e} automata, ~{bytes:.3e} bytes, more \
+         than the {limit:.3e} bytes available: coarsen the spacing or shrink the region (or raise \
+         the limit with SceneBuilder::memory_limit)"
+    )]
+    TooLarge {
+        /// What was being added.
+        what: String,
+        /// Estimated automata of the scene.
+        automata: f64,
+        /// Estimated memory (bytes).
+        bytes: f64,
+        /// The limit (bytes).
+        limit: f64,
+    },
     /// A checkpoint cannot be read: not a checkpoint, truncated, corrupted, or of another kind.
     #[error("checkpoint {path}: {message}")]
     Checkpoint {

@@ -146,7 +146,31 @@ pub struct SceneBuilder<D: Dim> {
     overlap_tolerance: f64,
     bond_tolerance: f64,
     error: Option<McaError>,
+    memory_limit: Option<f64>,
+    /// Upper bound on the automata of the bodies so far (their bounding boxes).
+    estimated: f64,
     _d: PhantomData<D>,
+}
+
+/// A generous estimate of the memory an automaton needs in a running simulation (bytes): its own
+/// state and its share of the pair list, scratch and adjacency (measured in 2D hexagonal and 3D
+/// fcc scenes with fracture and heat: 0.6 to 1.7 KB), with room for contacts.
+pub fn bytes_per_automaton(packing: crate::packing::Packing) -> f64 {
+    400.0 + 150.0 * packing.coordination() as f64
+}
+
+/// Memory the machine can give (bytes): `MemAvailable` of `/proc/meminfo`, or 8 GiB where that
+/// cannot be read.
+pub fn available_memory() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("MemAvailable:"))
+                .and_then(|v| v.split_whitespace().next()?.parse::<f64>().ok())
+        })
+        .map(|kib| kib * 1024.0)
+        .unwrap_or(8.0 * 1024.0 * 1024.0 * 1024.0)
 }
 
 impl<D: Dim> Default for SceneBuilder<D> {
@@ -169,6 +193,8 @@ impl<D: Dim> SceneBuilder<D> {
             overlap_tolerance: 1e-3,
             bond_tolerance: 1e-3,
             error: None,
+            memory_limit: None,
+            estimated: 0.0,
             _d: PhantomData,
         }
     }
@@ -227,11 +253,35 @@ impl<D: Dim> SceneBuilder<D> {
                 len: self.materials.len(),
             });
         }
-        if region.bounds(D::N).is_none() {
+        let Some((lo, hi)) = region.bounds(D::N) else {
             return Err(McaError::Invalid(format!(
                 "body '{name}': the region is unbounded"
             )));
+        };
+        // Refuse before allocating a scene the machine cannot hold.
+        let mut vol = 1.0;
+        for k in 0..D::N {
+            vol *= (hi[k] - lo[k]).max(0.0) + lattice.spacing;
         }
+        // Per unit thickness in 2D, where `vol` is an area.
+        let count = vol / lattice.packing.cell_volume(lattice.spacing, 1.0);
+        if !count.is_finite() {
+            return Err(McaError::Invalid(format!(
+                "body '{name}': region bounds and spacing give no finite automaton count"
+            )));
+        }
+        let total = self.estimated + count;
+        let bytes = total * bytes_per_automaton(lattice.packing);
+        let limit = self.memory_limit.unwrap_or_else(available_memory);
+        if bytes > limit {
+            return Err(McaError::TooLarge {
+                what: format!("body '{name}'"),
+                automata: total,
+                bytes,
+                limit,
+            });
+        }
+        self.estimated = total;
         self.bodies.push(BodySpec {
             name: name.to_string(),
             region: region.clone(),
@@ -245,6 +295,16 @@ impl<D: Dim> SceneBuilder<D> {
     pub fn interface(&mut self, a: BodyId, b: BodyId, kind: Interface) -> &mut Self {
         self.interfaces.push((a.min(b), a.max(b), kind));
         self
+    }
+
+    /// The memory (bytes) a scene may need before a body is refused with
+    /// [`McaError::TooLarge`] (default: the memory available on the machine, see
+    /// [`available_memory`]). Checked from the bodies' bounding boxes before any automaton is
+    /// made.
+    pub fn memory_limit(&mut self, bytes: f64) -> Result<&mut Self> {
+        positive("memory limit (bytes)", bytes)?;
+        self.memory_limit = Some(bytes);
+        Ok(self)
     }
 
     /// A named group: the automata inside `region` (of any body).

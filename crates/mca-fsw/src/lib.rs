@@ -11,7 +11,8 @@ pub mod tool;
 pub mod weld;
 
 pub use tool::{
-    ContactLaw, Kinematics, PinShape, Plunge, Slip, Tool, ToolLoads, ToolThermal, Ultrasonic,
+    ContactLaw, Kinematics, PinShape, Plunge, Shoulder, Slip, Tool, ToolLoads, ToolThermal,
+    Ultrasonic,
 };
 pub use weld::{
     two_plates_2d, two_plates_3d, Faces, Plates, Plates3, Protocol, Sample, Stage, Weld,

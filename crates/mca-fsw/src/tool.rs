@@ -531,7 +531,21 @@ pub struct Tool<D: Dim> {
     touching: Vec<u32>,
     thermal: Option<ToolThermal>,
     walls: Option<(f64, f64)>,
+    shoulder: Option<Shoulder>,
     _dim: std::marker::PhantomData<D>,
+}
+
+/// A shoulder: the upper wall turns with the pin inside `radius` of its axis and drags the
+/// automata pressed against it by Coulomb friction — an extension the published 3D study did
+/// not have (its upper surface is a frictionless wall).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shoulder {
+    /// Shoulder radius (m), measured from the pin axis.
+    pub radius: f64,
+    /// Friction coefficient μ between shoulder and material (–).
+    pub mu: f64,
+    /// How far the shoulder face presses below the upper wall (m, ≥ 0).
+    pub depth: f64,
 }
 
 /// The tool as a thermal body: its temperature, held fixed or a lumped heat capacity, and the
@@ -626,6 +640,7 @@ impl<D: Dim> Tool<D> {
             touching: Vec::new(),
             thermal: None,
             walls: None,
+            shoulder: None,
             _dim: std::marker::PhantomData,
         };
         Ok(tool)
@@ -720,6 +735,38 @@ impl<D: Dim> Tool<D> {
     /// Reset the friction heat record (no allocation).
     pub fn clear_heat(&mut self) {
         self.heat.fill(0.0);
+    }
+
+    /// A turning shoulder on the upper wall (3D, after [`Tool::set_walls`]).
+    pub fn set_shoulder(&mut self, shoulder: Shoulder) -> Result<()> {
+        if self.walls.is_none() {
+            return Err(McaError::Invalid(
+                "a shoulder is the upper wall turning with the pin: set the walls first".into(),
+            ));
+        }
+        if !(shoulder.radius.is_finite() && shoulder.radius > self.shape.radius()) {
+            return Err(McaError::OutOfRange {
+                name: "shoulder radius (m)",
+                value: shoulder.radius,
+                allowed: "finite and larger than the pin",
+            });
+        }
+        if !(shoulder.depth.is_finite() && shoulder.depth >= 0.0) {
+            return Err(McaError::OutOfRange {
+                name: "shoulder depth (m)",
+                value: shoulder.depth,
+                allowed: "finite and ≥ 0",
+            });
+        }
+        if !(shoulder.mu.is_finite() && shoulder.mu >= 0.0) {
+            return Err(McaError::OutOfRange {
+                name: "shoulder friction coefficient μ",
+                value: shoulder.mu,
+                allowed: "finite and ≥ 0",
+            });
+        }
+        self.shoulder = Some(shoulder);
+        Ok(())
     }
 
     /// Non-crossable planes z = `lo` and z = `hi` (m, 3D only): frictionless penalty walls with
@@ -906,8 +953,15 @@ impl<D: Dim> Tool<D> {
         }
         if let Some((lo, hi)) = self.walls {
             for i in 0..x.len() {
-                let z = D::to3(&x[i])[2];
-                let (below, above) = (lo - (z - self.r[i]), (z + self.r[i]) - hi);
+                let xi = D::to3(&x[i]);
+                let z = xi[2];
+                let p = [xi[0] - c[0], xi[1] - c[1]];
+                // Under the shoulder the upper wall is its face, pressed `depth` below.
+                let under = self
+                    .shoulder
+                    .filter(|sh| p[0] * p[0] + p[1] * p[1] < sh.radius * sh.radius);
+                let top = hi - under.map_or(0.0, |sh| sh.depth);
+                let (below, above) = (lo - (z - self.r[i]), (z + self.r[i]) - top);
                 let (delta, sign) = if below > 0.0 {
                     (below, 1.0)
                 } else if above > 0.0 {
@@ -921,6 +975,27 @@ impl<D: Dim> Tool<D> {
                 let fz = (k * delta - c * vz * sign).max(0.0) * sign;
                 let mut fv = D::zero();
                 fv[2] = fz;
+                if let (Some(sh), true) = (under, sign < 0.0) {
+                    // Friction against the turning shoulder face.
+                    let vi = D::to3(&v[i]);
+                    let vr = [vi[0] - (vc[0] - w * p[1]), vi[1] - (vc[1] + w * p[0])];
+                    let vr_abs = (vr[0] * vr[0] + vr[1] * vr[1]).sqrt();
+                    if vr_abs > 0.0 {
+                        let eta = (2.0 * (k * m).sqrt()).min(m / dt);
+                        let ft = (sh.mu * fz.abs()).min(eta * vr_abs);
+                        let ff = [-ft * vr[0] / vr_abs, -ft * vr[1] / vr_abs];
+                        fv[0] = ff[0];
+                        fv[1] = ff[1];
+                        loads.force[0] -= ff[0];
+                        loads.force[1] -= ff[1];
+                        loads.torque -= p[0] * ff[1] - p[1] * ff[0];
+                        let q = ft * vr_abs * dt;
+                        slip += q;
+                        self.heat[i] += 0.5 * q;
+                    }
+                    // The shoulder carries the axial force of the material under it.
+                    loads.force[2] -= fz;
+                }
                 f[i] += fv;
             }
         }
@@ -950,5 +1025,6 @@ mca_core::codec_struct!([] ToolLoads { time, torque, force, power, contacts });
 mca_core::codec_struct!([] ToolThermal { temperature, capacity, factor, conductivity, given });
 mca_core::codec_struct!([D: Dim] Tool<D> {
     shape, centre0, kin, law, k, m, r, r_max, loads, heat, slip_work, touching, thermal, walls,
-    _dim,
+    shoulder, _dim,
 });
+mca_core::codec_struct!([] Shoulder { radius, mu, depth });

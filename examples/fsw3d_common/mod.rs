@@ -1,0 +1,892 @@
+//! Shared by the 3D welding examples: one run of the study-A 3D scene from a configuration
+//! (with checkpoints and `--resume`), its findings (N_l(S), weld width, through-thickness
+//! displacement), its pictures and its summary.
+#![allow(dead_code)]
+
+use crate::common;
+use mca::fsw::{
+    two_plates_3d, ContactLaw, Kinematics, PinShape, Plates3, Protocol, Shoulder, Stage,
+    Ultrasonic, Weld,
+};
+use mca::prelude::*;
+use mca::thermal::HeatSettings;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+pub type R<T> = std::result::Result<T, String>;
+
+/// The pin shapes of the study (dimensions not published; see docs/fsw.md).
+pub const PINS: [&str; 7] = [
+    "cylinder",
+    "cone",
+    "pyramid",
+    "pyramid-wide",
+    "cone-wings",
+    "cylinder-wings",
+    "cylinder-shoulder",
+];
+
+/// One 3D welding run's settings.
+#[derive(Clone, Debug)]
+pub struct Config3 {
+    /// Automaton size (m).
+    pub spacing: f64,
+    pub mass_scaling: f64,
+    pub revolutions: f64,
+    /// Pin travel after the rotation (m).
+    pub travel: f64,
+    /// Welding speed (m/s).
+    pub v_trans: f64,
+    /// Pin angular velocity (rad/s).
+    pub omega: f64,
+    pub threads: usize,
+    pub pin: String,
+    /// Longitudinal vibration: displacement amplitude (m) and frequency (Hz); 0: none.
+    pub vib_amplitude: f64,
+    pub vib_frequency: f64,
+    pub checkpoints: Option<PathBuf>,
+    pub checkpoint_every: Option<u64>,
+    pub checkpoint_seconds: f64,
+    pub resume: Option<String>,
+}
+
+impl Default for Config3 {
+    fn default() -> Self {
+        Config3 {
+            spacing: 6e-4,
+            mass_scaling: 1000.0,
+            revolutions: 1.0,
+            travel: 4e-3,
+            v_trans: 0.3,
+            omega: 800.0,
+            threads: 2,
+            pin: "cylinder".into(),
+            vib_amplitude: 0.0,
+            vib_frequency: 1e3,
+            checkpoints: None,
+            checkpoint_every: None,
+            checkpoint_seconds: 300.0,
+            resume: None,
+        }
+    }
+}
+
+pub const SHARED_OPTIONS: &str = "  --spacing D           automaton size (m)
+  --mass-scaling S      mass scaling factor ≥ 1
+  --revolutions N       revolutions of rotation alone before travelling
+  --travel L            pin travel (m)
+  --v-trans V           welding speed (m/s)
+  --omega W             pin angular velocity (1/s, default 800)
+  --pin P               cylinder | cone | pyramid | pyramid-wide | cone-wings | cylinder-wings |
+                        cylinder-shoulder (dimensions not published: see docs/fsw.md)
+  --vib-amplitude A     longitudinal vibration, displacement amplitude (m, default 0: none)
+  --vib-frequency F     its frequency (Hz, default 1e3)
+  --threads N           worker threads (default 2; results are identical for any N)
+  --checkpoint-every N  also checkpoint every N steps (default: every 300 s and at the end)
+  --checkpoint-seconds S  checkpoint every S seconds of wall time
+  --resume DIR          continue the run whose output folder is DIR";
+
+impl Config3 {
+    /// Parse one shared option; false if `k` is not one.
+    pub fn option(&mut self, k: &str, it: &mut impl Iterator<Item = String>) -> R<bool> {
+        let mut num = |allow_zero: bool| -> R<f64> {
+            let v = it.next().ok_or(format!("{k} needs a value"))?;
+            let x: f64 = v.parse().map_err(|e| format!("{k} {v}: {e}"))?;
+            if x.is_finite() && (x > 0.0 || (allow_zero && x == 0.0)) {
+                Ok(x)
+            } else {
+                Err(format!("{k} must be finite and > 0, got {v}"))
+            }
+        };
+        match k {
+            "--spacing" => self.spacing = num(false)?,
+            "--mass-scaling" => self.mass_scaling = num(false)?,
+            "--revolutions" => self.revolutions = num(false)?,
+            "--travel" => self.travel = num(false)?,
+            "--v-trans" => self.v_trans = num(false)?,
+            "--omega" => self.omega = num(false)?,
+            "--threads" => self.threads = num(false)?.max(1.0) as usize,
+            "--vib-amplitude" => self.vib_amplitude = num(true)?,
+            "--vib-frequency" => self.vib_frequency = num(false)?,
+            "--checkpoint-every" => self.checkpoint_every = Some(num(false)?.max(1.0) as u64),
+            "--checkpoint-seconds" => self.checkpoint_seconds = num(false)?,
+            "--resume" => self.resume = Some(it.next().ok_or("--resume needs a folder")?),
+            "--pin" => {
+                let p = it.next().ok_or("--pin needs a value")?;
+                if !PINS.contains(&p.as_str()) {
+                    return Err(format!("unknown --pin {p}: one of {}", PINS.join(", ")));
+                }
+                self.pin = p;
+            }
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The settings that fix the physics (a resumed run must have the same).
+    pub fn physics_key(&self) -> String {
+        format!(
+            "d {:e} ms {:e} revs {:e} travel {:e} v {:e} omega {:e} pin {} vib {:e} {:e}",
+            self.spacing,
+            self.mass_scaling,
+            self.revolutions,
+            self.travel,
+            self.v_trans,
+            self.omega,
+            self.pin,
+            self.vib_amplitude,
+            self.vib_frequency
+        )
+    }
+
+    /// The pin: the cylinder of radius 1.5 mm; a cone from 0.75 mm at the bottom to 1.5 mm at
+    /// the top; square pyramids of half-width 1.06 mm (diagonal 3 mm) and 1.5 mm, tapering to
+    /// 0.6 of it at the bottom; cone or cylinder cores with 3 fins 0.3 mm thick reaching 1.8 mm.
+    /// `cylinder-shoulder` is the cylinder with a turning shoulder of radius 3 mm (an extension).
+    pub fn shape(&self) -> Option<PinShape> {
+        let t3 = Plates3::default().thickness;
+        match self.pin.as_str() {
+            "cone" => Some(PinShape::Cone {
+                r_bottom: 0.75e-3,
+                r_top: 1.5e-3,
+                bottom: 0.0,
+                top: t3,
+            }),
+            "pyramid" => Some(PinShape::Pyramid {
+                half_bottom: 0.64e-3,
+                half_top: 1.06e-3,
+                bottom: 0.0,
+                top: t3,
+            }),
+            "pyramid-wide" => Some(PinShape::Pyramid {
+                half_bottom: 0.9e-3,
+                half_top: 1.5e-3,
+                bottom: 0.0,
+                top: t3,
+            }),
+            "cone-wings" => Some(PinShape::Winged {
+                r_bottom: 0.75e-3,
+                r_top: 1.5e-3,
+                bottom: 0.0,
+                top: t3,
+                wings: 3,
+                reach: 1.8e-3,
+                thickness: 0.3e-3,
+            }),
+            "cylinder-wings" => Some(PinShape::Winged {
+                r_bottom: 1.5e-3,
+                r_top: 1.5e-3,
+                bottom: 0.0,
+                top: t3,
+                wings: 3,
+                reach: 1.8e-3,
+                thickness: 0.3e-3,
+            }),
+            _ => None,
+        }
+    }
+
+    pub fn plates(&self) -> Plates3 {
+        Plates3 {
+            spacing: self.spacing,
+            pin_shape: self.shape(),
+            ..Plates3::default()
+        }
+    }
+
+    /// The longitudinal vibration as a velocity amplitude `2πνD` (m/s).
+    pub fn vibration(&self) -> Option<Ultrasonic> {
+        (self.vib_amplitude > 0.0).then_some(Ultrasonic {
+            amplitude: 2.0 * std::f64::consts::PI * self.vib_frequency * self.vib_amplitude,
+            frequency: self.vib_frequency,
+            across: false,
+        })
+    }
+}
+
+/// A finished (or resumed) 3D run and its records.
+pub struct Run3 {
+    pub weld: Weld<D3>,
+    /// (time s, pin path m, bonded pairs) over the whole run.
+    pub nl: Vec<(f64, f64, usize)>,
+    /// Initial height of every automaton (m): the tracer.
+    pub z_ref: Vec<f64>,
+    /// Wall time (s), over all the sessions of a resumed run.
+    pub wall: f64,
+}
+
+pub const RUN_KIND: &str = "fsw3d-run";
+
+fn encode(key: &str, run: &Run3, vtk: &Option<mca::core::output::vtk::VtkSeries>) -> Vec<u8> {
+    use mca::core::checkpoint::{Codec, Writer};
+    let mut w = Writer::new();
+    key.to_string().put(&mut w);
+    run.wall.put(&mut w);
+    run.nl.put(&mut w);
+    run.z_ref.put(&mut w);
+    run.weld.encode(&mut w);
+    vtk.put(&mut w);
+    w.finish(RUN_KIND)
+}
+
+type Resumed = (Run3, Option<mca::core::output::vtk::VtkSeries>);
+
+fn resume_from(dir: &Path, key: &str) -> R<Option<Resumed>> {
+    use mca::core::checkpoint::{CheckpointDir, Codec, Reader};
+    let e = |e: McaError| e.to_string();
+    let Some(l) = CheckpointDir::latest(dir, RUN_KIND).map_err(e)? else {
+        return Ok(None);
+    };
+    for (p, why) in &l.skipped {
+        eprintln!("skipping checkpoint {}: {why}", p.display());
+    }
+    let name = l.path.display().to_string();
+    let mut r = Reader::open(&l.bytes, RUN_KIND, &name).map_err(e)?;
+    let stored: String = Codec::get(&mut r).map_err(e)?;
+    if stored != key {
+        return Err(format!(
+            "{name} was written by a run with other physics settings:\n  checkpoint: {stored}\n  \
+             now:        {key}\ngive the same options as the run being resumed"
+        ));
+    }
+    let wall = Codec::get(&mut r).map_err(e)?;
+    let nl = Codec::get(&mut r).map_err(e)?;
+    let z_ref = Codec::get(&mut r).map_err(e)?;
+    let weld = Weld::<D3>::decode(&mut r).map_err(e)?;
+    let vtk = Codec::get(&mut r).map_err(e)?;
+    r.finish().map_err(e)?;
+    eprintln!("resuming from {name} (step {})", l.step);
+    Ok(Some((
+        Run3 {
+            weld,
+            nl,
+            z_ref,
+            wall,
+        },
+        vtk,
+    )))
+}
+
+/// Build and run one 3D weld (VTK frames into `vtk` if given), checkpointing into
+/// `cfg.checkpoints/<label>` and resuming from there with `--resume`.
+pub fn run(cfg: &Config3, vtk: Option<(&Path, usize)>, label: &str) -> R<Run3> {
+    let e = |e: McaError| e.to_string();
+    let key = cfg.physics_key();
+    let parallelism = if cfg.threads > 1 {
+        Parallelism::Threads(cfg.threads)
+    } else {
+        Parallelism::Sequential
+    };
+    let ckpt_dir = cfg
+        .checkpoints
+        .as_ref()
+        .map(|d| d.join(common::slug(label)));
+    let resumed = match (&cfg.resume, &ckpt_dir) {
+        (Some(_), Some(d)) if d.exists() => resume_from(d, &key)?,
+        _ => None,
+    };
+    let (mut run, mut series) = match resumed {
+        Some((mut run, series)) => {
+            run.weld.work.sim.set_parallelism(parallelism).map_err(e)?;
+            (run, series)
+        }
+        None => {
+            let settings = Settings {
+                mass_scaling: cfg.mass_scaling,
+                pair_damping: 0.1,
+                parallelism,
+                ..Settings::default()
+            };
+            let work = two_plates_3d(&cfg.plates(), settings).map_err(e)?;
+            let z_ref: Vec<f64> = work.sim.positions().iter().map(|p| p[2]).collect();
+            let kin = Kinematics {
+                omega: cfg.omega,
+                v_trans: cfg.v_trans,
+                start: 0.0,
+                plunge: None,
+                ultrasonic: cfg.vibration(),
+            };
+            // Stage 1 is rotation alone while the held faces press the plates onto the pin;
+            // stage 2 is skipped.
+            let protocol = Protocol {
+                compression: 1e-3,
+                compression_time: cfg.revolutions * 2.0 * std::f64::consts::PI / cfg.omega,
+                hold_time: 0.0,
+                travel: cfg.travel,
+            };
+            let heat = HeatSettings {
+                dissipation_heat: false,
+                ..HeatSettings::default()
+            };
+            let mut weld =
+                Weld::new(work, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
+            if cfg.pin == "cylinder-shoulder" {
+                weld.tool
+                    .set_shoulder(Shoulder {
+                        radius: 3e-3,
+                        mu: 0.5,
+                        depth: 0.05 * cfg.spacing,
+                    })
+                    .map_err(e)?;
+            }
+            let series = match vtk {
+                Some((dir, _)) => {
+                    Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw3d", false).map_err(e)?)
+                }
+                None => None,
+            };
+            (
+                Run3 {
+                    weld,
+                    nl: Vec::new(),
+                    z_ref,
+                    wall: 0.0,
+                },
+                series,
+            )
+        }
+    };
+    let mut ckpt = match &ckpt_dir {
+        Some(d) => Some(
+            mca::core::checkpoint::CheckpointDir::new(
+                d,
+                2,
+                mca::core::checkpoint::Schedule {
+                    every_steps: cfg.checkpoint_every,
+                    every_seconds: Some(cfg.checkpoint_seconds),
+                },
+            )
+            .map_err(e)?,
+        ),
+        None => None,
+    };
+    let total = run.weld.total_steps();
+    let frame_every = vtk
+        .map(|(_, f)| (total / f.max(1) as u64).max(1))
+        .unwrap_or(u64::MAX);
+    let record_every = (total / 300).max(1);
+    let pb = common::progress(total, label);
+    let t0 = std::time::Instant::now();
+    let wall0 = run.wall;
+    let mut stage = run.weld.stage();
+    while stage != Stage::Done {
+        stage = run.weld.step().map_err(e)?;
+        let k = run.weld.work.sim.steps();
+        if k % record_every == 0 || stage == Stage::Done {
+            let w = &run.weld;
+            run.nl
+                .push((w.work.sim.time(), w.pin_path(), w.work.sim.bonded_count()));
+            if stage == Stage::Welding {
+                run.weld.record().map_err(e)?;
+            }
+        }
+        if let Some(s) = series.as_mut() {
+            if k % frame_every == 0 || stage == Stage::Done {
+                let t = run.weld.heat.temperatures().to_vec();
+                let plate: Vec<f64> = run.weld.work.plate.iter().map(|&p| p as f64).collect();
+                s.write_with(
+                    &run.weld.work.sim,
+                    &[
+                        ("temperature", &t),
+                        ("plate", &plate),
+                        ("z_initial", &run.z_ref),
+                    ],
+                )
+                .map_err(e)?;
+            }
+        }
+        if let Some(c) = ckpt.as_mut() {
+            if stage == Stage::Done || c.due(k) {
+                run.wall = wall0 + t0.elapsed().as_secs_f64();
+                c.write(k, &encode(&key, &run, &series)).map_err(e)?;
+            }
+        }
+        if k % 200 == 0 {
+            pb.set_position(k.min(total));
+            pb.set_message(format!("{stage:?}"));
+        }
+    }
+    pb.finish_and_clear();
+    run.wall = wall0 + t0.elapsed().as_secs_f64();
+    Ok(run)
+}
+
+/// What a 3D run shows, as the paper reads it.
+#[derive(Clone, Debug)]
+pub struct Findings3 {
+    pub automata: usize,
+    pub steps: u64,
+    /// Bonded pairs at the start, after the rotation alone, at the end.
+    pub n0: usize,
+    pub after_rotation: usize,
+    pub n_end: usize,
+    /// `N_l(S)` slope while travelling (pairs/m), after a quarter of the travel.
+    pub slope: Option<f64>,
+    /// Its roughness: RMS deviation of `N_l(S)` from the fitted line (pairs).
+    pub roughness: f64,
+    /// Stirred width (m): advancing + retreating, automata carried more than one spacing.
+    pub width: f64,
+    /// Through-thickness displacement of the stirred automata: mean |z − z₀| (m) and the share
+    /// moved by more than half a spacing.
+    pub dz_mean: f64,
+    pub dz_share: f64,
+    pub broken: u64,
+    pub formed: u64,
+    pub t_peak: f64,
+    /// Mean tool torque over the second half of the travel (N·m).
+    pub torque: f64,
+    pub wall: f64,
+}
+
+pub fn findings(cfg: &Config3, run: &Run3) -> R<Findings3> {
+    let w = &run.weld;
+    let sim = &w.work.sim;
+    let d = cfg.spacing;
+    let n0 = run.nl.first().map(|x| x.2).unwrap_or(sim.bonded_count());
+    let after_rotation = run
+        .nl
+        .iter()
+        .rev()
+        .find(|x| x.1 == 0.0)
+        .map(|x| x.2)
+        .unwrap_or(n0);
+    let s0 = 0.25 * cfg.travel;
+    let slope = w.bonds.slope_after(s0);
+    // Roughness about the least-squares line over the same range.
+    let pts: Vec<(f64, f64)> = w
+        .bonds
+        .s
+        .iter()
+        .zip(&w.bonds.n)
+        .filter(|(s, _)| **s >= s0)
+        .map(|(s, n)| (*s, *n))
+        .collect();
+    let roughness = if pts.len() > 2 {
+        let k = pts.len() as f64;
+        let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+        let (mx, my) = (sx / k, sy / k);
+        let (sxx, sxy) = pts.iter().fold((0.0, 0.0), |a, p| {
+            (a.0 + (p.0 - mx).powi(2), a.1 + (p.0 - mx) * (p.1 - my))
+        });
+        let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+        (pts.iter()
+            .map(|p| (p.1 - my - b * (p.0 - mx)).powi(2))
+            .sum::<f64>()
+            / k)
+            .sqrt()
+    } else {
+        0.0
+    };
+    let x = sim.positions();
+    let x0 = sim.reference_positions();
+    let reference: Vec<[f64; 3]> = x0.iter().map(|p| [p[0], p[1], p[2]]).collect();
+    let net: Vec<f64> = x
+        .iter()
+        .zip(x0)
+        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+        .collect();
+    let sw = mca::fsw::metrics::stirred_width(
+        &reference,
+        &net,
+        d,
+        0.0,
+        1,
+        w.tool.advancing_sign(),
+        0.95,
+    )
+    .map_err(|e| e.to_string())?;
+    let stirred: Vec<usize> = (0..sim.len()).filter(|&i| net[i] >= d).collect();
+    let (mut dz_sum, mut dz_n) = (0.0, 0usize);
+    for &i in &stirred {
+        let dz = (x[i][2] - run.z_ref[i]).abs();
+        dz_sum += dz;
+        if dz > 0.5 * d {
+            dz_n += 1;
+        }
+    }
+    let ns = stirred.len().max(1) as f64;
+    let half = &w.samples[w.samples.len() / 2..];
+    let torque = if half.is_empty() {
+        0.0
+    } else {
+        half.iter().map(|s| s.loads.torque).sum::<f64>() / half.len() as f64
+    };
+    let t_peak = w
+        .heat
+        .temperatures()
+        .iter()
+        .fold(f64::MIN, |a, &t| a.max(t));
+    Ok(Findings3 {
+        automata: sim.len(),
+        steps: sim.steps(),
+        n0,
+        after_rotation,
+        n_end: sim.bonded_count(),
+        slope,
+        roughness,
+        width: sw.advancing + sw.retreating,
+        dz_mean: dz_sum / ns,
+        dz_share: dz_n as f64 / ns,
+        broken: sim.broken_count(),
+        formed: sim.formed_count(),
+        t_peak,
+        torque,
+        wall: run.wall,
+    })
+}
+
+pub fn summary(cfg: &Config3, f: &Findings3, run: &Run3) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{} pin, V_trans = {} m/s, ω = {} 1/s, {} revolution(s), travel {:.3e} m, d = {:.3e} m, \
+         mass scaling ×{}{}: {} automata, {} steps, wall {:.1} s",
+        cfg.pin,
+        cfg.v_trans,
+        cfg.omega,
+        cfg.revolutions,
+        cfg.travel,
+        cfg.spacing,
+        cfg.mass_scaling,
+        if cfg.vib_amplitude > 0.0 {
+            format!(
+                ", vibration {:.0} μm at {:.0} Hz",
+                cfg.vib_amplitude * 1e6,
+                cfg.vib_frequency
+            )
+        } else {
+            String::new()
+        },
+        f.automata,
+        f.steps,
+        f.wall
+    );
+    let _ = writeln!(
+        t,
+        "bonded pairs: {} at the start, {} after the rotation alone (initial drop {}), {} at the end",
+        f.n0,
+        f.after_rotation,
+        f.n0 as i64 - f.after_rotation as i64,
+        f.n_end
+    );
+    let _ = writeln!(
+        t,
+        "N_l(S) slope while travelling: {} pairs/m (roughness {:.1} pairs)",
+        f.slope.map(|x| format!("{x:.4e}")).unwrap_or("–".into()),
+        f.roughness
+    );
+    let _ = writeln!(
+        t,
+        "stirred width {:.3} mm; through-thickness displacement of the stirred automata: mean \
+         {:.4} mm, {:.1} % moved more than d/2",
+        f.width * 1e3,
+        f.dz_mean * 1e3,
+        100.0 * f.dz_share
+    );
+    let _ = writeln!(
+        t,
+        "bonds broken {} / formed {}; peak temperature {:.1} K; mean tool torque (second half) \
+         {:.4e} N·m",
+        f.broken, f.formed, f.t_peak, f.torque
+    );
+    let _ = writeln!(
+        t,
+        "state fingerprint {:016x}",
+        mca::core::checkpoint::fnv1a(&run.weld.checkpoint())
+    );
+    t
+}
+
+pub fn nl_series(run: &Run3) -> Vec<(f64, f64)> {
+    run.nl
+        .iter()
+        .filter(|x| x.1 > 0.0)
+        .map(|x| (x.1 * 1e3, x.2 as f64))
+        .collect()
+}
+
+/// The N_l(S) table of a run.
+pub fn nl_csv(run: &Run3) -> String {
+    let mut csv = String::from("time_s,path_m,bonded_pairs\n");
+    for (t, p, b) in &run.nl {
+        let _ = writeln!(csv, "{t:.6e},{p:.6e},{b}");
+    }
+    csv
+}
+
+/// Top view and cross-section pictures of a run into `dir` (`prefix` before each name).
+pub fn pictures(cfg: &Config3, run: &Run3, dir: &Path, prefix: &str) -> R<Vec<String>> {
+    let weld = &run.weld;
+    let sim = &weld.work.sim;
+    let plates = cfg.plates();
+    let d = cfg.spacing;
+    let n = sim.len();
+    let pin = weld.tool.centre(sim.time());
+    let r_pin = plates
+        .pin_shape
+        .map(|s| s.radius())
+        .unwrap_or(plates.pin_radius);
+    let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| [p[0], p[1], p[2]]).collect();
+    let plate_c = |p: u8| {
+        if p == 0 {
+            (40, 90, 200)
+        } else {
+            (235, 140, 30)
+        }
+    };
+    let zmax = pos.iter().map(|p| p[2]).fold(f64::MIN, f64::max);
+    let top: Vec<usize> = (0..n).filter(|&i| pos[i][2] > zmax - 0.75 * d).collect();
+    let decor = |bar: Option<(f64, f64, &'static str)>,
+                 labels: Option<(&'static str, &'static str)>,
+                 circle: bool| common::MapDecor {
+        circles: if circle {
+            vec![(pin[0], pin[1], r_pin)]
+        } else {
+            vec![]
+        },
+        legend: if bar.is_none() {
+            vec![
+                ("plate y < 0".into(), (40, 90, 200)),
+                ("plate y > 0".into(), (235, 140, 30)),
+            ]
+        } else {
+            vec![]
+        },
+        colorbar: bar,
+        labels,
+    };
+    let mut names = Vec::new();
+    let mut name = |s: &str| {
+        let f = format!("{prefix}{s}");
+        names.push(f.clone());
+        dir.join(f)
+    };
+    let window_top = (0.0, plates.length, -plates.width, plates.width);
+    let top_xy: Vec<(f64, f64)> = top.iter().map(|&i| (pos[i][0], pos[i][1])).collect();
+    common::disc_map(
+        &name("top_plates.png"),
+        "Top view: material by plate of origin (white: pores)",
+        &top_xy,
+        &top.iter()
+            .map(|&i| plate_c(weld.work.plate[i]))
+            .collect::<Vec<_>>(),
+        0.6 * d,
+        window_top,
+        &decor(None, None, true),
+    )?;
+    let temps = weld.heat.temperatures();
+    let (tlo, thi) = temps
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, &t| (a.0.min(t), a.1.max(t)));
+    let thi = thi.max(tlo + 1.0);
+    common::disc_map(
+        &name("top_temperature.png"),
+        "Top view: temperature (K)",
+        &top_xy,
+        &top.iter()
+            .map(|&i| common::colormap((temps[i] - tlo) / (thi - tlo)))
+            .collect::<Vec<_>>(),
+        0.6 * d,
+        window_top,
+        &decor(Some((tlo, thi, "T (K)")), None, true),
+    )?;
+    // Cross-section across the weld, half-way along the path travelled.
+    let xc = plates.pin_start + 0.5 * cfg.travel;
+    let slab: Vec<usize> = (0..n)
+        .filter(|&i| (pos[i][0] - xc).abs() < 0.5 * d)
+        .collect();
+    let window_cut = (
+        -plates.width,
+        plates.width,
+        -0.5e-3,
+        plates.thickness + 0.5e-3,
+    );
+    let yz: Vec<(f64, f64)> = slab.iter().map(|&i| (pos[i][1], pos[i][2])).collect();
+    let labels = Some(("y across the weld (mm)", "z through the thickness (mm)"));
+    common::disc_map(
+        &name("section_plates.png"),
+        &format!("Cross-section at x = {:.1} mm: plate of origin", xc * 1e3),
+        &yz,
+        &slab
+            .iter()
+            .map(|&i| plate_c(weld.work.plate[i]))
+            .collect::<Vec<_>>(),
+        0.6 * d,
+        window_cut,
+        &decor(None, labels, false),
+    )?;
+    common::disc_map(
+        &name("section_tracer.png"),
+        &format!(
+            "Cross-section at x = {:.1} mm: initial height (tracer)",
+            xc * 1e3
+        ),
+        &yz,
+        &slab
+            .iter()
+            .map(|&i| common::colormap(run.z_ref[i] / plates.thickness))
+            .collect::<Vec<_>>(),
+        0.6 * d,
+        window_cut,
+        &decor(
+            Some((0.0, plates.thickness * 1e3, "z₀ (mm)")),
+            labels,
+            false,
+        ),
+    )?;
+    Ok(names)
+}
+
+/// The table row of a run for the sweep examples.
+pub fn row(label: &str, f: &Findings3) -> String {
+    format!(
+        "| {label} | {} | {} | {:.3} | {:.1} | {:.3} | {:.3} | {:.1} | {} / {} | {:.0} | {:.0} |",
+        f.n0 as i64 - f.after_rotation as i64,
+        f.slope.map(|x| format!("{x:.3e}")).unwrap_or("–".into()),
+        f.width * 1e3,
+        f.roughness,
+        f.dz_mean * 1e3,
+        100.0 * f.dz_share,
+        f.t_peak,
+        f.broken,
+        f.formed,
+        f.steps,
+        f.wall
+    )
+}
+
+pub const ROW_HEADER: &str = "| run | initial drop | N_l slope (pairs/m) | stirred width (mm) | N_l roughness (pairs) | mean |Δz| stirred (mm) | % moved > d/2 in z | T peak (K) | broken / formed | steps | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|";
+
+/// CSV of the sweep's findings.
+pub fn csv_row(label: &str, f: &Findings3) -> String {
+    format!(
+        "{label},{},{},{:.6e},{:.4},{:.6},{:.4},{:.2},{:.6e},{},{},{},{:.1}",
+        f.n0 as i64 - f.after_rotation as i64,
+        f.slope.map(|x| format!("{x:.6e}")).unwrap_or_default(),
+        f.width,
+        f.roughness,
+        f.dz_mean * 1e3,
+        f.dz_share,
+        f.t_peak,
+        f.torque,
+        f.broken,
+        f.formed,
+        f.steps,
+        f.wall
+    )
+}
+
+pub const CSV_HEADER: &str = "run,initial_drop,nl_slope_per_m,stirred_width_m,nl_roughness,dz_mean_mm,dz_share,t_peak_K,torque_Nm,broken,formed,steps,wall_s";
+
+/// Colours of overlaid curves.
+pub const PALETTE: [(u8, u8, u8); 8] = [
+    (200, 30, 30),
+    (30, 90, 200),
+    (30, 150, 60),
+    (150, 60, 180),
+    (230, 140, 20),
+    (20, 160, 170),
+    (120, 120, 120),
+    (0, 0, 0),
+];
+
+/// Run a sweep: every `(label, config)` in turn (each with its own checkpoints, so `--resume`
+/// skips finished runs), its pictures under a label prefix, the overlaid N_l(S) curves, a
+/// Markdown table and a CSV of the findings. Returns the findings in order.
+pub fn sweep(dir: &Path, title: &str, runs: &[(String, Config3)]) -> R<Vec<Findings3>> {
+    let mut all = Vec::new();
+    let mut curves = Vec::new();
+    let mut table = format!("{ROW_HEADER}\n");
+    let mut csv = format!("{CSV_HEADER}\n");
+    let t0 = std::time::Instant::now();
+    for (k, (label, cfg)) in runs.iter().enumerate() {
+        let tag = format!("{label} ({}/{})", k + 1, runs.len());
+        let run = run(cfg, None, &tag)?;
+        let f = findings(cfg, &run)?;
+        print!("{}", summary(cfg, &f, &run));
+        let slug = common::slug(label);
+        std::fs::write(dir.join(format!("{slug}_nl_s.csv")), nl_csv(&run))
+            .map_err(|e| e.to_string())?;
+        pictures(cfg, &run, dir, &format!("{slug}_"))?;
+        curves.push((label.clone(), nl_series(&run)));
+        table.push_str(&row(label, &f));
+        table.push('\n');
+        csv.push_str(&csv_row(label, &f));
+        csv.push('\n');
+        all.push(f);
+    }
+    let series: Vec<common::Series> = curves
+        .iter()
+        .enumerate()
+        .map(|(k, (label, pts))| common::Series {
+            label,
+            points: pts.clone(),
+            color: PALETTE[k % PALETTE.len()],
+            thin: false,
+        })
+        .collect();
+    common::line_plot(
+        &dir.join("nl_s.png"),
+        title,
+        "pin path S (mm)",
+        "bonded pairs",
+        &series,
+    )?;
+    std::fs::write(dir.join("table.md"), &table).map_err(|e| e.to_string())?;
+    std::fs::write(dir.join("findings.csv"), &csv).map_err(|e| e.to_string())?;
+    println!("\n{table}");
+    println!(
+        "{} runs in {:.0} s; wrote {}: nl_s.png table.md findings.csv <run>_nl_s.csv \
+         <run>_top_plates.png <run>_section_tracer.png ...",
+        runs.len(),
+        t0.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(all)
+}
+
+/// Parse a sweep example's command line: the shared options (applied to every run), `--out`,
+/// `--quick`/`--paper` (the paper profile's resolution), `--help`. Returns the base config and
+/// the output folder, or `None` after printing help.
+pub fn sweep_args(name: &str, default_out: &str, help: &str) -> R<Option<(Config3, PathBuf)>> {
+    let mut cfg = Config3 {
+        spacing: 8e-4,
+        travel: 2e-3,
+        ..Config3::default()
+    };
+    let mut out = default_out.to_string();
+    let mut it = std::env::args().skip(1);
+    while let Some(k) = it.next() {
+        match k.as_str() {
+            "--quick" => {}
+            "--paper" => {
+                cfg.spacing = 1e-4;
+                cfg.mass_scaling = 1.0;
+                cfg.revolutions = 5.0;
+                cfg.travel = 10e-3;
+            }
+            "--out" => out = it.next().ok_or("--out needs a value")?,
+            "--help" | "-h" => {
+                println!(
+                    "{name}: {help}\n  --quick (default) d = 0.8 mm, mass scaling 1000, 1 \
+                     revolution, 2 mm of travel\n  --paper d = 0.1 mm, no mass scaling, 5 \
+                     revolutions, 10 mm\n{}\n  --out DIR             output folder (default \
+                     {default_out})",
+                    SHARED_OPTIONS
+                );
+                return Ok(None);
+            }
+            other => {
+                if !cfg.option(other, &mut it)? {
+                    return Err(format!("unknown option {other}; try --help"));
+                }
+            }
+        }
+    }
+    if let Some(r) = &cfg.resume {
+        out = r.clone();
+    }
+    let dir = common::output_dir(&out)?;
+    cfg.checkpoints = Some(dir.join("checkpoints"));
+    Ok(Some((cfg, dir)))
+}
