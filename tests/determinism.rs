@@ -78,3 +78,98 @@ fn d2() {
 fn d3() {
     case::<D3>();
 }
+
+/// N3 with fracture and re-bonding on: two plastic, breakable, weldable blocks pressed together
+/// then torn apart; the whole state (checkpoint bytes) and the event list, in order, are the
+/// same for sequential, 1, 2 and 4 threads.
+fn events_run<D: Dim>(par: Parallelism) -> (Vec<u8>, Vec<BondEvent>) {
+    let d = 1e-3;
+    let m = Material::duralumin_d16()
+        .with_plasticity(
+            Plasticity::new(Hardening::Perfect {
+                yield_stress: 100e6,
+            })
+            .unwrap(),
+        )
+        .with_fracture(Fracture::new(150e6, 450e6, BreakLaw::Instantaneous).unwrap())
+        .with_bond_energy(1e4);
+    let mut b = SceneBuilder::<D>::new();
+    let id = b.material(m);
+    let lat = Lattice::new(common::packing::<D>(), d).unwrap();
+    let n = if D::N == 2 { 10.0 } else { 5.0 };
+    let z = if D::N == 3 { n * d } else { 1.0 };
+    let per = common::packing::<D>().cell_periods(d);
+    let cut = (n / 2.0).floor() * per[0] - 0.01 * d;
+    let a = b
+        .body(
+            "a",
+            &Region::cuboid([-0.01 * d; 3], [cut, n * d, z]),
+            &lat,
+            id,
+        )
+        .unwrap();
+    let c = b
+        .body(
+            "b",
+            &Region::cuboid([cut, -0.01 * d, -0.01 * d], [2.0 * n * d, n * d, z]),
+            &lat,
+            id,
+        )
+        .unwrap();
+    b.interface(a, c, Interface::Contact);
+    let left = b.group("left", &Region::cuboid([-1.0; 3], [0.6 * d, 1.0, 1.0]));
+    let right = b.group(
+        "right",
+        &Region::cuboid([cut + 2.0 * d, -1.0, -1.0], [1.0; 3]),
+    );
+    let mut sim = Simulation::new(
+        b.build().unwrap(),
+        Settings {
+            parallelism: par,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    sim.fix(left).unwrap();
+    for v in [-3.0, 3.0] {
+        sim.prescribe(
+            right,
+            Motion {
+                velocity: D::vec([v, 0.5, 0.0]),
+                angular_velocity: D::Angular::default(),
+                center: D::zero(),
+            },
+        )
+        .unwrap();
+        sim.run_steps(1200).unwrap();
+    }
+    assert!(sim.formed_count() > 0 && sim.broken_count() > 0);
+    let events = sim.events().to_vec();
+    sim.set_parallelism(Parallelism::Sequential).unwrap();
+    (sim.checkpoint(), events)
+}
+
+fn events_case<D: Dim>() {
+    let (a, ea) = events_run::<D>(Parallelism::Sequential);
+    for t in [1, 2, 4] {
+        let (b, eb) = events_run::<D>(Parallelism::Threads(t));
+        assert!(ea == eb, "events differ with {t} threads");
+        assert!(a == b, "state differs with {t} threads");
+    }
+    let formed = ea.iter().filter(|e| e.kind == EventKind::Bonded).count();
+    println!(
+        "N3 {} with fracture and re-bonding: {} events ({formed} welds), state and events bitwise \
+         identical for sequential, 1, 2 and 4 threads",
+        common::name::<D>(),
+        ea.len()
+    );
+}
+
+#[test]
+fn d2_with_fracture_and_rebonding() {
+    events_case::<D2>();
+}
+#[test]
+fn d3_with_fracture_and_rebonding() {
+    events_case::<D3>();
+}

@@ -116,16 +116,19 @@ fn a_scene_too_large_for_the_machine_is_refused_before_allocating() {
     let e = err(text);
     assert!(e.contains("body 'huge' would make the scene about"), "{e}");
     // And the same through the builder, with an explicit limit.
-    let mut b = SceneBuilder::<D2>::new();
-    b.memory_limit(1e6).unwrap();
-    let m = b.material(Material::duralumin_d16());
-    let lat = Lattice::new(Packing::Hexagonal, 1e-4).unwrap();
-    let r = b.body("big", &Region::rect(0.0, 0.0, 1e-2, 1e-2), &lat, m);
-    assert!(matches!(r, Err(McaError::TooLarge { .. })), "{r:?}");
+    let builder = |side: f64| {
+        let mut b = SceneBuilder::<D2>::new();
+        b.memory_limit(1e6).unwrap();
+        let m = b.material(Material::duralumin_d16());
+        let lat = Lattice::new(Packing::Hexagonal, 1e-4).unwrap();
+        b.body("plate", &Region::rect(0.0, 0.0, side, side), &lat, m)
+            .unwrap();
+        b.build()
+    };
+    let r = builder(1e-2);
+    assert!(matches!(r, Err(McaError::TooLarge { .. })), "{:?}", r.err());
     // A small one passes the same limit.
-    assert!(b
-        .body("small", &Region::rect(0.0, 0.0, 1e-3, 1e-3), &lat, m)
-        .is_ok());
+    assert!(builder(1e-3).is_ok());
 }
 
 fn num() -> impl Strategy<Value = String> {

@@ -147,8 +147,6 @@ pub struct SceneBuilder<D: Dim> {
     bond_tolerance: f64,
     error: Option<McaError>,
     memory_limit: Option<f64>,
-    /// Upper bound on the automata of the bodies so far (their bounding boxes).
-    estimated: f64,
     _d: PhantomData<D>,
 }
 
@@ -194,7 +192,6 @@ impl<D: Dim> SceneBuilder<D> {
             bond_tolerance: 1e-3,
             error: None,
             memory_limit: None,
-            estimated: 0.0,
             _d: PhantomData,
         }
     }
@@ -253,35 +250,11 @@ impl<D: Dim> SceneBuilder<D> {
                 len: self.materials.len(),
             });
         }
-        let Some((lo, hi)) = region.bounds(D::N) else {
+        if region.bounds(D::N).is_none() {
             return Err(McaError::Invalid(format!(
                 "body '{name}': the region is unbounded"
             )));
-        };
-        // Refuse before allocating a scene the machine cannot hold.
-        let mut vol = 1.0;
-        for k in 0..D::N {
-            vol *= (hi[k] - lo[k]).max(0.0) + lattice.spacing;
         }
-        // Per unit thickness in 2D, where `vol` is an area.
-        let count = vol / lattice.packing.cell_volume(lattice.spacing, 1.0);
-        if !count.is_finite() {
-            return Err(McaError::Invalid(format!(
-                "body '{name}': region bounds and spacing give no finite automaton count"
-            )));
-        }
-        let total = self.estimated + count;
-        let bytes = total * bytes_per_automaton(lattice.packing);
-        let limit = self.memory_limit.unwrap_or_else(available_memory);
-        if bytes > limit {
-            return Err(McaError::TooLarge {
-                what: format!("body '{name}'"),
-                automata: total,
-                bytes,
-                limit,
-            });
-        }
-        self.estimated = total;
         self.bodies.push(BodySpec {
             name: name.to_string(),
             region: region.clone(),
@@ -297,7 +270,7 @@ impl<D: Dim> SceneBuilder<D> {
         self
     }
 
-    /// The memory (bytes) a scene may need before a body is refused with
+    /// The memory (bytes) a scene may need before [`SceneBuilder::build`] refuses it with
     /// [`McaError::TooLarge`] (default: the memory available on the machine, see
     /// [`available_memory`]). Checked from the bodies' bounding boxes before any automaton is
     /// made.
@@ -344,6 +317,45 @@ impl<D: Dim> SceneBuilder<D> {
         }
     }
 
+    /// Refuse, before any automaton is made, a scene the machine cannot hold: an upper bound on
+    /// each body's automata from its bounding box (clipped to the periodic cell on periodic
+    /// axes) times [`bytes_per_automaton`], against the memory limit.
+    fn check_size(&self) -> Result<()> {
+        let limit = self.memory_limit.unwrap_or_else(available_memory);
+        let (mut total, mut bytes) = (0.0, 0.0);
+        for b in &self.bodies {
+            let (lo, hi) = b.region.bounds(D::N).expect("checked when added");
+            let d = b.lattice.spacing;
+            let mut vol = 1.0;
+            for k in 0..D::N {
+                let ext = match self.periodic[k] {
+                    Some(p) => p.length.min((hi[k] - lo[k]).max(0.0) + d),
+                    None => (hi[k] - lo[k]).max(0.0) + d,
+                };
+                vol *= ext;
+            }
+            // Per unit thickness in 2D, where `vol` is an area.
+            let count = vol / b.lattice.packing.cell_volume(d, 1.0);
+            if !count.is_finite() {
+                return Err(McaError::Invalid(format!(
+                    "body '{}': region bounds and spacing give no finite automaton count",
+                    b.name
+                )));
+            }
+            total += count;
+            bytes += count * bytes_per_automaton(b.lattice.packing);
+            if bytes > limit {
+                return Err(McaError::TooLarge {
+                    what: format!("body '{}'", b.name),
+                    automata: total,
+                    bytes,
+                    limit,
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Validate and build the scene.
     pub fn build(self) -> Result<Scene<D>> {
         if let Some(e) = self.error {
@@ -352,6 +364,7 @@ impl<D: Dim> SceneBuilder<D> {
         if self.bodies.is_empty() {
             return Err(McaError::Invalid("the scene has no body".into()));
         }
+        self.check_size()?;
         let h = if D::N == 2 { self.thickness } else { 1.0 };
         let mut sites: Vec<Site> = Vec::new();
         for (bi, b) in self.bodies.iter().enumerate() {

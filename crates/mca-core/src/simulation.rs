@@ -43,7 +43,8 @@ pub struct Settings {
     /// Time step (s); `None` uses `step_fraction` × the critical step.
     pub dt: Option<f64>,
     /// Fraction of the critical step used when `dt` is `None` (default 0.5; validation N1 shows
-    /// 0.9 is stable).
+    /// 0.9 is stable). Recommended: the default — the wave error is set by space up to 0.9
+    /// (docs/accuracy.md, study *Time step*); the margin is for spins and contacts.
     pub step_fraction: f64,
     /// Verlet skin as a fraction of the largest automaton diameter (default 0.2).
     pub skin: f64,
@@ -67,10 +68,17 @@ pub struct Settings {
     /// multiplied by s, so the critical step grows by √s. The standard shortcut of explicit
     /// quasi-static codes; its cost in accuracy is measured, never assumed (the kinetic to
     /// internal energy ratio is the indicator). Heat capacities stay those of the true mass.
+    /// Recommended: ×100 for quasi-static loading and quick welding runs (the D16 curve moves by
+    /// 1e-4, weld metrics stay within their scatter, peak temperatures rise about 20 %), not
+    /// ×1000, none for vibration studies (docs/accuracy.md, study *Mass scaling*).
     pub mass_scaling: f64,
     /// Accept a user step above the critical one (stability studies only; default false, when
     /// such a step is refused with [`McaError::StepTooLarge`]).
     pub allow_supercritical: bool,
+    /// The stability guard stops the run when two automata come closer than this fraction of
+    /// their contact distance (default 0.3, a 70 % compression no material allows; coarse
+    /// welding scenes squeeze pairs under the pin to 0.5; 0 switches the check off).
+    pub overlap_limit: f64,
 }
 
 impl Default for Settings {
@@ -87,6 +95,7 @@ impl Default for Settings {
             allow_supercritical: false,
             finite_strain: false,
             mass_scaling: 1.0,
+            overlap_limit: 0.3,
         }
     }
 }
@@ -123,6 +132,13 @@ impl Settings {
                 name: "mass scaling factor",
                 value: self.mass_scaling,
                 allowed: "finite and ≥ 1",
+            });
+        }
+        if !(self.overlap_limit >= 0.0 && self.overlap_limit < 1.0) {
+            return Err(McaError::OutOfRange {
+                name: "overlap limit (fraction of the contact distance)",
+                value: self.overlap_limit,
+                allowed: "0 ≤ limit < 1",
             });
         }
         if !(self.local_damping >= 0.0 && self.local_damping < 1.0) {
@@ -415,6 +431,9 @@ pub struct Simulation<D: Dim> {
     x_build: Vec<D::Vector>,
     max_disp2: f64,
     rebuilds: u64,
+    /// The box automata may not leave (m): the scene's bounding box at creation grown on every
+    /// side by its largest extent or 100 automaton sizes, whichever is larger.
+    domain: [[f64; 3]; 2],
     // Boundary conditions.
     motions: Vec<MotionGroup<D>>,
     forces: Vec<(Vec<u32>, D::Vector)>,
@@ -573,6 +592,7 @@ impl<D: Dim> Simulation<D> {
             grid: CellGrid::default(),
             max_disp2: 0.0,
             rebuilds: 0,
+            domain: [[f64::NEG_INFINITY; 3], [f64::INFINITY; 3]],
             motions: Vec::new(),
             forces: Vec::new(),
             time: 0.0,
@@ -585,6 +605,7 @@ impl<D: Dim> Simulation<D> {
             times: StageTimes::default(),
             pool,
         };
+        sim.set_domain();
         let mut pairs = Vec::with_capacity(scene.bonds.len());
         for b in &scene.bonds {
             let d: D::Vector = sim.separation(b.i as usize, b.j as usize);
@@ -800,6 +821,10 @@ impl<D: Dim> Simulation<D> {
         let skin = self.skin_length();
         if self.max_disp2 > 0.25 * skin * skin {
             self.rebuild_contacts();
+            self.check_domain()?;
+            self.check_overlaps()?;
+        } else if self.steps % 64 == 63 {
+            self.check_overlaps()?;
         }
         if let Some(f) = field {
             self.f_field.fill(D::zero());
@@ -858,6 +883,87 @@ impl<D: Dim> Simulation<D> {
         Ok(())
     }
 
+    /// The guard's domain: the bounding box now, grown by its extent or 100 automaton sizes.
+    fn set_domain(&mut self) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &self.x {
+            let c = D::to3(p);
+            for k in 0..D::N {
+                lo[k] = lo[k].min(c[k]);
+                hi[k] = hi[k].max(c[k]);
+            }
+        }
+        let dmax = self.diameter.iter().fold(0.0f64, |a, &d| a.max(d));
+        let ext = (0..D::N).fold(0.0f64, |a, k| a.max(hi[k] - lo[k]));
+        let margin = ext.max(100.0 * dmax);
+        for k in 0..3 {
+            if k < D::N && self.periodic[k].is_none() && lo[k] <= hi[k] {
+                self.domain[0][k] = lo[k] - margin;
+                self.domain[1][k] = hi[k] + margin;
+            } else {
+                self.domain[0][k] = f64::NEG_INFINITY;
+                self.domain[1][k] = f64::INFINITY;
+            }
+        }
+    }
+
+    /// Automata far outside the scene: an automaton flung away is a numerical failure (or a
+    /// boundary condition that throws it), never physics the run can continue with.
+    fn check_domain(&self) -> Result<()> {
+        let [lo, hi] = self.domain;
+        for (i, p) in self.x.iter().enumerate() {
+            let c = D::to3(p);
+            if let Some(k) = (0..D::N).find(|&k| c[k] < lo[k] || c[k] > hi[k]) {
+                return Err(McaError::Unstable {
+                    step: self.steps + 1,
+                    automaton: i,
+                    quantity: ["x (m)", "y (m)", "z (m)"][k],
+                    value: c[k],
+                    cause: format!(
+                        "the automaton left the domain [{:.3e}, {:.3e}] m on that axis (the \
+                         scene's extent grown by its size); a body was flung away by a too large \
+                         force or velocity; {}",
+                        lo[k],
+                        hi[k],
+                        self.step_hint()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Pairs closer than `overlap_limit` of their contact distance: a compression no material
+    /// allows.
+    fn check_overlaps(&self) -> Result<()> {
+        let limit = self.settings.overlap_limit;
+        if limit == 0.0 {
+            return Ok(());
+        }
+        for p in &self.pairs {
+            let (i, j) = (p.i as usize, p.j as usize);
+            let contact = 0.5 * (self.diameter[i] + self.diameter[j]);
+            if p.kind != PairKind::Open && p.r < limit * contact {
+                return Err(McaError::Unstable {
+                    step: self.steps + 1,
+                    automaton: i,
+                    quantity: "pair distance (m)",
+                    value: p.r,
+                    cause: format!(
+                        "automata {i} and {j} overlap: distance {:.3e} m is below {limit} of their \
+                         contact distance {:.3e} m; likely a too large step or a load faster than \
+                         the material can carry; {}",
+                        p.r,
+                        contact,
+                        self.step_hint()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn step_hint(&self) -> String {
         match &self.critical {
             Some(c) => format!(
@@ -881,32 +987,41 @@ impl<D: Dim> Simulation<D> {
 
     fn diagnose_nonfinite(&self) -> McaError {
         let hint = self.step_hint();
-        for i in 0..self.x.len() {
-            let (q, val) = if !self.x[i].is_finite() {
-                ("position (m)", self.x[i][0])
-            } else if !self.v[i].is_finite() {
-                ("velocity (m/s)", self.v[i].norm2().sqrt())
-            } else if !self.w[i].is_finite() {
-                ("angular velocity (rad/s)", self.w[i].norm2().sqrt())
-            } else if !self.f[i].is_finite() {
-                ("force (N)", self.f[i].norm2().sqrt())
-            } else {
-                continue;
-            };
-            return McaError::Unstable {
+        // Quantity by quantity in the order of the step, so the automaton named is where the
+        // fault started (a NaN velocity spreads to the neighbours' forces within the step).
+        let found = (0..self.x.len())
+            .find(|&i| !self.x[i].is_finite())
+            .map(|i| (i, "position (m)", self.x[i][0]))
+            .or_else(|| {
+                (0..self.x.len())
+                    .find(|&i| !self.v[i].is_finite())
+                    .map(|i| (i, "velocity (m/s)", self.v[i].norm2().sqrt()))
+            })
+            .or_else(|| {
+                (0..self.x.len())
+                    .find(|&i| !self.w[i].is_finite())
+                    .map(|i| (i, "angular velocity (rad/s)", self.w[i].norm2().sqrt()))
+            })
+            .or_else(|| {
+                (0..self.x.len())
+                    .find(|&i| !self.f[i].is_finite())
+                    .map(|i| (i, "force (N)", self.f[i].norm2().sqrt()))
+            });
+        match found {
+            Some((i, q, val)) => McaError::Unstable {
                 step: self.steps,
                 automaton: i,
                 quantity: q,
                 value: val,
                 cause: format!("a non-finite value appeared; {hint}"),
-            };
-        }
-        McaError::Unstable {
-            step: self.steps,
-            automaton: 0,
-            quantity: "kinetic energy (J)",
-            value: f64::NAN,
-            cause: hint,
+            },
+            None => McaError::Unstable {
+                step: self.steps,
+                automaton: 0,
+                quantity: "kinetic energy (J)",
+                value: f64::NAN,
+                cause: hint,
+            },
         }
     }
 
@@ -2446,7 +2561,7 @@ fn make_pool(parallelism: Parallelism) -> Result<Option<rayon::ThreadPool>> {
 crate::codec_enum!([] Parallelism { 0 => Sequential, 1 => Threads(t) });
 crate::codec_struct!([] Settings {
     dt, step_fraction, skin, friction, rotational_resistance, pair_damping, local_damping,
-    parallelism, finite_strain, mass_scaling, allow_supercritical,
+    parallelism, finite_strain, mass_scaling, allow_supercritical, overlap_limit,
 });
 crate::codec_struct!([D: Dim] Motion<D> { velocity, angular_velocity, center });
 crate::codec_struct!([D: Dim] MotionGroup<D> { members, x_ref, dx, motion, t_start });
@@ -2540,6 +2655,7 @@ impl<D: Dim> Simulation<D> {
             x_build,
             max_disp2,
             rebuilds,
+            domain,
             motions,
             forces,
             time,
@@ -2609,6 +2725,7 @@ impl<D: Dim> Simulation<D> {
         x_build.put(w);
         max_disp2.put(w);
         rebuilds.put(w);
+        domain.put(w);
         motions.put(w);
         forces.put(w);
         time.put(w);
@@ -2716,6 +2833,7 @@ impl<D: Dim> Simulation<D> {
             x_build: Codec::get(r)?,
             max_disp2: Codec::get(r)?,
             rebuilds: Codec::get(r)?,
+            domain: Codec::get(r)?,
             motions: Codec::get(r)?,
             forces: Codec::get(r)?,
             time: Codec::get(r)?,

@@ -41,7 +41,9 @@ pub struct HeatSettings {
     pub contact_factor: f64,
     /// Taylor–Quinney fraction β of plastic work turned into heat, in [0, 1] (default 1).
     pub taylor_quinney: f64,
-    /// Time integration of conduction.
+    /// Time integration of conduction. Recommended: the default explicit solver with automatic
+    /// super-cycling — the most accurate and, up to 1e5 automata, the cheapest; implicit only to
+    /// cover long intervals in few steps (docs/accuracy.md, study *Heat*).
     pub solver: Solver,
     /// Initial temperature of every automaton (K, default 293.15).
     pub initial_temperature: f64,
