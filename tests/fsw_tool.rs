@@ -352,3 +352,103 @@ fn pin_shapes_distance_and_normal() {
     .validate()
     .is_err());
 }
+
+/// The pyramid and the fins have exact distances at edges and corners too: against the corner
+/// point by hand, and against a brute-force minimum over a fine sampling of a tapered frustum's
+/// surface for points all around it.
+#[test]
+fn pyramid_and_fin_distances_are_exact_at_edges_and_corners() {
+    let boxy = PinShape::Pyramid {
+        half_bottom: 1.0,
+        half_top: 1.0,
+        bottom: 0.0,
+        top: 2.0,
+    };
+    let (d, n) = boxy.distance([2.0, 2.0, 3.0], 3);
+    let s3 = 3f64.sqrt();
+    assert!((d - s3).abs() < 1e-12, "beyond a corner: {d}");
+    assert!((n[0] - 1.0 / s3).abs() < 1e-12 && (n[2] - 1.0 / s3).abs() < 1e-12);
+    let (d, _) = boxy.distance([2.0, 2.0, 1.0], 3);
+    assert!(
+        (d - 2f64.sqrt()).abs() < 1e-12,
+        "beyond a vertical edge: {d}"
+    );
+    // 2D: the square.
+    let (d, _) = boxy.distance([2.0, -3.0, 0.0], 2);
+    assert!((d - 5f64.sqrt()).abs() < 1e-12, "2D corner: {d}");
+    // A fin's outer corner: nearest point (1.5, 0.1) of the fin along x.
+    let wing = PinShape::Winged {
+        r_bottom: 0.5,
+        r_top: 0.5,
+        bottom: 0.0,
+        top: 2.0,
+        wings: 2,
+        reach: 1.5,
+        thickness: 0.2,
+    };
+    let (d, _) = wing.distance([2.0, 0.5, 1.0], 3);
+    assert!(
+        (d - 0.41f64.sqrt()).abs() < 1e-12,
+        "beyond a fin's corner: {d}"
+    );
+    // A tapered frustum against brute force.
+    let (hb, ht, z0, z1) = (0.6, 1.0, 0.0, 2.5);
+    let pyr = PinShape::Pyramid {
+        half_bottom: hb,
+        half_top: ht,
+        bottom: z0,
+        top: z1,
+    };
+    let m = 120;
+    let mut surf = Vec::new();
+    for a in 0..=m {
+        for b in 0..=m {
+            let (u, v) = (a as f64 / m as f64, b as f64 / m as f64);
+            // Bottom and top squares.
+            surf.push([(2.0 * u - 1.0) * hb, (2.0 * v - 1.0) * hb, z0]);
+            surf.push([(2.0 * u - 1.0) * ht, (2.0 * v - 1.0) * ht, z1]);
+            // The four sides, h(z) linear.
+            let z = z0 + v * (z1 - z0);
+            let h = hb + v * (ht - hb);
+            let t = (2.0 * u - 1.0) * h;
+            surf.push([h, t, z]);
+            surf.push([-h, t, z]);
+            surf.push([t, h, z]);
+            surf.push([t, -h, z]);
+        }
+    }
+    let mut seed: u64 = 12345;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let grid = 2.0 * ht / m as f64;
+    let mut worst: f64 = 0.0;
+    for _ in 0..300 {
+        let p = [4.0 * rnd() - 2.0, 4.0 * rnd() - 2.0, 5.5 * rnd() - 1.5];
+        let (d, n) = pyr.distance(p, 3);
+        if d <= 0.0 {
+            continue;
+        }
+        let brute = surf
+            .iter()
+            .map(|q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            d <= brute + 1e-12,
+            "exact {d} above the sampled {brute} at {p:?}"
+        );
+        worst = worst.max(brute - d);
+        // The normal points from the nearest point to p.
+        let foot = [p[0] - d * n[0], p[1] - d * n[1], p[2] - d * n[2]];
+        let (d_foot, _) = pyr.distance(foot, 3);
+        assert!(
+            d_foot.abs() < 1e-9,
+            "foot {foot:?} not on the surface: {d_foot}"
+        );
+    }
+    println!("tapered pyramid: exact distance within {worst:.2e} of a {grid:.3}-spaced sampling");
+    assert!(worst < grid);
+}

@@ -282,3 +282,19 @@ pub fn slug(label: &str) -> String {
         })
         .collect()
 }
+
+/// The share of each stage of the step in a run's wall time `wall` (s), as a line of text; what
+/// is not in the core's stages (the tool's forces, heat coupling, records, output) is "other".
+pub fn stage_line(t: mca::core::StageTimes, wall: f64) -> String {
+    let p = |x: f64| 100.0 * x / wall.max(1e-12);
+    format!(
+        "time by stage: integrate {:.1} %, neighbour search {:.1} %, pair geometry {:.1} %, pair \
+         law {:.1} %, gather {:.1} %, other (tool, heat, records, output) {:.1} %",
+        p(t.integrate),
+        p(t.neighbours),
+        p(t.geometry),
+        p(t.pairs),
+        p(t.gather),
+        p((wall - t.total()).max(0.0))
+    )
+}

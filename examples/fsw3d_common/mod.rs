@@ -594,6 +594,11 @@ pub fn summary(cfg: &Config3, f: &Findings3, run: &Run3) -> String {
         "state fingerprint {:016x}",
         mca::core::checkpoint::fnv1a(&run.weld.checkpoint())
     );
+    let _ = writeln!(
+        t,
+        "{}",
+        common::stage_line(run.weld.work.sim.stage_times(), run.wall)
+    );
     t
 }
 

@@ -365,6 +365,7 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
         "state fingerprint {} (FNV-1a of the final checkpoint: equal for bitwise-equal runs)",
         fingerprint(weld)
     );
+    let _ = writeln!(t, "{}", common::stage_line(sim.stage_times(), wall));
     if let Some(u) = cfg.ultrasonic() {
         let _ = writeln!(
             t,

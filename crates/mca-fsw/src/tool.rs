@@ -115,8 +115,9 @@ fn frustum_distance(p: [f64; 3], rb: f64, rt: f64, bottom: f64, top: f64) -> (f6
 }
 
 /// Distance to a convex solid given by half-spaces `(unit normal, offset)` (`n·p ≤ offset`
-/// inside): the largest signed plane distance — exact inside and near faces, an underestimate
-/// near edges and corners (fine for the contact of automata much smaller than the pin).
+/// inside): the largest signed plane distance — exact inside (the nearest face plane of a convex
+/// body), an underestimate outside near edges and corners (the pyramid's exterior distance is
+/// [`frustum_box_distance`]).
 fn planes_distance(p: [f64; 3], planes: &[([f64; 3], f64)]) -> (f64, [f64; 3]) {
     let mut best = (f64::NEG_INFINITY, [1.0, 0.0, 0.0]);
     for &(n, off) in planes {
@@ -126,6 +127,131 @@ fn planes_distance(p: [f64; 3], planes: &[([f64; 3], f64)]) -> (f64, [f64; 3]) {
         }
     }
     best
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Exact signed distance (m) and outward normal of an axis-aligned box of centre `c` and half
+/// extents `h` (the first `dim` axes): the distance to the boundary inside (negative), to the
+/// nearest point of the box outside (faces, edges and corners alike).
+fn box_distance(p: [f64; 3], c: [f64; 3], h: [f64; 3], dim: usize) -> (f64, [f64; 3]) {
+    let mut q = [0.0; 3];
+    let mut sg = [0.0; 3];
+    for k in 0..dim {
+        let r = p[k] - c[k];
+        q[k] = r.abs() - h[k];
+        sg[k] = if r < 0.0 { -1.0 } else { 1.0 };
+    }
+    let out: f64 = (0..dim).map(|k| q[k].max(0.0).powi(2)).sum::<f64>().sqrt();
+    if out > 0.0 {
+        let mut n = [0.0; 3];
+        for k in 0..dim {
+            n[k] = sg[k] * q[k].max(0.0) / out;
+        }
+        return (out, n);
+    }
+    // Inside: the nearest face.
+    let k = (0..dim).fold(0, |b, k| if q[k] > q[b] { k } else { b });
+    let mut n = [0.0; 3];
+    n[k] = sg[k];
+    (q[k], n)
+}
+
+/// Exact signed distance (m) and outward normal of the square frustum of half-widths `hb` at
+/// `bottom` and `ht` at `top` (m). Inside, the nearest face plane (exact for a convex body);
+/// outside, the nearest point of its boundary: a face, an edge or a corner.
+fn frustum_box_distance(p: [f64; 3], hb: f64, ht: f64, bottom: f64, top: f64) -> (f64, [f64; 3]) {
+    let (d_in, n_in) = planes_distance(p, &pyramid_planes(hb, ht, bottom, top, 3));
+    if d_in <= 0.0 {
+        return (d_in, n_in);
+    }
+    let v = [
+        [-hb, -hb, bottom],
+        [hb, -hb, bottom],
+        [hb, hb, bottom],
+        [-hb, hb, bottom],
+        [-ht, -ht, top],
+        [ht, -ht, top],
+        [ht, ht, top],
+        [-ht, ht, top],
+    ];
+    const FACES: [[usize; 4]; 6] = [
+        [0, 1, 2, 3],
+        [4, 5, 6, 7],
+        [0, 1, 5, 4],
+        [1, 2, 6, 5],
+        [2, 3, 7, 6],
+        [3, 0, 4, 7],
+    ];
+    const EDGES: [(usize, usize); 12] = [
+        (0, 1),
+        (1, 2),
+        (2, 3),
+        (3, 0),
+        (4, 5),
+        (5, 6),
+        (6, 7),
+        (7, 4),
+        (0, 4),
+        (1, 5),
+        (2, 6),
+        (3, 7),
+    ];
+    let mut best = f64::INFINITY;
+    let mut foot = p;
+    for f in FACES {
+        let n = cross(sub(v[f[1]], v[f[0]]), sub(v[f[2]], v[f[0]]));
+        let ln = dot(n, n).sqrt();
+        if ln == 0.0 {
+            continue; // a degenerate face (a pyramid's apex)
+        }
+        let n = [n[0] / ln, n[1] / ln, n[2] / ln];
+        let s = dot(sub(p, v[f[0]]), n);
+        let q = [p[0] - s * n[0], p[1] - s * n[1], p[2] - s * n[2]];
+        // The projection is inside the (convex) face if it is on the same side of every edge.
+        let signs: Vec<f64> = (0..4)
+            .map(|k| {
+                let (a, b) = (v[f[k]], v[f[(k + 1) % 4]]);
+                dot(cross(sub(b, a), sub(q, a)), n)
+            })
+            .collect();
+        let inside = signs.iter().all(|&x| x >= 0.0) || signs.iter().all(|&x| x <= 0.0);
+        if inside && s.abs() < best {
+            best = s.abs();
+            foot = q;
+        }
+    }
+    for (a, b) in EDGES {
+        let (a, b) = (v[a], v[b]);
+        let e = sub(b, a);
+        let le = dot(e, e);
+        let t = if le > 0.0 {
+            (dot(sub(p, a), e) / le).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let q = [a[0] + t * e[0], a[1] + t * e[1], a[2] + t * e[2]];
+        let dq = sub(p, q);
+        let l = dot(dq, dq).sqrt();
+        if l < best {
+            best = l;
+            foot = q;
+        }
+    }
+    let dq = sub(p, foot);
+    (best, [dq[0] / best, dq[1] / best, dq[2] / best])
 }
 
 /// The half-spaces of a square frustum of half-widths `hb`, `ht`; 2D: a square of `hb`.
@@ -290,7 +416,13 @@ impl PinShape {
                 half_top,
                 bottom,
                 top,
-            } => planes_distance(p, &pyramid_planes(half_bottom, half_top, bottom, top, dim)),
+            } => {
+                if dim == 2 {
+                    box_distance(p, [0.0; 3], [half_bottom, half_bottom, 0.0], 2)
+                } else {
+                    frustum_box_distance(p, half_bottom, half_top, bottom, top)
+                }
+            }
             PinShape::Winged {
                 r_bottom,
                 r_top,
@@ -310,17 +442,13 @@ impl PinShape {
                     let (c, s) = (a.cos(), a.sin());
                     // The fin's frame: u along it, w across it.
                     let (u, w) = (c * p[0] + s * p[1], -s * p[0] + c * p[1]);
-                    let mut planes = vec![
-                        ([1.0, 0.0, 0.0], reach),
-                        ([-1.0, 0.0, 0.0], 0.0),
-                        ([0.0, 1.0, 0.0], 0.5 * thickness),
-                        ([0.0, -1.0, 0.0], 0.5 * thickness),
-                    ];
-                    if dim == 3 {
-                        planes.push(([0.0, 0.0, 1.0], top));
-                        planes.push(([0.0, 0.0, -1.0], -bottom));
-                    }
-                    let (d, n) = planes_distance([u, w, p[2]], &planes);
+                    // The fin is a box from the axis out to `reach`: exact distance.
+                    let (d, n) = box_distance(
+                        [u, w, p[2]],
+                        [0.5 * reach, 0.0, 0.5 * (top + bottom)],
+                        [0.5 * reach, 0.5 * thickness, 0.5 * (top - bottom)],
+                        dim,
+                    );
                     if d < best.0 {
                         best = (d, [c * n[0] - s * n[1], s * n[0] + c * n[1], n[2]]);
                     }
