@@ -175,7 +175,7 @@ fn go_dim<D: Dim>(
         en.stored,
         en.kinetic,
         en.plastic,
-        mca::core::checkpoint::fnv1a(&sim.checkpoint()),
+        sim.fingerprint(),
         dir.display()
     );
     Ok(())

@@ -6,7 +6,11 @@
 //! The mid-write kill is made certain by the fault-injection hook of
 //! `mca::core::checkpoint::STALL_ENV`: the chosen write stops half-way with half its temporary
 //! file on disk and waits, and the test kills the process then. `cargo test` builds the examples
-//! this test runs.
+//! this test runs; run alone (`cargo test --test kill_resume`) it uses the `fsw2d` built last,
+//! so build it first (`cargo build --profile test --example fsw2d`).
+//!
+//! The reference and the killed run use one thread, the resumed run two: the fingerprint leaves
+//! the thread count out, so equal fingerprints are bitwise-equal states.
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -69,9 +73,10 @@ fn killed_mid_checkpoint_resumes_bitwise() {
     let _ = std::fs::remove_dir_all(&base);
     let (a, b) = (base.join("a"), base.join("b"));
 
-    // The uninterrupted reference.
+    // The uninterrupted reference, on one thread.
     let st = Command::new(&exe)
         .args(ARGS)
+        .args(["--threads", "1"])
         .arg("--out")
         .arg(&a)
         .env_remove(mca::core::checkpoint::STALL_ENV)
@@ -98,6 +103,7 @@ fn killed_mid_checkpoint_resumes_bitwise() {
     println!("killing in checkpoint write {n} (step {})", 500 * n);
     let mut child = Command::new(&exe)
         .args(ARGS)
+        .args(["--threads", "1"])
         .arg("--out")
         .arg(&b)
         .env(mca::core::checkpoint::STALL_ENV, n.to_string())

@@ -589,11 +589,7 @@ pub fn summary(cfg: &Config3, f: &Findings3, run: &Run3) -> String {
          {:.4e} N·m",
         f.broken, f.formed, f.t_peak, f.torque
     );
-    let _ = writeln!(
-        t,
-        "state fingerprint {:016x}",
-        mca::core::checkpoint::fnv1a(&run.weld.checkpoint())
-    );
+    let _ = writeln!(t, "state fingerprint {:016x}", run.weld.fingerprint());
     let _ = writeln!(
         t,
         "{}",
@@ -806,10 +802,10 @@ pub fn sweep(dir: &Path, title: &str, runs: &[(String, Config3)]) -> R<Vec<Findi
     let t0 = std::time::Instant::now();
     for (k, (label, cfg)) in runs.iter().enumerate() {
         let tag = format!("{label} ({}/{})", k + 1, runs.len());
-        let run = run(cfg, None, &tag)?;
+        let slug = common::slug(label);
+        let run = run(cfg, Some((&dir.join(format!("vtk_{slug}")), 5)), &tag)?;
         let f = findings(cfg, &run)?;
         print!("{}", summary(cfg, &f, &run));
-        let slug = common::slug(label);
         std::fs::write(dir.join(format!("{slug}_nl_s.csv")), nl_csv(&run))
             .map_err(|e| e.to_string())?;
         pictures(cfg, &run, dir, &format!("{slug}_"))?;
@@ -842,7 +838,7 @@ pub fn sweep(dir: &Path, title: &str, runs: &[(String, Config3)]) -> R<Vec<Findi
     println!("\n{table}");
     println!(
         "{} runs in {:.0} s; wrote {}: nl_s.png table.md findings.csv <run>_nl_s.csv \
-         <run>_top_plates.png <run>_section_tracer.png ...",
+         <run>_top_plates.png <run>_section_tracer.png ... vtk_<run>/fsw3d.pvd",
         runs.len(),
         t0.elapsed().as_secs_f64(),
         dir.display()

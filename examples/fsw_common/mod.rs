@@ -211,9 +211,9 @@ fn resume_from(dir: &Path, key: &str) -> R<Option<Resumed>> {
     Ok(Some((weld, wall, series, l.step)))
 }
 
-/// FNV-1a of the weld's checkpoint: two runs with the same fingerprint are bitwise the same.
+/// The weld's state fingerprint: two runs with the same one are bitwise the same.
 pub fn fingerprint(weld: &Weld<D2>) -> String {
-    format!("{:016x}", mca::core::checkpoint::fnv1a(&weld.checkpoint()))
+    format!("{:016x}", weld.fingerprint())
 }
 
 /// Build and run one weld; VTK frames into `vtk` if given. Returns the finished run and its
@@ -362,7 +362,8 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
     );
     let _ = writeln!(
         t,
-        "state fingerprint {} (FNV-1a of the final checkpoint: equal for bitwise-equal runs)",
+        "state fingerprint {} (FNV-1a of the final state without the thread count: equal for \
+         bitwise-equal runs)",
         fingerprint(weld)
     );
     let _ = writeln!(t, "{}", common::stage_line(sim.stage_times(), wall));

@@ -2606,6 +2606,24 @@ impl<D: Dim> Simulation<D> {
     /// Append the whole state to a checkpoint payload (for composite checkpoints: a weld writes
     /// its simulation, heat model and tool into one file).
     pub fn encode(&self, w: &mut crate::checkpoint::Writer) {
+        self.encode_with(w, false)
+    }
+
+    /// The state as [`Simulation::encode`] writes it, with the thread count left out: equal for
+    /// runs that differ only in their parallelism (results do not depend on it).
+    pub fn encode_canonical(&self, w: &mut crate::checkpoint::Writer) {
+        self.encode_with(w, true)
+    }
+
+    /// FNV-1a of [`Simulation::encode_canonical`]: two runs with the same fingerprint are in
+    /// bitwise the same state.
+    pub fn fingerprint(&self) -> u64 {
+        let mut w = crate::checkpoint::Writer::new();
+        self.encode_canonical(&mut w);
+        crate::checkpoint::fnv1a(w.as_bytes())
+    }
+
+    fn encode_with(&self, w: &mut crate::checkpoint::Writer, canonical: bool) {
         use crate::checkpoint::Codec;
         let Simulation {
             materials,
@@ -2685,7 +2703,15 @@ impl<D: Dim> Simulation<D> {
         periodic.put(w);
         plane.put(w);
         thickness.put(w);
-        settings.put(w);
+        if canonical {
+            Settings {
+                parallelism: Parallelism::Sequential,
+                ..settings.clone()
+            }
+            .put(w);
+        } else {
+            settings.put(w);
+        }
         x.put(w);
         x_ref.put(w);
         v.put(w);

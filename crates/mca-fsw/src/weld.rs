@@ -819,6 +819,18 @@ impl<D: Dim> Weld<D> {
 
     /// Append the whole run to a checkpoint payload (for a program that stores more beside it).
     pub fn encode(&self, w: &mut mca_core::checkpoint::Writer) {
+        self.encode_with(w, false)
+    }
+
+    /// FNV-1a of the whole run's state without the thread count: two runs with the same
+    /// fingerprint are bitwise the same, whatever their parallelism.
+    pub fn fingerprint(&self) -> u64 {
+        let mut w = mca_core::checkpoint::Writer::new();
+        self.encode_with(&mut w, true);
+        mca_core::checkpoint::fnv1a(w.as_bytes())
+    }
+
+    fn encode_with(&self, w: &mut mca_core::checkpoint::Writer, canonical: bool) {
         use mca_core::checkpoint::Codec;
         let Weld {
             work,
@@ -844,7 +856,11 @@ impl<D: Dim> Weld<D> {
             walls,
         } = work;
         heat.encode(w);
-        sim.encode(w);
+        if canonical {
+            sim.encode_canonical(w);
+        } else {
+            sim.encode(w);
+        }
         plate.put(w);
         faces.put(w);
         pin_centre.put(w);
