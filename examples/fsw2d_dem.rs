@@ -30,6 +30,7 @@ fn go() -> R<()> {
     // twice the melting point within a millisecond).
     let (mut d, mut scaling, mut travel, mut v, mut omega) = (4e-4, 100.0, 3e-3, 0.2, 1500.0);
     let mut out = "out/fsw2d_dem".to_string();
+    let (mut resume, mut every): (bool, Option<u64>) = (false, None);
     let mut it = std::env::args().skip(1);
     let num = |k: &str, v: Option<String>| -> R<f64> {
         let v = v.ok_or(format!("{k} needs a value"))?;
@@ -54,8 +55,13 @@ fn go() -> R<()> {
             "--v-trans" => v = num(&k, it.next())?,
             "--omega" => omega = num(&k, it.next())?,
             "--out" => out = it.next().ok_or("--out needs a value")?,
+            "--resume" => {
+                out = it.next().ok_or("--resume needs a folder")?;
+                resume = true;
+            }
+            "--checkpoint-every" => every = Some(num(&k, it.next())?.max(1.0) as u64),
             "--help" | "-h" => {
-                println!("fsw2d_dem: study B with the DEM thermo-mechanical law\n  --quick (default) d = 0.4 mm, mass scaling 100, 3 mm travel\n  --paper  d = 0.1 mm, mass scaling 10, 10 mm travel\n  --spacing D --mass-scaling S --travel L --v-trans V (m/s, 0.2) --omega W (rad/s, 1500) --out DIR");
+                println!("fsw2d_dem: study B with the DEM thermo-mechanical law\n  --quick (default) d = 0.4 mm, mass scaling 100, 3 mm travel\n  --paper  d = 0.1 mm, mass scaling 10, 10 mm travel\n  --spacing D --mass-scaling S --travel L --v-trans V (m/s, 0.2) --omega W (rad/s, 1500) --out DIR\n  --checkpoint-every N (steps; default every 300 s and at the end) --resume DIR (continue the run whose output folder is DIR)");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
@@ -136,12 +142,52 @@ fn go() -> R<()> {
         mca::core::output::vtk::write_atomic(&vtk_dir.join("dem.pvd"), pvd.as_bytes())
             .map_err(|e| e.to_string())
     };
-    write_frame(&sys, &mut frames)?;
+    // Checkpoints: the system, the frames written and whether the tool travels yet, with the
+    // options that fix the physics (a resume must give the same).
+    use mca::core::checkpoint::{CheckpointDir, Codec, Reader, Schedule, Writer};
+    let kind = "fsw2d_dem-run";
+    let key = format!("d {d:e} s {scaling:e} travel {travel:e} v {v:e} omega {omega:e}");
+    let ck_dir = dir.join("checkpoints");
+    let mut moving = false;
+    let mut start = 0u64;
+    let latest = if resume {
+        CheckpointDir::latest(&ck_dir, kind).map_err(|e| e.to_string())?
+    } else {
+        None
+    };
+    if let Some(l) = latest {
+        let name = l.path.display().to_string();
+        let e = |e: McaError| e.to_string();
+        let mut r = Reader::open(&l.bytes, kind, &name).map_err(e)?;
+        let stored: String = Codec::get(&mut r).map_err(e)?;
+        if stored != key {
+            return Err(format!(
+                "{name} was written with other options:\n  checkpoint: {stored}\n  now:        {key}"
+            ));
+        }
+        frames = Codec::get(&mut r).map_err(e)?;
+        moving = Codec::get(&mut r).map_err(e)?;
+        sys = DemSystem::<D2>::decode(&mut r).map_err(e)?;
+        r.finish().map_err(e)?;
+        tool = *sys.tool().expect("tool");
+        start = sys.steps();
+        eprintln!("resuming from {name} (step {start})");
+    } else {
+        write_frame(&sys, &mut frames)?;
+    }
+    let mut ck = CheckpointDir::new(
+        &ck_dir,
+        2,
+        Schedule {
+            every_steps: every,
+            every_seconds: Some(300.0),
+        },
+    )
+    .map_err(|e| e.to_string())?;
     let frame_every = (total / 10).max(1);
     let pb = common::progress(total, "DEM weld");
     let t0 = std::time::Instant::now();
-    let mut moving = false;
-    for step in 0..total {
+    for step in start..total {
         if !moving && sys.time() >= t_rot {
             tool.centre = sys.tool().expect("tool").centre;
             tool.velocity = [v, 0.0, 0.0];
@@ -151,6 +197,15 @@ fn go() -> R<()> {
         sys.step().map_err(|e| e.to_string())?;
         if (step + 1) % frame_every == 0 {
             write_frame(&sys, &mut frames)?;
+        }
+        if ck.due(step + 1) || step + 1 == total {
+            let mut w = Writer::new();
+            key.put(&mut w);
+            frames.put(&mut w);
+            moving.put(&mut w);
+            sys.encode(&mut w);
+            ck.write(step + 1, &w.finish(kind))
+                .map_err(|e| e.to_string())?;
         }
         if step % 500 == 0 {
             pb.set_position(step);

@@ -157,3 +157,35 @@ fn dem_bad_input_is_refused() {
     assert!(e.contains("mass scaling"), "{e}");
     assert!(AdhesionSurface::new(vec![300.0], vec![0.0, 1.0], vec![1.0, 1.0]).is_err());
 }
+
+/// A DEM collision checkpointed mid-way (the pair's surface history and damping in the archive)
+/// and continued gives bitwise the run that never stopped.
+#[test]
+fn d2_dem_restart_is_bitwise() {
+    use mca::core::checkpoint::{Reader, Writer};
+    let mut law = DemLaw::illustrative(1e6, 0.0, 1e-3, 293.15, 800.0).unwrap();
+    law.damping = 0.3;
+    let mut a = two::<D2>(law, 1e-6, [0, 1]);
+    a.set_velocity(0, D2::vec([1.0, 0.2, 0.0])).unwrap();
+    a.set_velocity(1, D2::vec([-1.0, 0.0, 0.0])).unwrap();
+    for _ in 0..1500 {
+        a.step().unwrap();
+    }
+    let mut w = Writer::new();
+    a.encode(&mut w);
+    let bytes = w.finish(&DemSystem::<D2>::checkpoint_kind());
+    let mut r = Reader::open(&bytes, &DemSystem::<D2>::checkpoint_kind(), "<mem>").unwrap();
+    let mut b = DemSystem::<D2>::decode(&mut r).unwrap();
+    r.finish().unwrap();
+    for _ in 0..2500 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    let enc = |s: &DemSystem<D2>| {
+        let mut w = Writer::new();
+        s.encode(&mut w);
+        w.as_bytes().to_vec()
+    };
+    assert!(enc(&a) == enc(&b), "the restarted DEM run differs");
+    assert!(a.positions() == b.positions() && a.temperatures() == b.temperatures());
+}

@@ -331,6 +331,23 @@ impl<T: Codec, const N: usize> Codec for [T; N] {
     }
 }
 
+/// A map as its entries sorted by key, so equal maps give equal bytes whatever their hashing.
+impl<K, V> Codec for std::collections::HashMap<K, V>
+where
+    K: Codec + Ord + Eq + std::hash::Hash + Clone,
+    V: Codec + Clone,
+{
+    fn put(&self, w: &mut Writer) {
+        let mut e: Vec<(K, V)> = self.iter().map(|(k, v)| (k.clone(), v.clone())).collect();
+        e.sort_by(|a, b| a.0.cmp(&b.0));
+        e.put(w);
+    }
+    fn get(r: &mut Reader<'_>) -> Result<Self> {
+        let e: Vec<(K, V)> = Codec::get(r)?;
+        Ok(e.into_iter().collect())
+    }
+}
+
 impl<T> Codec for std::marker::PhantomData<T> {
     fn put(&self, _: &mut Writer) {}
     fn get(_: &mut Reader<'_>) -> Result<Self> {

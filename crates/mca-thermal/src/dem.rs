@@ -1059,3 +1059,58 @@ mod tests {
         assert!(c.value(800.0, 0.0).unwrap() < a.value(800.0, 5e-3).unwrap());
     }
 }
+
+// ----- checkpoints ---------------------------------------------------------------------------
+
+mca_core::codec_struct!([] AdhesionSurface { t, u, values });
+mca_core::codec_struct!([] DemLaw { stiffness, damping, friction, range, a, b, c });
+mca_core::codec_enum!([] Surface { 0 => A, 1 => B, 2 => C });
+mca_core::codec_struct!([] DemTool { centre, radius, omega, velocity, temperature, conductance_factor });
+mca_core::codec_struct!([] PairState { surface, delta, damping });
+mca_core::codec_struct!([D: Dim] Scratch<D> { q, gsum, gcount, vsum, t0, flux });
+mca_core::codec_struct!([D: Dim] DemSystem<D> {
+    law, x, v, f, m, r, plate, fixed, t, cap, u, lambda, thickness, surface, pairs, states,
+    x_build, skin, dt, time, steps, tool, heat_in, heat_out, heat_parts, reference_heat,
+    gamma_mean, gamma_raw, contacts_searched, scratch,
+});
+
+impl<D: Dim> DemSystem<D> {
+    /// The kind recorded in DEM checkpoints (`Dem<D2>`, `Dem<D3>`).
+    pub fn checkpoint_kind() -> String {
+        format!("Dem<D{}>", D::N)
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Append the whole system to a checkpoint payload (format: `mca_core::checkpoint`).
+    pub fn encode(&self, w: &mut mca_core::checkpoint::Writer) {
+        mca_core::checkpoint::Codec::put(self, w);
+    }
+
+    /// Read a system written by [`DemSystem::encode`].
+    pub fn decode(r: &mut mca_core::checkpoint::Reader<'_>) -> Result<Self> {
+        let s: Self = mca_core::checkpoint::Codec::get(r)?;
+        let n = s.x.len();
+        if [
+            s.v.len(),
+            s.f.len(),
+            s.m.len(),
+            s.r.len(),
+            s.plate.len(),
+            s.t.len(),
+        ]
+        .iter()
+        .any(|&l| l != n)
+            || s.states.len() != s.pairs.len()
+            || s.pairs
+                .iter()
+                .any(|&(i, j)| i as usize >= n || j as usize >= n)
+        {
+            return Err(r.bad("inconsistent DEM state lengths: a damaged or foreign file"));
+        }
+        Ok(s)
+    }
+}
