@@ -144,34 +144,25 @@ fn go() -> R<()> {
     };
     // Checkpoints: the system, the frames written and whether the tool travels yet, with the
     // options that fix the physics (a resume must give the same).
-    use mca::core::checkpoint::{CheckpointDir, Codec, Reader, Schedule, Writer};
+    use mca::core::checkpoint::{CheckpointDir, Codec, Schedule};
     let kind = "fsw2d_dem-run";
     let key = format!("d {d:e} s {scaling:e} travel {travel:e} v {v:e} omega {omega:e}");
     let ck_dir = dir.join("checkpoints");
     let mut moving = false;
     let mut start = 0u64;
-    let latest = if resume {
-        CheckpointDir::latest(&ck_dir, kind).map_err(|e| e.to_string())?
+    let resumed = if resume {
+        common::resume(&ck_dir, kind, &key, |r| {
+            let frames: Vec<(f64, String)> = Codec::get(r)?;
+            let moving: bool = Codec::get(r)?;
+            Ok((frames, moving, DemSystem::<D2>::decode(r)?))
+        })?
     } else {
         None
     };
-    if let Some(l) = latest {
-        let name = l.path.display().to_string();
-        let e = |e: McaError| e.to_string();
-        let mut r = Reader::open(&l.bytes, kind, &name).map_err(e)?;
-        let stored: String = Codec::get(&mut r).map_err(e)?;
-        if stored != key {
-            return Err(format!(
-                "{name} was written with other options:\n  checkpoint: {stored}\n  now:        {key}"
-            ));
-        }
-        frames = Codec::get(&mut r).map_err(e)?;
-        moving = Codec::get(&mut r).map_err(e)?;
-        sys = DemSystem::<D2>::decode(&mut r).map_err(e)?;
-        r.finish().map_err(e)?;
+    if let Some(((f, m, s), _)) = resumed {
+        (frames, moving, sys) = (f, m, s);
         tool = *sys.tool().expect("tool");
         start = sys.steps();
-        eprintln!("resuming from {name} (step {start})");
     } else {
         write_frame(&sys, &mut frames)?;
     }
@@ -199,8 +190,7 @@ fn go() -> R<()> {
             write_frame(&sys, &mut frames)?;
         }
         if ck.due(step + 1) || step + 1 == total {
-            let mut w = Writer::new();
-            key.put(&mut w);
+            let mut w = common::payload(&key);
             frames.put(&mut w);
             moving.put(&mut w);
             sys.encode(&mut w);

@@ -2,10 +2,9 @@
 //! 2D and 3D welding runs with plasticity, fracture, re-bonding, heat and the tool on — also when
 //! the continuation runs on another thread count (N3 after a restart). Damaged, foreign and
 //! other-version files are refused with a message, never misread.
+mod common;
 use mca::core::checkpoint::{self, CheckpointDir, Schedule};
-use mca::fsw::{
-    two_plates_2d, two_plates_3d, ContactLaw, Kinematics, Plates, Plates3, Protocol, Stage, Weld,
-};
+use mca::fsw::{two_plates_3d, ContactLaw, Kinematics, Plates3, Protocol, Stage, Weld};
 use mca::prelude::*;
 use mca::thermal::{HeatSettings, Solver};
 
@@ -18,37 +17,7 @@ fn threads(t: usize) -> Parallelism {
 }
 
 fn weld_2d() -> Weld<D2> {
-    let plates = Plates {
-        spacing: 5e-4,
-        ..Plates::default()
-    };
-    let settings = Settings {
-        mass_scaling: 100.0,
-        pair_damping: 0.1,
-        ..Settings::default()
-    };
-    let work = two_plates_2d(&plates, settings).unwrap();
-    let kin = Kinematics {
-        omega: 1600.0 * std::f64::consts::PI,
-        v_trans: 1.0,
-        start: 0.0,
-        plunge: None,
-        ultrasonic: None,
-    };
-    let protocol = Protocol {
-        compression: 1e-3,
-        compression_time: 10e-6,
-        hold_time: 10e-6,
-        travel: 2e-3,
-    };
-    Weld::new(
-        work,
-        kin,
-        ContactLaw::default(),
-        protocol,
-        HeatSettings::default(),
-    )
-    .unwrap()
+    common::short_weld_2d(1, 2e-3).0
 }
 
 fn weld_3d() -> Weld<D3> {

@@ -83,7 +83,6 @@ fn d3() {
 /// then torn apart; the whole state (checkpoint bytes) and the event list, in order, are the
 /// same for sequential, 1, 2 and 4 threads.
 fn events_run<D: Dim>(par: Parallelism) -> (Vec<u8>, Vec<BondEvent>) {
-    let d = 1e-3;
     let m = Material::duralumin_d16()
         .with_plasticity(
             Plasticity::new(Hardening::Perfect {
@@ -93,54 +92,18 @@ fn events_run<D: Dim>(par: Parallelism) -> (Vec<u8>, Vec<BondEvent>) {
         )
         .with_fracture(Fracture::new(150e6, 450e6, BreakLaw::Instantaneous).unwrap())
         .with_bond_energy(1e4);
-    let mut b = SceneBuilder::<D>::new();
-    let id = b.material(m);
-    let lat = Lattice::new(common::packing::<D>(), d).unwrap();
     let n = if D::N == 2 { 10.0 } else { 5.0 };
-    let z = if D::N == 3 { n * d } else { 1.0 };
-    let per = common::packing::<D>().cell_periods(d);
-    let cut = (n / 2.0).floor() * per[0] - 0.01 * d;
-    let a = b
-        .body(
-            "a",
-            &Region::cuboid([-0.01 * d; 3], [cut, n * d, z]),
-            &lat,
-            id,
-        )
-        .unwrap();
-    let c = b
-        .body(
-            "b",
-            &Region::cuboid([cut, -0.01 * d, -0.01 * d], [2.0 * n * d, n * d, z]),
-            &lat,
-            id,
-        )
-        .unwrap();
-    b.interface(a, c, Interface::Contact);
-    let left = b.group("left", &Region::cuboid([-1.0; 3], [0.6 * d, 1.0, 1.0]));
-    let right = b.group(
-        "right",
-        &Region::cuboid([cut + 2.0 * d, -1.0, -1.0], [1.0; 3]),
-    );
-    let mut sim = Simulation::new(
-        b.build().unwrap(),
+    let (mut sim, _, right) = common::pressed_blocks::<D>(
+        m,
+        n,
         Settings {
             parallelism: par,
             ..Settings::default()
         },
-    )
-    .unwrap();
-    sim.fix(left).unwrap();
+    );
     for v in [-3.0, 3.0] {
-        sim.prescribe(
-            right,
-            Motion {
-                velocity: D::vec([v, 0.5, 0.0]),
-                angular_velocity: D::Angular::default(),
-                center: D::zero(),
-            },
-        )
-        .unwrap();
+        sim.prescribe(right, common::moving::<D>([v, 0.5, 0.0]))
+            .unwrap();
         sim.run_steps(1200).unwrap();
     }
     assert!(sim.formed_count() > 0 && sim.broken_count() > 0);

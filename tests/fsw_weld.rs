@@ -1,47 +1,13 @@
 //! A short 2D weld end to end: the protocol reaches its end with the pin where its kinematics put
 //! it, the heat ledger closes and the plastic heat equals the mechanical plastic work, bonds break
 //! and form, the metrics come out finite, and the run is bitwise identical on 1 and 2 threads.
-use mca::fsw::{two_plates_2d, ContactLaw, Kinematics, Plates, Protocol, Stage, Weld};
+mod common;
+use mca::fsw::{ContactLaw, Kinematics, Plates, Protocol, Stage, Weld};
 use mca::prelude::*;
 use mca::thermal::HeatSettings;
 
 fn short_weld(threads: usize) -> (Weld<D2>, Plates) {
-    let plates = Plates {
-        spacing: 5e-4,
-        ..Plates::default()
-    };
-    let settings = Settings {
-        mass_scaling: 100.0,
-        pair_damping: 0.1,
-        parallelism: if threads > 1 {
-            Parallelism::Threads(threads)
-        } else {
-            Parallelism::Sequential
-        },
-        ..Settings::default()
-    };
-    let work = two_plates_2d(&plates, settings).unwrap();
-    let kin = Kinematics {
-        omega: 1600.0 * std::f64::consts::PI,
-        v_trans: 1.0,
-        start: 0.0,
-        plunge: None,
-        ultrasonic: None,
-    };
-    let protocol = Protocol {
-        compression: 1e-3,
-        compression_time: 10e-6,
-        hold_time: 10e-6,
-        travel: 5e-3,
-    };
-    let mut weld = Weld::new(
-        work,
-        kin,
-        ContactLaw::default(),
-        protocol,
-        HeatSettings::default(),
-    )
-    .unwrap();
+    let (mut weld, plates) = common::short_weld_2d(threads, 5e-3);
     let mut stages = vec![weld.stage()];
     loop {
         let s = weld.step().unwrap();

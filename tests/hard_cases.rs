@@ -218,53 +218,13 @@ fn d3_complete_fragmentation() {
 /// A re-bonding storm: two soft plastic blocks pressed together with a tiny bond energy weld
 /// along their whole interface within a few steps; the run stays stable and the ledger closed.
 fn storm<D: Dim>() {
-    let d = 1e-3;
     let n = if D::N == 2 { 12.0 } else { 6.0 };
     let m = Material::duralumin_d16()
         .with_plasticity(Plasticity::new(Hardening::Perfect { yield_stress: 20e6 }).unwrap())
         .with_bond_energy(1e-3);
-    let mut b = SceneBuilder::<D>::new();
-    if D::N == 2 {
-        b.plane(PlaneMode::Strain, d).unwrap();
-    }
-    let id = b.material(m);
-    let lat = Lattice::new(common::packing::<D>(), d).unwrap();
-    let z = if D::N == 3 { n * d } else { 1.0 };
-    let per = common::packing::<D>().cell_periods(d);
-    let cut = (n / 2.0).floor() * per[0] - 0.01 * d;
-    let a = b
-        .body(
-            "a",
-            &Region::cuboid([-0.01 * d; 3], [cut, n * d, z]),
-            &lat,
-            id,
-        )
+    let (mut sim, _, right) = common::pressed_blocks::<D>(m, n, Settings::default());
+    sim.prescribe(right, common::moving::<D>([-5.0, 0.0, 0.0]))
         .unwrap();
-    let c = b
-        .body(
-            "b",
-            &Region::cuboid([cut, -0.01 * d, -0.01 * d], [2.0 * n * d, n * d, z]),
-            &lat,
-            id,
-        )
-        .unwrap();
-    b.interface(a, c, Interface::Contact);
-    let left = b.group("left", &Region::cuboid([-1.0; 3], [0.6 * d, 1.0, 1.0]));
-    let right = b.group(
-        "right",
-        &Region::cuboid([cut + 2.0 * d, -1.0, -1.0], [1.0; 3]),
-    );
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
-    sim.fix(left).unwrap();
-    sim.prescribe(
-        right,
-        Motion {
-            velocity: D::vec([-5.0, 0.0, 0.0]),
-            angular_velocity: D::Angular::default(),
-            center: D::zero(),
-        },
-    )
-    .unwrap();
     let mut most = 0usize;
     for _ in 0..1500 {
         sim.step().unwrap();

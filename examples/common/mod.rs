@@ -298,3 +298,46 @@ pub fn stage_line(t: mca::core::StageTimes, wall: f64) -> String {
         p((wall - t.total()).max(0.0))
     )
 }
+
+/// Resume from the newest complete checkpoint of `kind` in `dir`: refuse one written with other
+/// physics options (`key` is the first field of every example checkpoint), decode the rest with
+/// `decode`, and return it with its step; `None` when there is none.
+pub fn resume<T>(
+    dir: &std::path::Path,
+    kind: &str,
+    key: &str,
+    decode: impl FnOnce(&mut mca::core::checkpoint::Reader<'_>) -> mca::Result<T>,
+) -> Result<Option<(T, u64)>, String> {
+    use mca::core::checkpoint::{CheckpointDir, Codec, Reader};
+    if !dir.exists() {
+        return Ok(None);
+    }
+    let e = |e: mca::McaError| e.to_string();
+    let Some(l) = CheckpointDir::latest(dir, kind).map_err(e)? else {
+        return Ok(None);
+    };
+    for (p, why) in &l.skipped {
+        eprintln!("skipping checkpoint {}: {why}", p.display());
+    }
+    let name = l.path.display().to_string();
+    let mut r = Reader::open(&l.bytes, kind, &name).map_err(e)?;
+    let stored: String = Codec::get(&mut r).map_err(e)?;
+    if stored != key {
+        return Err(format!(
+            "{name} was written by a run with other physics settings:\n  checkpoint: {stored}\n  \
+             now:        {key}\ngive the same options as the run being resumed"
+        ));
+    }
+    let t = decode(&mut r).map_err(e)?;
+    r.finish().map_err(e)?;
+    eprintln!("resuming from {name} (step {})", l.step);
+    Ok(Some((t, l.step)))
+}
+
+/// A checkpoint payload that starts with the physics key `key` (see [`resume`]).
+pub fn payload(key: &str) -> mca::core::checkpoint::Writer {
+    use mca::core::checkpoint::Codec;
+    let mut w = mca::core::checkpoint::Writer::new();
+    key.to_string().put(&mut w);
+    w
+}

@@ -218,9 +218,8 @@ pub struct Run3 {
 pub const RUN_KIND: &str = "fsw3d-run";
 
 fn encode(key: &str, run: &Run3, vtk: &Option<mca::core::output::vtk::VtkSeries>) -> Vec<u8> {
-    use mca::core::checkpoint::{Codec, Writer};
-    let mut w = Writer::new();
-    key.to_string().put(&mut w);
+    use mca::core::checkpoint::Codec;
+    let mut w = common::payload(key);
     run.wall.put(&mut w);
     run.nl.put(&mut w);
     run.z_ref.put(&mut w);
@@ -232,39 +231,24 @@ fn encode(key: &str, run: &Run3, vtk: &Option<mca::core::output::vtk::VtkSeries>
 type Resumed = (Run3, Option<mca::core::output::vtk::VtkSeries>);
 
 fn resume_from(dir: &Path, key: &str) -> R<Option<Resumed>> {
-    use mca::core::checkpoint::{CheckpointDir, Codec, Reader};
-    let e = |e: McaError| e.to_string();
-    let Some(l) = CheckpointDir::latest(dir, RUN_KIND).map_err(e)? else {
-        return Ok(None);
-    };
-    for (p, why) in &l.skipped {
-        eprintln!("skipping checkpoint {}: {why}", p.display());
-    }
-    let name = l.path.display().to_string();
-    let mut r = Reader::open(&l.bytes, RUN_KIND, &name).map_err(e)?;
-    let stored: String = Codec::get(&mut r).map_err(e)?;
-    if stored != key {
-        return Err(format!(
-            "{name} was written by a run with other physics settings:\n  checkpoint: {stored}\n  \
-             now:        {key}\ngive the same options as the run being resumed"
-        ));
-    }
-    let wall = Codec::get(&mut r).map_err(e)?;
-    let nl = Codec::get(&mut r).map_err(e)?;
-    let z_ref = Codec::get(&mut r).map_err(e)?;
-    let weld = Weld::<D3>::decode(&mut r).map_err(e)?;
-    let vtk = Codec::get(&mut r).map_err(e)?;
-    r.finish().map_err(e)?;
-    eprintln!("resuming from {name} (step {})", l.step);
-    Ok(Some((
-        Run3 {
-            weld,
-            nl,
-            z_ref,
-            wall,
-        },
-        vtk,
-    )))
+    use mca::core::checkpoint::Codec;
+    let r = common::resume(dir, RUN_KIND, key, |r| {
+        let wall = Codec::get(r)?;
+        let nl = Codec::get(r)?;
+        let z_ref = Codec::get(r)?;
+        let weld = Weld::<D3>::decode(r)?;
+        let vtk = Codec::get(r)?;
+        Ok((
+            Run3 {
+                weld,
+                nl,
+                z_ref,
+                wall,
+            },
+            vtk,
+        ))
+    })?;
+    Ok(r.map(|(t, _)| t))
 }
 
 /// Build and run one 3D weld (VTK frames into `vtk` if given), checkpointing into
@@ -282,7 +266,7 @@ pub fn run(cfg: &Config3, vtk: Option<(&Path, usize)>, label: &str) -> R<Run3> {
         .as_ref()
         .map(|d| d.join(common::slug(label)));
     let resumed = match (&cfg.resume, &ckpt_dir) {
-        (Some(_), Some(d)) if d.exists() => resume_from(d, &key)?,
+        (Some(_), Some(d)) => resume_from(d, &key)?,
         _ => None,
     };
     let (mut run, mut series) = match resumed {

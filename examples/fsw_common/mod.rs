@@ -168,47 +168,26 @@ fn run_checkpoint(
     weld: &Weld<D2>,
     series: &Option<mca::core::output::vtk::VtkSeries>,
 ) -> Vec<u8> {
-    use mca::core::checkpoint::{Codec, Writer};
-    let mut w = Writer::new();
-    key.to_string().put(&mut w);
+    use mca::core::checkpoint::Codec;
+    let mut w = common::payload(key);
     wall.put(&mut w);
     weld.encode(&mut w);
     series.put(&mut w);
     w.finish(RUN_KIND)
 }
 
-type Resumed = (
-    Weld<D2>,
-    f64,
-    Option<mca::core::output::vtk::VtkSeries>,
-    u64,
-);
+type Resumed = (Weld<D2>, f64, Option<mca::core::output::vtk::VtkSeries>);
 
 /// The newest complete run checkpoint in `dir`, if any, checked against the physics key.
 fn resume_from(dir: &Path, key: &str) -> R<Option<Resumed>> {
-    use mca::core::checkpoint::{CheckpointDir, Codec, Reader};
-    let e = |e: McaError| e.to_string();
-    let Some(l) = CheckpointDir::latest(dir, RUN_KIND).map_err(e)? else {
-        return Ok(None);
-    };
-    for (p, why) in &l.skipped {
-        eprintln!("skipping checkpoint {}: {why}", p.display());
-    }
-    let name = l.path.display().to_string();
-    let mut r = Reader::open(&l.bytes, RUN_KIND, &name).map_err(e)?;
-    let stored: String = Codec::get(&mut r).map_err(e)?;
-    if stored != key {
-        return Err(format!(
-            "{name} was written by a run with other physics settings:\n  checkpoint: {stored}\n  \
-             now:        {key}\ngive the same options as the run being resumed"
-        ));
-    }
-    let wall: f64 = Codec::get(&mut r).map_err(e)?;
-    let weld = Weld::<D2>::decode(&mut r).map_err(e)?;
-    let series = Codec::get(&mut r).map_err(e)?;
-    r.finish().map_err(e)?;
-    eprintln!("resuming from {name} (step {})", l.step);
-    Ok(Some((weld, wall, series, l.step)))
+    use mca::core::checkpoint::Codec;
+    let r = common::resume(dir, RUN_KIND, key, |r| {
+        let wall: f64 = Codec::get(r)?;
+        let weld = Weld::<D2>::decode(r)?;
+        let series = Codec::get(r)?;
+        Ok((weld, wall, series))
+    })?;
+    Ok(r.map(|(t, _)| t))
 }
 
 /// The weld's state fingerprint: two runs with the same one are bitwise the same.
@@ -257,11 +236,11 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
         .as_ref()
         .map(|d| d.join(common::slug(label)));
     let resumed = match (&cfg.resume, &ckpt_dir) {
-        (Some(_), Some(d)) if d.exists() => resume_from(d, &key)?,
+        (Some(_), Some(d)) => resume_from(d, &key)?,
         _ => None,
     };
     let (mut weld, wall0, mut series) = match resumed {
-        Some((mut weld, wall, series, _)) => {
+        Some((mut weld, wall, series)) => {
             weld.work
                 .sim
                 .set_parallelism(settings.parallelism)

@@ -212,3 +212,99 @@ pub fn mean_tensor<D: Dim>(sim: &Simulation<D>) -> Sym3 {
         .iter()
         .fold(Sym3::default(), |a, s| a.add(&s.scale(1.0 / n)))
 }
+
+/// Two blocks of `m`, `n` lattice periods long each side by side along x and only in contact,
+/// the left face held and a group at the right end for the load: `(sim, left, right)`.
+pub fn pressed_blocks<D: Dim>(
+    m: Material,
+    n: f64,
+    settings: Settings,
+) -> (Simulation<D>, GroupId, GroupId) {
+    let d = 1e-3;
+    let mut b = SceneBuilder::<D>::new();
+    if D::N == 2 {
+        b.plane(PlaneMode::Strain, d).unwrap();
+    }
+    let id = b.material(m);
+    let lat = Lattice::new(packing::<D>(), d).unwrap();
+    let z = if D::N == 3 { n * d } else { 1.0 };
+    let per = packing::<D>().cell_periods(d);
+    let cut = (n / 2.0).floor() * per[0] - 0.01 * d;
+    let a = b
+        .body(
+            "a",
+            &Region::cuboid([-0.01 * d; 3], [cut, n * d, z]),
+            &lat,
+            id,
+        )
+        .unwrap();
+    let c = b
+        .body(
+            "b",
+            &Region::cuboid([cut, -0.01 * d, -0.01 * d], [2.0 * n * d, n * d, z]),
+            &lat,
+            id,
+        )
+        .unwrap();
+    b.interface(a, c, Interface::Contact);
+    let left = b.group("left", &Region::cuboid([-1.0; 3], [0.6 * d, 1.0, 1.0]));
+    let right = b.group(
+        "right",
+        &Region::cuboid([cut + 2.0 * d, -1.0, -1.0], [1.0; 3]),
+    );
+    let mut sim = Simulation::new(b.build().unwrap(), settings).unwrap();
+    sim.fix(left).unwrap();
+    (sim, left, right)
+}
+
+/// A translation at `v` (m/s).
+pub fn moving<D: Dim>(v: [f64; 3]) -> Motion<D> {
+    Motion {
+        velocity: D::vec(v),
+        angular_velocity: D::Angular::default(),
+        center: D::zero(),
+    }
+}
+
+/// The short 2D weld of the tests: d = 0.5 mm, mass scaling ×100, ω = 1600π rad/s, V = 1 m/s,
+/// 10 μs of compression and of hold, then `travel` (m); on `threads` threads.
+pub fn short_weld_2d(threads: usize, travel: f64) -> (mca::fsw::Weld<D2>, mca::fsw::Plates) {
+    use mca::fsw::{two_plates_2d, ContactLaw, Kinematics, Plates, Protocol, Weld};
+    let plates = Plates {
+        spacing: 5e-4,
+        ..Plates::default()
+    };
+    let settings = Settings {
+        mass_scaling: 100.0,
+        pair_damping: 0.1,
+        parallelism: if threads > 1 {
+            Parallelism::Threads(threads)
+        } else {
+            Parallelism::Sequential
+        },
+        ..Settings::default()
+    };
+    let work = two_plates_2d(&plates, settings).unwrap();
+    let kin = Kinematics {
+        omega: 1600.0 * std::f64::consts::PI,
+        v_trans: 1.0,
+        start: 0.0,
+        plunge: None,
+        ultrasonic: None,
+    };
+    let protocol = Protocol {
+        compression: 1e-3,
+        compression_time: 10e-6,
+        hold_time: 10e-6,
+        travel,
+    };
+    let weld = Weld::new(
+        work,
+        kin,
+        ContactLaw::default(),
+        protocol,
+        mca::thermal::HeatSettings::default(),
+    )
+    .unwrap();
+    (weld, plates)
+}
