@@ -9,7 +9,7 @@
 //! ```
 mod common;
 
-use mca::core::checkpoint::{CheckpointDir, Schedule};
+use mca::core::checkpoint::{CheckpointDir, Codec, Schedule};
 use mca::prelude::*;
 use mca::scene_file::{self, Built, RunFile};
 use std::path::Path;
@@ -69,8 +69,12 @@ fn go() -> R<()> {
         .ok_or(format!("{file}: no [run] section: nothing to run"))?;
     let dir = common::output_dir(&out)?;
     match parsed.build(&file).map_err(e)? {
-        Built::D2(scene, settings) => go_dim(scene, settings, &run, &file, &dir, resume, every),
-        Built::D3(scene, settings) => go_dim(scene, settings, &run, &file, &dir, resume, every),
+        Built::D2(scene, settings) => {
+            go_dim(scene, settings, &run, &file, &text, &dir, resume, every)
+        }
+        Built::D3(scene, settings) => {
+            go_dim(scene, settings, &run, &file, &text, &dir, resume, every)
+        }
     }
 }
 
@@ -79,28 +83,34 @@ fn go_dim<D: Dim>(
     settings: Settings,
     run: &RunFile,
     file: &str,
+    text: &str,
     dir: &Path,
     resume: bool,
     every: Option<u64>,
 ) -> R<()> {
     let e = |e: McaError| e.to_string();
     let ck_dir = dir.join("checkpoints");
-    let kind = Simulation::<D>::checkpoint_kind();
+    // The run checkpoint: the scene file's text (a resume must run the same file), the VTK
+    // series and the simulation.
+    let kind = format!("scene-run<D{}>", D::N);
     let latest = if resume {
-        CheckpointDir::latest(&ck_dir, &kind).map_err(e)?
+        common::resume(&ck_dir, &kind, text, |r| {
+            let vtk: mca::core::output::vtk::VtkSeries = Codec::get(r)?;
+            Ok((vtk, Simulation::<D>::decode(r, &[])?))
+        })?
     } else {
         None
     };
-    let mut sim = match &latest {
-        Some(l) => {
-            eprintln!("resuming from {} (step {})", l.path.display(), l.step);
-            Simulation::<D>::restore(&l.bytes).map_err(e)?
-        }
+    let resumed = latest.is_some();
+    let (mut sim, mut vtk) = match latest {
+        Some(((vtk, sim), _)) => (sim, vtk),
         None => {
             let mut sim =
                 Simulation::new(scene, settings).map_err(|err| format!("{file}: {err}"))?;
             run.apply(&mut sim, file).map_err(e)?;
-            sim
+            let vtk = mca::core::output::vtk::VtkSeries::new(dir.join("vtk"), "scene", true)
+                .map_err(e)?;
+            (sim, vtk)
         }
     };
     let mut ck = CheckpointDir::new(
@@ -114,10 +124,25 @@ fn go_dim<D: Dim>(
     .map_err(e)?;
     let frames = run.frames.unwrap_or(10).max(1) as u64;
     let frame_every = (run.steps / frames).max(1);
-    let mut vtk =
-        mca::core::output::vtk::VtkSeries::new(dir.join("vtk"), "scene", true).map_err(e)?;
+    // On resume, keep the rows the interrupted run wrote up to the checkpoint (one every
+    // `frame_every` steps), then append.
+    let csv_path = dir.join("energy.csv");
+    let n_keep = if sim.steps() >= run.steps {
+        usize::MAX
+    } else {
+        (sim.steps() / frame_every) as usize
+    };
+    let kept: Vec<String> = match (resumed, std::fs::read_to_string(&csv_path)) {
+        (true, Ok(old)) => old
+            .lines()
+            .skip(1)
+            .take(n_keep)
+            .map(str::to_string)
+            .collect(),
+        _ => Vec::new(),
+    };
     let mut csv = mca::core::output::csv::CsvSeries::create(
-        dir.join("energy.csv"),
+        &csv_path,
         &[
             "time_s",
             "kinetic_J",
@@ -129,6 +154,10 @@ fn go_dim<D: Dim>(
         ],
     )
     .map_err(e)?;
+    for l in &kept {
+        let row: Vec<f64> = l.split(',').filter_map(|v| v.parse().ok()).collect();
+        csv.row(&row).map_err(e)?;
+    }
     println!(
         "{file}: {} automata, {} bonded pairs, dt = {:.3e} s, {} steps",
         sim.len(),
@@ -155,7 +184,10 @@ fn go_dim<D: Dim>(
             .map_err(e)?;
         }
         if ck.due(k) || k == run.steps {
-            ck.write(k, &sim.checkpoint()).map_err(e)?;
+            let mut w = common::payload(text);
+            vtk.put(&mut w);
+            sim.encode(&mut w);
+            ck.write(k, &w.finish(&kind)).map_err(e)?;
         }
         if k % 500 == 0 {
             pb.set_position(k);
