@@ -9,7 +9,7 @@
 //!          --fixed-faces (faces and volumes at their reference values, the pre-Nanson model)
 //! ```
 mod common;
-use mca::core::experiments::{periodic_bar_tension, TensionSample, TensionSetup};
+use mca::core::experiments::{TensionRun, TensionSample, TensionSetup};
 use mca::prelude::*;
 use std::io::Write;
 
@@ -21,6 +21,8 @@ struct Args {
     width: f64,
     increments: usize,
     finite_strain: bool,
+    resume: bool,
+    every: Option<u64>,
 }
 
 fn parse() -> R<Args> {
@@ -30,6 +32,8 @@ fn parse() -> R<Args> {
         width: 13.0,
         increments: 3000,
         finite_strain: true,
+        resume: false,
+        every: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -38,12 +42,25 @@ fn parse() -> R<Args> {
             "--dim" => a.dim = v()?.parse().map_err(|e| format!("--dim: {e}"))?,
             "--out" => a.out = Some(v()?),
             "--fixed-faces" => a.finite_strain = false,
+            "--resume" => {
+                a.out = Some(v()?);
+                a.resume = true;
+            }
+            "--checkpoint-every" => {
+                let n: u64 = v()?
+                    .parse()
+                    .map_err(|e| format!("--checkpoint-every: {e}"))?;
+                if n == 0 {
+                    return Err("--checkpoint-every must be ≥ 1 increment".into());
+                }
+                a.every = Some(n);
+            }
             "--width" => a.width = v()?.parse().map_err(|e| format!("--width: {e}"))?,
             "--increments" => {
                 a.increments = v()?.parse().map_err(|e| format!("--increments: {e}"))?
             }
             "-h" | "--help" => {
-                println!("duralumin_tension [--dim 2|3] [--out DIR] [--width W (automata)] [--increments N] [--fixed-faces]");
+                println!("duralumin_tension [--dim 2|3] [--out DIR] [--width W (automata)] [--increments N] [--fixed-faces]\n  [--checkpoint-every N (increments; default every 300 s and at the end)] [--resume DIR]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown argument {k}")),
@@ -98,11 +115,44 @@ fn run<D: Dim>(a: &Args) -> R<()> {
         setup.max_strain,
         setup.increments
     );
+    // Checkpoints between increments into <out>/checkpoints; --resume continues from the newest.
+    use mca::core::checkpoint::{CheckpointDir, Schedule};
+    let err = |e: McaError| e.to_string();
+    let ck_dir = out.join("checkpoints");
+    let kind = TensionRun::<D>::checkpoint_kind();
+    let key = format!("{}D {setup:?}", D::N);
+    let resumed = if a.resume {
+        common::resume(&ck_dir, &kind, &key, |r| TensionRun::<D>::decode(r))?
+    } else {
+        None
+    };
+    let mut run = match resumed {
+        Some((run, _)) => run,
+        None => TensionRun::<D>::new(mat, &setup).map_err(err)?,
+    };
+    let mut ck = CheckpointDir::new(
+        &ck_dir,
+        2,
+        Schedule {
+            every_steps: a.every,
+            every_seconds: Some(300.0),
+        },
+    )
+    .map_err(err)?;
     let pb = common::progress(setup.increments as u64, "loading");
-    let samples: Vec<TensionSample> =
-        periodic_bar_tension::<D>(mat, &setup, |k, _| pb.set_position(k as u64))
-            .map_err(|e| e.to_string())?;
+    while !run.finished() {
+        let finished = run.increment().map_err(err)?;
+        let k = run.increments_done() as u64;
+        pb.set_position(k);
+        if finished || ck.due(k) {
+            let mut w = common::payload(&key);
+            run.encode(&mut w);
+            ck.write(k, &w.finish(&kind)).map_err(err)?;
+        }
+    }
     pb.finish_and_clear();
+    let samples: Vec<TensionSample> = run.samples.clone();
+    println!("state fingerprint {:016x}", run.sim.fingerprint());
     let csv = out.join("stress_strain.csv");
     let mut f = std::fs::File::create(&csv).map_err(|e| format!("{}: {e}", csv.display()))?;
     writeln!(

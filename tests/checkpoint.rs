@@ -217,3 +217,46 @@ fn checkpoint_dir_keeps_the_newest_complete_file() {
     assert_eq!(back.work.sim.steps(), written[1]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The tension experiment of `duralumin_tension` checkpointed between increments and continued
+/// gives bitwise the uninterrupted experiment (samples and state).
+#[test]
+fn d2_tension_run_restart_is_bitwise() {
+    use mca::core::checkpoint::{Reader, Writer};
+    use mca::core::experiments::{TensionRun, TensionSetup};
+    let setup = TensionSetup {
+        width: 9e-3,
+        max_strain: 0.2,
+        increments: 300,
+        ..TensionSetup::default()
+    };
+    let mat = Material::duralumin_d16_plastic().with_fracture(Fracture::d16());
+    let mut a = TensionRun::<D2>::new(mat, &setup).unwrap();
+    for _ in 0..120 {
+        a.increment().unwrap();
+    }
+    let mut w = Writer::new();
+    a.encode(&mut w);
+    let bytes = w.finish(&TensionRun::<D2>::checkpoint_kind());
+    let mut r = Reader::open(&bytes, &TensionRun::<D2>::checkpoint_kind(), "<mem>").unwrap();
+    let mut b = TensionRun::<D2>::decode(&mut r).unwrap();
+    r.finish().unwrap();
+    let broken_k = a.sim.broken_count();
+    while !a.finished() {
+        a.increment().unwrap();
+    }
+    while !b.finished() {
+        b.increment().unwrap();
+    }
+    println!(
+        "tension run: {} increments, broken {}",
+        a.increments_done(),
+        a.sim.broken_count()
+    );
+    assert!(
+        a.sim.broken_count() > 0,
+        "the bar broke after the restart point"
+    );
+    assert_eq!(a.samples, b.samples);
+    assert_eq!(a.sim.fingerprint(), b.sim.fingerprint());
+}

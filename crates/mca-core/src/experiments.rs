@@ -85,67 +85,129 @@ pub fn periodic_bar_tension<D: Dim>(
     setup: &TensionSetup,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<Vec<TensionSample>> {
-    let d = setup.spacing;
-    let packing = if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    };
-    let per = packing.cell_periods(d);
-    let length = per[0] * if D::N == 2 { 4.0 } else { 2.0 };
-    let mut b = SceneBuilder::<D>::new();
-    if D::N == 2 {
-        b.plane(PlaneMode::Stress, d)?;
+    let mut run = TensionRun::<D>::new(material, setup)?;
+    loop {
+        let finished = run.increment()?;
+        progress(run.increments_done(), setup.increments);
+        if finished {
+            break;
+        }
     }
-    b.periodic(0, 0.0, length)?;
-    let id = b.material(material);
-    let lat = Lattice {
-        origin: [0.0, 0.37 * d, 0.41 * d],
-        ..Lattice::new(packing, d)?
-    };
-    let w = setup.width;
-    b.body(
-        "bar",
-        &Region::cuboid([-0.5 * d, 0.0, 0.0], [length + 0.5 * d, w, w]),
-        &lat,
-        id,
-    )?;
-    let mut sim = Simulation::new(
-        b.build()?,
-        Settings {
-            local_damping: 0.8,
-            finite_strain: setup.finite_strain,
-            mass_scaling: setup.mass_scaling,
-            step_fraction: setup.step_fraction,
-            ..Settings::default()
-        },
-    )?;
-    let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-    let lo = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
-    let hi = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
-    let margin = 3.0 * d;
-    let inner: Vec<usize> = (0..sim.len())
-        .filter(|&i| {
-            let p = x0[i];
-            p[1] > lo(1) + margin
-                && p[1] < hi(1) - margin
-                && (D::N == 2 || (p[2] > lo(2) + margin && p[2] < hi(2) - margin))
+    Ok(run.samples)
+}
+
+/// A [`periodic_bar_tension`] experiment in progress: the simulation and everything its
+/// increments need, so a long one can be checkpointed between increments and continued bitwise.
+pub struct TensionRun<D: Dim> {
+    /// The simulation of the bar.
+    pub sim: Simulation<D>,
+    setup: TensionSetup,
+    x0: Vec<[f64; 3]>,
+    inner: Vec<usize>,
+    area0: f64,
+    length: f64,
+    de: f64,
+    k: usize,
+    peak: f64,
+    done: bool,
+    /// The samples so far, one per increment.
+    pub samples: Vec<TensionSample>,
+}
+
+impl<D: Dim> TensionRun<D> {
+    /// Build the bar of `setup` in `material`, before the first increment.
+    pub fn new(material: Material, setup: &TensionSetup) -> Result<Self> {
+        let d = setup.spacing;
+        let packing = if D::N == 2 {
+            Packing::Hexagonal
+        } else {
+            Packing::Fcc
+        };
+        let per = packing.cell_periods(d);
+        let length = per[0] * if D::N == 2 { 4.0 } else { 2.0 };
+        let mut b = SceneBuilder::<D>::new();
+        if D::N == 2 {
+            b.plane(PlaneMode::Stress, d)?;
+        }
+        b.periodic(0, 0.0, length)?;
+        let id = b.material(material);
+        let lat = Lattice {
+            origin: [0.0, 0.37 * d, 0.41 * d],
+            ..Lattice::new(packing, d)?
+        };
+        let w = setup.width;
+        b.body(
+            "bar",
+            &Region::cuboid([-0.5 * d, 0.0, 0.0], [length + 0.5 * d, w, w]),
+            &lat,
+            id,
+        )?;
+        let sim = Simulation::new(
+            b.build()?,
+            Settings {
+                local_damping: 0.8,
+                finite_strain: setup.finite_strain,
+                mass_scaling: setup.mass_scaling,
+                step_fraction: setup.step_fraction,
+                ..Settings::default()
+            },
+        )?;
+        let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
+        let lo = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
+        let hi = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
+        let margin = 3.0 * d;
+        let inner: Vec<usize> = (0..sim.len())
+            .filter(|&i| {
+                let p = x0[i];
+                p[1] > lo(1) + margin
+                    && p[1] < hi(1) - margin
+                    && (D::N == 2 || (p[2] > lo(2) + margin && p[2] < hi(2) - margin))
+            })
+            .collect();
+        if inner.len() < 3 {
+            return Err(crate::McaError::Invalid(format!(
+                "bar width {w} m leaves no interior 3 automata from the faces (d = {d} m)"
+            )));
+        }
+        let area0 = sim.volumes().iter().sum::<f64>() / length;
+        let de = (setup.max_strain / setup.increments as f64).exp() - 1.0;
+        Ok(TensionRun {
+            sim,
+            setup: setup.clone(),
+            x0,
+            inner,
+            area0,
+            length,
+            de,
+            k: 0,
+            peak: 0.0,
+            done: setup.increments == 0,
+            samples: Vec::new(),
         })
-        .collect();
-    if inner.len() < 3 {
-        return Err(crate::McaError::Invalid(format!(
-            "bar width {w} m leaves no interior 3 automata from the faces (d = {d} m)"
-        )));
     }
-    let area0 = sim.volumes().iter().sum::<f64>() / length;
-    let mut out: Vec<TensionSample> = Vec::new();
-    let de = (setup.max_strain / setup.increments as f64).exp() - 1.0;
-    let mut peak: f64 = 0.0;
-    for k in 0..setup.increments {
-        sim.deform_periodic(0, de)?;
-        sim.run_steps(setup.relax)?;
-        let l = sim.periodic()[0].map(|p| p.length).unwrap_or(length);
-        let strain = (l / length).ln();
+
+    /// Increments done.
+    pub fn increments_done(&self) -> usize {
+        self.k
+    }
+
+    /// Whether the experiment is over (all increments, or the bar broke).
+    pub fn finished(&self) -> bool {
+        self.done
+    }
+
+    /// One strain increment and its relaxation, then a sample; returns whether the experiment
+    /// is over (all increments done, or broken with the stress fallen below
+    /// `stop_after_drop` of its peak).
+    pub fn increment(&mut self) -> Result<bool> {
+        if self.done {
+            return Ok(true);
+        }
+        let (sim, x0, inner) = (&mut self.sim, &self.x0, &self.inner);
+        sim.deform_periodic(0, self.de)?;
+        sim.run_steps(self.setup.relax)?;
+        let l = sim.periodic()[0].map(|p| p.length).unwrap_or(self.length);
+        let strain = (l / self.length).ln();
         let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
         let stretch = |k: usize| {
             let xs: Vec<f64> = inner.iter().map(|&i| x0[i][k]).collect();
@@ -161,20 +223,85 @@ pub fn periodic_bar_tension<D: Dim>(
         let sample = TensionSample {
             strain,
             stress_interior: sxx,
-            stress_force: f / (area0 * sy * sz),
+            stress_force: f / (self.area0 * sy * sz),
             volumetric: strain + sy.ln() + sz.ln(),
             mean_stress: sm,
             broken: sim.broken_count(),
         };
-        peak = peak.max(sample.stress_force);
-        out.push(sample);
-        progress(k + 1, setup.increments);
-        if sample.broken > 0 && sample.stress_force < setup.stop_after_drop * peak {
-            break;
+        self.peak = self.peak.max(sample.stress_force);
+        self.samples.push(sample);
+        self.k += 1;
+        if self.k >= self.setup.increments
+            || (sample.broken > 0 && sample.stress_force < self.setup.stop_after_drop * self.peak)
+        {
+            self.done = true;
         }
+        Ok(self.done)
     }
-    Ok(out)
+
+    /// The kind recorded in its checkpoints.
+    pub fn checkpoint_kind() -> String {
+        format!("TensionRun<D{}>", D::N)
+    }
+
+    /// Append the experiment to a checkpoint payload.
+    pub fn encode(&self, w: &mut crate::checkpoint::Writer) {
+        use crate::checkpoint::Codec;
+        let TensionRun {
+            sim,
+            setup,
+            x0,
+            inner,
+            area0,
+            length,
+            de,
+            k,
+            peak,
+            done,
+            samples,
+        } = self;
+        sim.encode(w);
+        setup.put(w);
+        x0.put(w);
+        inner.put(w);
+        area0.put(w);
+        length.put(w);
+        de.put(w);
+        k.put(w);
+        peak.put(w);
+        done.put(w);
+        samples.put(w);
+    }
+
+    /// Read an experiment written by [`TensionRun::encode`].
+    pub fn decode(r: &mut crate::checkpoint::Reader<'_>) -> Result<Self> {
+        use crate::checkpoint::Codec;
+        let sim = Simulation::decode(r, &[])?;
+        let run = TensionRun {
+            sim,
+            setup: Codec::get(r)?,
+            x0: Codec::get(r)?,
+            inner: Codec::get(r)?,
+            area0: Codec::get(r)?,
+            length: Codec::get(r)?,
+            de: Codec::get(r)?,
+            k: Codec::get(r)?,
+            peak: Codec::get(r)?,
+            done: Codec::get(r)?,
+            samples: Codec::get(r)?,
+        };
+        if run.x0.len() != run.sim.len() || run.inner.iter().any(|&i| i >= run.sim.len()) {
+            return Err(r.bad("the tension records do not fit the simulation stored with them"));
+        }
+        Ok(run)
+    }
 }
+
+crate::codec_struct!([] TensionSample { strain, stress_interior, stress_force, volumetric, mean_stress, broken });
+crate::codec_struct!([] TensionSetup {
+    spacing, width, max_strain, increments, relax, finite_strain, stop_after_drop, mass_scaling,
+    step_fraction,
+});
 
 /// Give a bar periodic along x the velocity field of a standing longitudinal wave of wavelength
 /// `lambda` (m) and measure its speed (m/s) from two periods of the mode amplitude's zero
