@@ -254,7 +254,7 @@ fn d2_tension_run_restart_is_bitwise() {
         a.sim.broken_count()
     );
     assert!(
-        a.sim.broken_count() > 0,
+        a.sim.broken_count() > broken_k,
         "the bar broke after the restart point"
     );
     assert_eq!(a.samples, b.samples);
