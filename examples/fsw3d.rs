@@ -33,12 +33,7 @@ fn go() -> R<()> {
     while let Some(k) = it.next() {
         match k.as_str() {
             "--quick" => {}
-            "--paper" => {
-                cfg.spacing = 1e-4;
-                cfg.mass_scaling = 1.0;
-                cfg.revolutions = 5.0;
-                cfg.travel = 10e-3;
-            }
+            "--paper" => cfg.paper(),
             "--out" => out = it.next().ok_or("--out needs a value")?,
             "--frames" => {
                 frames = it

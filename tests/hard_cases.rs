@@ -258,30 +258,14 @@ fn d3_rebonding_storm() {
 /// temperature instead of running away.
 #[test]
 fn d2_thermal_softening_runaway_is_bounded() {
-    let d = 1e-3;
-    let packing = Packing::Hexagonal;
-    let per = packing.cell_periods(d);
-    let mut b = SceneBuilder::<D2>::new();
-    b.plane(PlaneMode::Strain, d).unwrap();
-    b.periodic(0, 0.0, 4.0 * per[0]).unwrap();
-    b.periodic(1, 0.0, 3.0 * per[1]).unwrap();
     // Perfectly plastic, so every cycle yields (hardening would make the cycles elastic).
-    let id = b.material(
-        Material::duralumin_d16().with_plasticity(
-            Plasticity::new(Hardening::Perfect {
-                yield_stress: 274e6,
-            })
-            .unwrap(),
-        ),
+    let m = Material::duralumin_d16().with_plasticity(
+        Plasticity::new(Hardening::Perfect {
+            yield_stress: 274e6,
+        })
+        .unwrap(),
     );
-    b.body(
-        "cell",
-        &Region::cuboid([-0.1 * d; 3], [10.0 * d; 3]),
-        &Lattice::new(packing, d).unwrap(),
-        id,
-    )
-    .unwrap();
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    let mut sim = common::periodic_cell::<D2>(m, PlaneMode::Strain);
     let mut heat = Heat::new(
         &mut sim,
         &[ThermalMaterial::d16()],

@@ -7,26 +7,11 @@ use mca::prelude::*;
 use mca::thermal::{Heat, HeatSettings, Softening, Solver, ThermalMaterial};
 
 fn cell<D: Dim>(settings: Settings) -> Simulation<D> {
-    let d = 1e-3;
-    let packing = common::packing::<D>();
-    let per = packing.cell_periods(d);
-    let mut b = SceneBuilder::<D>::new();
-    if D::N == 2 {
-        b.plane(PlaneMode::Strain, d).unwrap();
-    }
-    let reps = [4.0, 3.0, 2.0];
-    for k in 0..D::N {
-        b.periodic(k, 0.0, reps[k] * per[k]).unwrap();
-    }
-    let id = b.material(Material::duralumin_d16_plastic());
-    b.body(
-        "cell",
-        &Region::cuboid([-0.1 * d; 3], [10.0 * d; 3]),
-        &Lattice::new(packing, d).unwrap(),
-        id,
+    common::periodic_cell_with::<D>(
+        Material::duralumin_d16_plastic(),
+        PlaneMode::Strain,
+        settings,
     )
-    .unwrap();
-    Simulation::new(b.build().unwrap(), settings).unwrap()
 }
 
 fn h3<D: Dim>() {

@@ -123,6 +123,14 @@ impl Config3 {
         Ok(true)
     }
 
+    /// The paper profile: d = 0.1 mm, no mass scaling, five revolutions, 10 mm of travel.
+    pub fn paper(&mut self) {
+        self.spacing = 1e-4;
+        self.mass_scaling = 1.0;
+        self.revolutions = 5.0;
+        self.travel = 10e-3;
+    }
+
     /// The settings that fix the physics (a resumed run must have the same).
     pub fn physics_key(&self) -> String {
         format!(
@@ -437,30 +445,7 @@ pub fn findings(cfg: &Config3, run: &Run3) -> R<Findings3> {
     let s0 = 0.25 * cfg.travel;
     let slope = w.bonds.slope_after(s0);
     // Roughness about the least-squares line over the same range.
-    let pts: Vec<(f64, f64)> = w
-        .bonds
-        .s
-        .iter()
-        .zip(&w.bonds.n)
-        .filter(|(s, _)| **s >= s0)
-        .map(|(s, n)| (*s, *n))
-        .collect();
-    let roughness = if pts.len() > 2 {
-        let k = pts.len() as f64;
-        let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
-        let (mx, my) = (sx / k, sy / k);
-        let (sxx, sxy) = pts.iter().fold((0.0, 0.0), |a, p| {
-            (a.0 + (p.0 - mx).powi(2), a.1 + (p.0 - mx) * (p.1 - my))
-        });
-        let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
-        (pts.iter()
-            .map(|p| (p.1 - my - b * (p.0 - mx)).powi(2))
-            .sum::<f64>()
-            / k)
-            .sqrt()
-    } else {
-        0.0
-    };
+    let roughness = w.bonds.roughness_after(s0).unwrap_or(0.0);
     let x = sim.positions();
     let x0 = sim.reference_positions();
     let reference: Vec<[f64; 3]> = x0.iter().map(|p| [p[0], p[1], p[2]]).collect();
@@ -844,12 +829,7 @@ pub fn sweep_args(name: &str, default_out: &str, help: &str) -> R<Option<(Config
     while let Some(k) = it.next() {
         match k.as_str() {
             "--quick" => {}
-            "--paper" => {
-                cfg.spacing = 1e-4;
-                cfg.mass_scaling = 1.0;
-                cfg.revolutions = 5.0;
-                cfg.travel = 10e-3;
-            }
+            "--paper" => cfg.paper(),
             "--out" => out = it.next().ok_or("--out needs a value")?,
             "--help" | "-h" => {
                 println!(

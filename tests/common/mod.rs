@@ -183,6 +183,15 @@ pub fn tension<D: Dim>(
 /// A small fully periodic cell (4 × 3 × 2 lattice periods, d = 1 mm) of one material: a
 /// homogeneous specimen for loads applied as stretches of the periodic axes.
 pub fn periodic_cell<D: Dim>(m: Material, plane: PlaneMode) -> Simulation<D> {
+    periodic_cell_with(m, plane, Settings::default())
+}
+
+/// [`periodic_cell`] with the given settings.
+pub fn periodic_cell_with<D: Dim>(
+    m: Material,
+    plane: PlaneMode,
+    settings: Settings,
+) -> Simulation<D> {
     let d = 1e-3;
     let packing = packing::<D>();
     let per = packing.cell_periods(d);
@@ -202,7 +211,7 @@ pub fn periodic_cell<D: Dim>(m: Material, plane: PlaneMode) -> Simulation<D> {
         id,
     )
     .unwrap();
-    Simulation::new(b.build().unwrap(), Settings::default()).unwrap()
+    Simulation::new(b.build().unwrap(), settings).unwrap()
 }
 
 /// Mean stress tensor over all automata (Pa).

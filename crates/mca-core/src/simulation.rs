@@ -2807,8 +2807,7 @@ impl<D: Dim> Simulation<D> {
                 (false, None) => {}
             }
         }
-        let settings: Settings;
-        Simulation {
+        let mut sim = Simulation {
             materials,
             coeffs: Codec::get(r)?,
             bodies: Codec::get(r)?,
@@ -2816,10 +2815,7 @@ impl<D: Dim> Simulation<D> {
             periodic: Codec::get(r)?,
             plane: Codec::get(r)?,
             thickness: Codec::get(r)?,
-            settings: {
-                settings = Codec::get(r)?;
-                settings.clone()
-            },
+            settings: Codec::get(r)?,
             x: Codec::get(r)?,
             x_ref: Codec::get(r)?,
             v: Codec::get(r)?,
@@ -2870,9 +2866,11 @@ impl<D: Dim> Simulation<D> {
             reaction_work: Codec::get(r)?,
             cell_deformed: Codec::get(r)?,
             times: StageTimes::default(),
-            pool: make_pool(settings.parallelism)?,
+            pool: None,
         }
-        .checked(r)
+        .checked(r)?;
+        sim.set_parallelism(sim.settings.parallelism)?;
+        Ok(sim)
     }
 
     /// Cross-check the lengths of a decoded state, so a damaged file can never index out of

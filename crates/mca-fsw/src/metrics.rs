@@ -484,6 +484,27 @@ impl BondSeries {
         let sxy: f64 = pts().map(|(s, n)| (s - ms) * (n - mn)).sum();
         (count >= 2.0 && sxx > 0.0).then(|| sxy / sxx)
     }
+
+    /// RMS deviation (pairs) of N_l from the least-squares line of [`BondSeries::slope_after`]
+    /// over the samples with `S ≥ s0` (m): the roughness of the curve; `None` where the slope is.
+    pub fn roughness_after(&self, s0: f64) -> Option<f64> {
+        let b = self.slope_after(s0)?;
+        let pts: Vec<(f64, f64)> = self
+            .s
+            .iter()
+            .zip(&self.n)
+            .filter(|(s, n)| s.is_finite() && n.is_finite() && **s >= s0)
+            .map(|(s, n)| (*s, *n))
+            .collect();
+        let k = pts.len() as f64;
+        let ms = pts.iter().map(|p| p.0).sum::<f64>() / k;
+        let mn = pts.iter().map(|p| p.1).sum::<f64>() / k;
+        let ss: f64 = pts
+            .iter()
+            .map(|p| (p.1 - mn - b * (p.0 - ms)).powi(2))
+            .sum();
+        Some((ss / k).sqrt())
+    }
 }
 
 /// Mixing profile across the joint. Automata with `along_range.0 ≤ x[along_axis] ≤
@@ -867,6 +888,26 @@ mod tests {
         assert!(b.slope_after(0.0).unwrap() < 1.1 * slope);
         assert_eq!(b.slope_after(0.05 - 1e-6), None); // one point
         assert!(b.push(f64::NAN, 1.0).is_err() && b.s.len() == 51);
+    }
+
+    /// Roughness: a line with residuals alternating ±3 pairs (even count, so the fit stays the
+    /// line) reads 3; the straight part of the series above reads 0.
+    #[test]
+    fn bond_series_roughness() {
+        let mut b = BondSeries::new();
+        for k in 0..40 {
+            let s = k as f64 * 1e-4;
+            let r = if k % 2 == 0 { 3.0 } else { -3.0 };
+            b.push(s, 5000.0 - 1e5 * s + r).unwrap();
+        }
+        let rough = b.roughness_after(0.0).unwrap();
+        assert!((rough - 3.0).abs() < 0.05, "{rough}");
+        let mut line = BondSeries::new();
+        for k in 0..10 {
+            line.push(k as f64, 100.0 - 2.0 * k as f64).unwrap();
+        }
+        assert!(line.roughness_after(0.0).unwrap() < 1e-9);
+        assert_eq!(line.roughness_after(20.0), None);
     }
 
     /// 60 columns along x (0.1 mm) × 40 rows across y (0.05 mm, y in ±1 mm), rows fastest.

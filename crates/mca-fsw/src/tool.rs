@@ -129,6 +129,19 @@ fn planes_distance(p: [f64; 3], planes: &[([f64; 3], f64)]) -> (f64, [f64; 3]) {
     best
 }
 
+/// `v` finite and ≥ 0, or an error naming it.
+fn non_negative(name: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(McaError::OutOfRange {
+            name,
+            value: v,
+            allowed: "finite and ≥ 0",
+        })
+    }
+}
+
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
@@ -173,7 +186,7 @@ fn box_distance(p: [f64; 3], c: [f64; 3], h: [f64; 3], dim: usize) -> (f64, [f64
 /// `bottom` and `ht` at `top` (m). Inside, the nearest face plane (exact for a convex body);
 /// outside, the nearest point of its boundary: a face, an edge or a corner.
 fn frustum_box_distance(p: [f64; 3], hb: f64, ht: f64, bottom: f64, top: f64) -> (f64, [f64; 3]) {
-    let (d_in, n_in) = planes_distance(p, &pyramid_planes(hb, ht, bottom, top, 3));
+    let (d_in, n_in) = planes_distance(p, &pyramid_planes(hb, ht, bottom, top));
     if d_in <= 0.0 {
         return (d_in, n_in);
     }
@@ -221,12 +234,10 @@ fn frustum_box_distance(p: [f64; 3], hb: f64, ht: f64, bottom: f64, top: f64) ->
         let s = dot(sub(p, v[f[0]]), n);
         let q = [p[0] - s * n[0], p[1] - s * n[1], p[2] - s * n[2]];
         // The projection is inside the (convex) face if it is on the same side of every edge.
-        let signs: Vec<f64> = (0..4)
-            .map(|k| {
-                let (a, b) = (v[f[k]], v[f[(k + 1) % 4]]);
-                dot(cross(sub(b, a), sub(q, a)), n)
-            })
-            .collect();
+        let signs: [f64; 4] = std::array::from_fn(|k| {
+            let (a, b) = (v[f[k]], v[f[(k + 1) % 4]]);
+            dot(cross(sub(b, a), sub(q, a)), n)
+        });
         let inside = signs.iter().all(|&x| x >= 0.0) || signs.iter().all(|&x| x <= 0.0);
         if inside && s.abs() < best {
             best = s.abs();
@@ -254,21 +265,13 @@ fn frustum_box_distance(p: [f64; 3], hb: f64, ht: f64, bottom: f64, top: f64) ->
     (best, [dq[0] / best, dq[1] / best, dq[2] / best])
 }
 
-/// The half-spaces of a square frustum of half-widths `hb`, `ht`; 2D: a square of `hb`.
-fn pyramid_planes(hb: f64, ht: f64, bottom: f64, top: f64, dim: usize) -> Vec<([f64; 3], f64)> {
-    if dim == 2 {
-        return vec![
-            ([1.0, 0.0, 0.0], hb),
-            ([-1.0, 0.0, 0.0], hb),
-            ([0.0, 1.0, 0.0], hb),
-            ([0.0, -1.0, 0.0], hb),
-        ];
-    }
+/// The half-spaces of a square frustum of half-widths `hb` at `bottom`, `ht` at `top`.
+fn pyramid_planes(hb: f64, ht: f64, bottom: f64, top: f64) -> [([f64; 3], f64); 6] {
     // Side x = h(z) = hb + s (z − bottom): normal (1, 0, −s)/√(1+s²), offset (hb − s·bottom)/√(1+s²).
     let s = (ht - hb) / (top - bottom);
     let l = (1.0 + s * s).sqrt();
     let off = (hb - s * bottom) / l;
-    vec![
+    [
         ([1.0 / l, 0.0, -s / l], off),
         ([-1.0 / l, 0.0, -s / l], off),
         ([0.0, 1.0 / l, -s / l], off),
@@ -527,13 +530,7 @@ impl Kinematics {
         }
         if let Some(p) = self.plunge {
             finite("plunge speed (m/s)", p.speed)?;
-            if !(p.duration.is_finite() && p.duration >= 0.0) {
-                return Err(McaError::OutOfRange {
-                    name: "plunge duration (s)",
-                    value: p.duration,
-                    allowed: "finite and ≥ 0",
-                });
-            }
+            non_negative("plunge duration (s)", p.duration)?;
         }
         if let Some(u) = self.ultrasonic {
             finite("ultrasonic amplitude A_us (m/s)", u.amplitude)?;
@@ -725,21 +722,9 @@ impl<D: Dim> Tool<D> {
                 allowed: "(0, 4] (above, the contact may exceed the critical step)",
             });
         }
-        if !(law.damping.is_finite() && law.damping >= 0.0) {
-            return Err(McaError::OutOfRange {
-                name: "pin contact damping ratio ζ",
-                value: law.damping,
-                allowed: "finite and ≥ 0",
-            });
-        }
+        non_negative("pin contact damping ratio ζ", law.damping)?;
         if let Slip::Friction { mu } = law.slip {
-            if !(mu.is_finite() && mu >= 0.0) {
-                return Err(McaError::OutOfRange {
-                    name: "pin friction coefficient μ",
-                    value: mu,
-                    allowed: "finite and ≥ 0",
-                });
-            }
+            non_negative("pin friction coefficient μ", mu)?;
         }
         let n = sim.len();
         let h = sim.thickness();
@@ -879,20 +864,8 @@ impl<D: Dim> Tool<D> {
                 allowed: "finite and larger than the pin",
             });
         }
-        if !(shoulder.depth.is_finite() && shoulder.depth >= 0.0) {
-            return Err(McaError::OutOfRange {
-                name: "shoulder depth (m)",
-                value: shoulder.depth,
-                allowed: "finite and ≥ 0",
-            });
-        }
-        if !(shoulder.mu.is_finite() && shoulder.mu >= 0.0) {
-            return Err(McaError::OutOfRange {
-                name: "shoulder friction coefficient μ",
-                value: shoulder.mu,
-                allowed: "finite and ≥ 0",
-            });
-        }
+        non_negative("shoulder depth (m)", shoulder.depth)?;
+        non_negative("shoulder friction coefficient μ", shoulder.mu)?;
         self.shoulder = Some(shoulder);
         Ok(())
     }
@@ -934,13 +907,7 @@ impl<D: Dim> Tool<D> {
             ("tool contact conductance factor", t.factor),
             ("conductivity λ (W/(m·K))", t.conductivity),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(McaError::OutOfRange {
-                    name,
-                    value: v,
-                    allowed: "finite and ≥ 0",
-                });
-            }
+            non_negative(name, v)?;
         }
         self.thermal = Some(t);
         Ok(())
