@@ -37,15 +37,20 @@ fn main() {
 
 /// A study: a table (header, rows) and points (wall s, error) for the Pareto plot.
 struct Study {
-    id: &'static str,
+    id: String,
     title: String,
     what: String,
-    header: Vec<&'static str>,
+    header: Vec<String>,
     rows: Vec<Vec<String>>,
     pareto: Vec<(f64, f64)>,
-    error_label: &'static str,
+    error_label: String,
     notes: String,
 }
+
+/// A study's driver: its level in, its study out.
+type StudyFn = fn(Level) -> R<Study>;
+
+mca::codec_struct!([] Study { id, title, what, header, rows, pareto, error_label, notes });
 
 fn observed_order(h: &[f64], e: &[f64]) -> Vec<f64> {
     (1..h.len())
@@ -56,6 +61,7 @@ fn observed_order(h: &[f64], e: &[f64]) -> Vec<f64> {
 fn go() -> R<()> {
     let mut level = Level::Full;
     let mut out: Option<String> = None;
+    let mut resume = false;
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
         match k.as_str() {
@@ -63,8 +69,12 @@ fn go() -> R<()> {
             "--quick" => level = Level::Quick,
             "--full" => level = Level::Full,
             "--out" => out = Some(it.next().ok_or("--out needs a value")?),
+            "--resume" => {
+                out = Some(it.next().ok_or("--resume needs a value")?);
+                resume = true;
+            }
             "--help" | "-h" => {
-                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~3 min)\n  --full   (default) the full studies (~12 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)");
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~3 min)\n  --full   (default) the full studies (~12 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
@@ -81,16 +91,22 @@ fn go() -> R<()> {
         ),
     };
     let t0 = Instant::now();
-    let mut studies = vec![
-        heat_resolution(level)?,
-        heat_step(level)?,
-        wave_resolution(level)?,
-        step_fraction(level)?,
+    // Each study is a case: kept in <doc_dir>/checkpoints as it finishes, reused by --resume.
+    let key = format!("accuracy_report {level:?}");
+    let mut done = common::Finished::open(&doc_dir, "accuracy_report studies", &key, resume)?;
+    let all: [(&str, StudyFn); 7] = [
+        ("heat_resolution", heat_resolution),
+        ("heat_step", heat_step),
+        ("wave_resolution", wave_resolution),
+        ("step_fraction", step_fraction),
+        ("tension", tension),
+        ("weld_mass_scaling", weld_mass_scaling),
+        ("weld_resolution", weld_resolution),
     ];
-    if level != Level::Smoke {
-        studies.push(tension(level)?);
-        studies.push(weld_mass_scaling(level)?);
-        studies.push(weld_resolution(level)?);
+    let count = if level == Level::Smoke { 4 } else { all.len() };
+    let mut studies = Vec::new();
+    for (name, study) in &all[..count] {
+        studies.push(done.case(name, || study(level))?);
     }
     write_report(
         &studies,
@@ -98,7 +114,9 @@ fn go() -> R<()> {
         &doc_dir,
         &fig_dir,
         t0.elapsed().as_secs_f64(),
-    )
+    )?;
+    let ck = doc_dir.join("checkpoints");
+    std::fs::remove_dir_all(&ck).map_err(|e| format!("{}: {e}", ck.display()))
 }
 
 fn fmt(x: f64) -> String {
@@ -165,13 +183,13 @@ fn heat_resolution(level: Level) -> R<Study> {
         ));
     }
     Ok(Study {
-        id: "heat_resolution",
+        id: "heat_resolution".into(),
         title: "Resolution — heat (H1 slab, 2D hexagonal, consistent conductance, explicit)".into(),
         what: "A 6 mm slab, face held 100 K above from t = 0, at a diffusion length of 1.2 mm: L2 error of T1 − T0 against erf.".into(),
-        header: vec!["lattice planes", "plane spacing (mm)", "L2 error", "wall (s)", "observed order"],
+        header: ["lattice planes", "plane spacing (mm)", "L2 error", "wall (s)", "observed order"].map(String::from).to_vec(),
         rows,
         pareto,
-        error_label: "L2 error of T1 − T0",
+        error_label: "L2 error of T1 − T0".into(),
         notes: "Second order in the plane spacing, as a two-point flux on a regular packing must be.".into(),
     })
 }
@@ -237,13 +255,13 @@ fn heat_step(level: Level) -> R<Study> {
         ));
     }
     Ok(Study {
-        id: "heat_step",
+        id: "heat_step".into(),
         title: format!("Heat: explicit sub-cycled against implicit backward Euler ({layers} planes)"),
         what: "The same H1 slab; the implicit step against the explicit solution (its time error alone) and against erf.".into(),
-        header: vec!["solver", "thermal step (s)", "L2 error vs erf", "time error (vs explicit at 0.02 of the bound)", "wall (s)", "observed order"],
+        header: ["solver", "thermal step (s)", "L2 error vs erf", "time error (vs explicit at 0.02 of the bound)", "wall (s)", "observed order"].map(String::from).to_vec(),
         rows,
         pareto,
-        error_label: "L2 error vs erf",
+        error_label: "L2 error vs erf".into(),
         notes: "Backward Euler is first order in time; the explicit solver at 0.9 of its bound is both the most accurate and, at this size, the cheapest. The implicit solver pays off when the thermal bound is far below the interval to cover with few steps.".into(),
     })
 }
@@ -282,18 +300,20 @@ fn wave_resolution(level: Level) -> R<Study> {
         ));
     }
     Ok(Study {
-        id: "wave_resolution",
+        id: "wave_resolution".into(),
         title: "Resolution — elastic waves (E4, 2D hexagonal, confined bar)".into(),
         what: "A standing longitudinal wave; relative error of its speed against c_p.".into(),
-        header: vec![
+        header: [
             "automata per wavelength",
             "relative error",
             "wall (s)",
             "observed order",
-        ],
+        ]
+        .map(String::from)
+        .to_vec(),
         rows,
         pareto,
-        error_label: "|c/c_p − 1|",
+        error_label: "|c/c_p − 1|".into(),
         notes: "Second order in d/λ (dispersion of the discrete lattice).".into(),
     })
 }
@@ -328,13 +348,13 @@ fn step_fraction(level: Level) -> R<Study> {
         rows.push(vec![fmt(f), fmt(e), fmt(wall)]);
     }
     Ok(Study {
-        id: "step_fraction",
+        id: "step_fraction".into(),
         title: "Time step — fraction of the critical step (E4, 10 automata per wavelength)".into(),
         what: "The same standing wave at several steps; above 1 the run is refused (N2) or blows up (N1).".into(),
-        header: vec!["fraction of critical", "relative error of c", "wall (s)"],
+        header: ["fraction of critical", "relative error of c", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
-        error_label: "|c/c_p − 1|",
+        error_label: "|c/c_p − 1|".into(),
         notes: "Velocity Verlet's phase error (ω Δt)²/24 stiffens the wave slightly as the step grows, partly cancelling the lattice dispersion (which softens it): at this resolution the error is dominated by space, so the step can go to 0.9 of critical for waves. The default 0.5 is kept for the rotational modes and contacts (N1).".into(),
     })
 }
@@ -400,13 +420,13 @@ fn tension(level: Level) -> R<Study> {
         ]);
     }
     Ok(Study {
-        id: "tension",
+        id: "tension".into(),
         title: "Resolution and mass scaling — D16 tension (P1, 2D plane stress, finite strain)".into(),
         what: "A periodic bar 10 mm wide pulled to 5 % true strain in 500 increments of 10 relaxation steps; interior stress against the target curve.".into(),
-        header: vec!["d (mm)", "mass scaling", "error at 2 %", "error at 5 %", "σ(5 %) change vs s = 1, d = 1 mm", "wall (s)"],
+        header: ["d (mm)", "mass scaling", "error at 2 %", "error at 5 %", "σ(5 %) change vs s = 1, d = 1 mm", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
-        error_label: "|error at 5 %|",
+        error_label: "|error at 5 %|".into(),
         notes: "Mass scaling multiplies the step by √s, so the same number of relaxation steps covers √s more time: at fixed steps it costs nothing in time and, in this quasi-static test, little in the curve.".into(),
     })
 }
@@ -470,13 +490,13 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
         pareto.push((wall, (por - reference).abs().max(1e-4)));
     }
     Ok(Study {
-        id: "weld_mass_scaling",
+        id: "weld_mass_scaling".into(),
         title: "Mass scaling — the 2D welding scene (d = 0.5 mm, V_trans = 1 m/s, 6 mm travel)".into(),
         what: format!("Porosity, intense-transfer share, mixing, peak temperature and the kinetic/stored energy ratio against the mass scaling factor; the Pareto error is the porosity change against s = {}.", scales[0]),
-        header: vec!["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"],
+        header: ["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
-        error_label: "|porosity − porosity(smallest s)|",
+        error_label: "|porosity − porosity(smallest s)|".into(),
         notes: "The kinetic/stored energy ratio is the indicator: it grows with s as inertia becomes comparable to the stresses (ρ_s V_rot² against σ_y).".into(),
     })
 }
@@ -507,13 +527,13 @@ fn weld_resolution(level: Level) -> R<Study> {
         .map(|&(w, p)| (w, (p - finest).abs().max(1e-4)))
         .collect();
     Ok(Study {
-        id: "weld_resolution",
+        id: "weld_resolution".into(),
         title: "Resolution — the 2D welding metrics (V_trans = 0.4 m/s, mass scaling 100, 5.5 mm travel)".into(),
         what: "At what resolution do porosity and mass transfer stop changing? The Pareto error is the porosity change against the finest run.".into(),
-        header: vec!["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"],
+        header: ["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
-        error_label: "|porosity − porosity(finest)|",
+        error_label: "|porosity − porosity(finest)|".into(),
         notes: "This is the study that fixes the `--paper` profile; until the metrics change by less than a few percent between two resolutions, the paper profile's d = 0.1 mm is a choice, not a measured convergence.".into(),
     })
 }
@@ -573,7 +593,7 @@ fn write_report(
             "log10 wall time (s)",
             &format!("log10 {}", s.error_label),
             &[common::Series {
-                label: s.id,
+                label: &s.id,
                 points: pts,
                 color: (200, 30, 30),
                 thin: false,

@@ -6,7 +6,11 @@
 //! ```text
 //! cargo run --release --example heat_conduction            # ~5 s
 //! cargo run --release --example heat_conduction -- --out out/heat --layers 120
+//! cargo run --release --example heat_conduction -- --resume out/heat   # after a kill
 //! ```
+//!
+//! Each slab run is a case: finished cases are kept in `<out>/checkpoints` and `--resume <out>`
+//! runs only the rest (a case killed in the middle runs again from its start).
 mod common;
 
 use mca::prelude::*;
@@ -22,22 +26,29 @@ const T1: f64 = 393.15;
 struct Args {
     out: String,
     layers: usize,
+    resume: bool,
 }
 
 fn parse() -> R<Args> {
     let mut a = Args {
         out: "out/heat_conduction".into(),
         layers: 70,
+        resume: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
         let mut val = || it.next().ok_or(format!("{k} needs a value"));
         match k.as_str() {
             "--out" => a.out = val()?,
+            "--resume" => {
+                a.out = val()?;
+                a.resume = true;
+            }
             "--layers" => a.layers = val()?.parse().map_err(|e| format!("--layers: {e}"))?,
             "--help" | "-h" => {
                 println!(
-                    "options: --out DIR (default out/heat_conduction), --layers N (default 70)"
+                    "options: --out DIR (default out/heat_conduction), --layers N (default 70), \
+                     --resume DIR (reuse the finished cases of the run writing to DIR)"
                 );
                 std::process::exit(0);
             }
@@ -59,16 +70,35 @@ struct Run {
     updates: u64,
 }
 
-fn run_one<D: Dim>(layers: usize, model: ConductanceModel, solver: Solver) -> R<Run> {
+mca::codec_struct!([] Run { x, t, time, alpha, seconds, updates });
+
+fn run_one<D: Dim>(
+    done: &mut common::Finished,
+    layers: usize,
+    model: ConductanceModel,
+    solver: Solver,
+) -> R<Run> {
     let packing = if D::N == 2 {
         Packing::Hexagonal
     } else {
         Packing::Fcc
     };
-    run_on::<D>(packing, layers, model, solver)
+    run_on::<D>(done, packing, layers, model, solver)
 }
 
+/// One slab run, a case of the finished-case ledger.
 fn run_on<D: Dim>(
+    done: &mut common::Finished,
+    packing: Packing,
+    layers: usize,
+    model: ConductanceModel,
+    solver: Solver,
+) -> R<Run> {
+    let name = format!("{}D {packing:?} {model:?} {solver:?}", D::N);
+    done.case(&name, || slab_run::<D>(packing, layers, model, solver))
+}
+
+fn slab_run<D: Dim>(
     packing: Packing,
     layers: usize,
     model: ConductanceModel,
@@ -100,11 +130,12 @@ fn run_on<D: Dim>(
     })
 }
 
-fn run<D: Dim>(a: &Args, out: &std::path::Path) -> R<()> {
+fn run<D: Dim>(a: &Args, done: &mut common::Finished, out: &std::path::Path) -> R<()> {
     let explicit = Solver::Explicit { safety: 0.9 };
-    let cons = run_one::<D>(a.layers, ConductanceModel::Consistent, explicit)?;
-    let seed = run_one::<D>(a.layers, ConductanceModel::Seed, explicit)?;
+    let cons = run_one::<D>(done, a.layers, ConductanceModel::Consistent, explicit)?;
+    let seed = run_one::<D>(done, a.layers, ConductanceModel::Seed, explicit)?;
     let imp = run_one::<D>(
+        done,
         a.layers,
         ConductanceModel::Consistent,
         Solver::Implicit {
@@ -145,7 +176,7 @@ fn run<D: Dim>(a: &Args, out: &std::path::Path) -> R<()> {
     };
     for &p in packings {
         for model in [ConductanceModel::Consistent, ConductanceModel::Seed] {
-            let r = run_on::<D>(p, a.layers, model, explicit)?;
+            let r = run_on::<D>(done, p, a.layers, model, explicit)?;
             let (af, resid) = experiments::fit_diffusivity(&r.x, &r.t, r.time, r.alpha, T0, T1);
             println!(
                 "  {:?} packing, {:?} model: effective α = {:.4} λ/(ρc) (fit residual {:.1e})",
@@ -232,8 +263,10 @@ fn main() {
     let go = || -> R<()> {
         let a = parse()?;
         let out = common::output_dir(&a.out)?;
-        run::<D2>(&a, &out)?;
-        run::<D3>(&a, &out)?;
+        let key = format!("heat_conduction layers {}", a.layers);
+        let mut done = common::Finished::open(&out, "heat_conduction cases", &key, a.resume)?;
+        run::<D2>(&a, &mut done, &out)?;
+        run::<D3>(&a, &mut done, &out)?;
         Ok(())
     };
     if let Err(e) = go() {

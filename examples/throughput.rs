@@ -4,7 +4,15 @@
 //! ```text
 //! cargo run --release --example throughput                      # default: N = 1e5, 2D and 3D (~1 min)
 //! cargo run --release --example throughput -- --dim 3 --n 10000,100000,1000000 --threads 1
+//! cargo run --release --example throughput -- --resume out/throughput   # after a kill
 //! ```
+//!
+//! Each size is a case: its measured line is kept in `<out>/checkpoints` (and the lines in
+//! `<out>/throughput.txt`) as it finishes; `--resume <out>` reprints the finished sizes and
+//! measures only the rest (a size killed in the middle is measured again from its start: a
+//! throughput is the timing of one uninterrupted stretch).
+mod common;
+
 use mca::prelude::*;
 use std::time::Instant;
 
@@ -13,6 +21,8 @@ struct Args {
     ns: Vec<usize>,
     threads: usize,
     seconds: f64,
+    out: String,
+    resume: bool,
 }
 
 fn parse() -> std::result::Result<Args, String> {
@@ -21,6 +31,8 @@ fn parse() -> std::result::Result<Args, String> {
         ns: vec![100_000],
         threads: 1,
         seconds: 8.0,
+        out: "out/throughput".into(),
+        resume: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -36,9 +48,15 @@ fn parse() -> std::result::Result<Args, String> {
             }
             "--threads" => a.threads = val()?.parse().map_err(|e| format!("--threads: {e}"))?,
             "--seconds" => a.seconds = val()?.parse().map_err(|e| format!("--seconds: {e}"))?,
+            "--out" => a.out = val()?,
+            "--resume" => {
+                a.out = val()?;
+                a.resume = true;
+            }
             "-h" | "--help" => {
                 println!(
-                    "throughput [--dim 2|3] [--n N1,N2,...] [--threads T] [--seconds S per size]"
+                    "throughput [--dim 2|3] [--n N1,N2,...] [--threads T] [--seconds S per size] \
+                     [--out DIR (default out/throughput)] [--resume DIR]"
                 );
                 std::process::exit(0);
             }
@@ -93,7 +111,8 @@ fn block<D: Dim>(n: usize, threads: usize) -> Result<Simulation<D>> {
     Ok(sim)
 }
 
-fn measure<D: Dim>(n: usize, threads: usize, seconds: f64) -> Result<()> {
+/// Measure one size; returns its line of figures.
+fn measure<D: Dim>(n: usize, threads: usize, seconds: f64) -> Result<String> {
     let t_build = Instant::now();
     let mut sim = block::<D>(n, threads)?;
     let build = t_build.elapsed().as_secs_f64();
@@ -108,15 +127,14 @@ fn measure<D: Dim>(n: usize, threads: usize, seconds: f64) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     let t1 = sim.stage_times();
     let share = |a: f64, b: f64| 100.0 * (a - b) / (t1.total() - t0.total());
-    println!(
+    Ok(format!(
         "{}D {:>8} automata, {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
          integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s",
         D::N, sim.len(), threads, steps, wall, sim.len() as f64 * steps as f64 / wall,
         sim.memory_bytes() as f64 / sim.len() as f64,
         share(t1.integrate, t0.integrate), share(t1.neighbours, t0.neighbours), share(t1.geometry, t0.geometry),
         share(t1.pairs, t0.pairs), share(t1.gather, t0.gather), build
-    );
-    Ok(())
+    ))
 }
 
 fn main() {
@@ -133,17 +151,38 @@ fn main() {
             .map(|n| n.get())
             .unwrap_or(1)
     );
+    if let Err(e) = sizes(&args) {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// Every size, each a case of the finished-case ledger.
+fn sizes(args: &Args) -> std::result::Result<(), String> {
+    let out = common::output_dir(&args.out)?;
+    let key = format!(
+        "throughput threads {} seconds {} (build {})",
+        args.threads,
+        args.seconds,
+        env!("CARGO_PKG_VERSION")
+    );
+    let mut done = common::Finished::open(&out, "throughput sizes", &key, args.resume)?;
+    let mut lines = Vec::new();
     for &dim in &args.dims {
         for &n in &args.ns {
-            let r = if dim == 2 {
-                measure::<D2>(n, args.threads, args.seconds)
-            } else {
-                measure::<D3>(n, args.threads, args.seconds)
-            };
-            if let Err(e) = r {
-                eprintln!("error: {e}");
-                std::process::exit(1);
-            }
+            let line = done.case(&format!("{dim}D N {n}"), || {
+                let r = if dim == 2 {
+                    measure::<D2>(n, args.threads, args.seconds)
+                } else {
+                    measure::<D3>(n, args.threads, args.seconds)
+                };
+                r.map_err(|e| e.to_string())
+            })?;
+            println!("{line}");
+            lines.push(line);
         }
     }
+    let txt = out.join("throughput.txt");
+    std::fs::write(&txt, lines.join("\n") + "\n").map_err(|e| format!("{}: {e}", txt.display()))?;
+    Ok(())
 }

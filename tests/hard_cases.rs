@@ -176,9 +176,9 @@ fn d3_n6_stiff_impact() {
 }
 
 /// Complete fragmentation: a weak bar under a fast uniform expansion loses every bond; the run
-/// stays finite and no energy is created (kinetic ≤ work put in). The ledger does not close
-/// here: the elastic energy a bond holds when it breaks open stays booked as `stored` (the
-/// ledger has no fracture account yet) — printed, and reported in docs/reliability.md.
+/// stays finite, no energy is created (kinetic ≤ work put in) and the ledger closes to 1e-3
+/// although each bond opens within about one step (the pairs move farther per step than their
+/// elastic stretch at the break: the break's end-force drop must be taken out of the trapezoid).
 fn fragmentation<D: Dim>() {
     let m = Material::duralumin_d16()
         .with_fracture(Fracture::new(10e6, 30e6, BreakLaw::Instantaneous).unwrap());
@@ -186,14 +186,14 @@ fn fragmentation<D: Dim>() {
     let bonds0 = sim.bonded_count();
     let c = sim.positions().iter().fold(D::zero(), |a, p| a + *p) * (1.0 / sim.len() as f64);
     for i in 0..sim.len() {
-        let v = (sim.positions()[i] - c) * 2e4; // 2e4 1/s
+        let v = (sim.positions()[i] - c) * 1e3; // 1e3 1/s
         sim.set_velocity(i, v).unwrap();
     }
     sim.run_steps(3000).unwrap();
     let e = sim.energy();
     println!(
         "fragmentation {}: bonds {bonds0} → {}, broken {}; kinetic/external {:.6}, stored {:.3e} J \
-         left in broken bonds (relative imbalance {:.2e})",
+         (relative imbalance {:.2e})",
         common::name::<D>(),
         sim.bonded_count(),
         sim.broken_count(),
@@ -204,6 +204,7 @@ fn fragmentation<D: Dim>() {
     assert_eq!(sim.bonded_count(), 0);
     assert!(sim.positions().iter().all(|p| p.is_finite()));
     assert!(e.kinetic <= e.external * (1.0 + 1e-12));
+    assert!(e.relative_imbalance() < 1e-3, "{e:?}");
 }
 
 #[test]
@@ -394,4 +395,51 @@ fn d3_a_million_automata_build_and_step() {
     );
     assert!(sim.len() >= 1_000_000);
     assert!(sim.energy().kinetic.is_finite());
+}
+
+/// Weld–break chatter: with a vanishing bond energy and a fracture stress below the yield
+/// stress, pairs pressed at yield weld and break again step after step (thousands of events for
+/// a few hundred automata), then a fast tear (8 m/s) pulls the blocks apart. The run must stay
+/// stable and the ledger closed: a pair that breaks open while closer than the contact distance
+/// must not come back as a contact loaded by an overlap no force worked through (the first
+/// version did, and in 2D pumped the kinetic energy a hundredfold until the guard stopped it).
+fn chatter<D: Dim>() {
+    let n = if D::N == 2 { 12.0 } else { 6.0 };
+    let m = Material::duralumin_d16()
+        .with_plasticity(Plasticity::new(Hardening::Perfect { yield_stress: 20e6 }).unwrap())
+        .with_fracture(Fracture::new(10e6, 30e6, BreakLaw::Instantaneous).unwrap())
+        .with_bond_energy(1e-3);
+    let (mut sim, _, right) = common::pressed_blocks::<D>(m, n, Settings::default());
+    sim.prescribe(right, common::moving::<D>([-5.0, 0.0, 0.0]))
+        .unwrap();
+    sim.run_steps(1500).unwrap();
+    sim.prescribe(right, common::moving::<D>([8.0, 0.0, 0.0]))
+        .unwrap();
+    sim.run_steps(3000).unwrap();
+    let e = sim.energy();
+    println!(
+        "chatter {}: {} automata, {} formed, {} broken; kinetic/external {:.3}, relative \
+         imbalance {:.2e}",
+        common::name::<D>(),
+        sim.len(),
+        sim.formed_count(),
+        sim.broken_count(),
+        e.kinetic / e.external,
+        e.relative_imbalance()
+    );
+    assert!(
+        sim.formed_count() > 2 * sim.len() as u64,
+        "chatter happened"
+    );
+    assert!(e.kinetic < e.external);
+    assert!(e.relative_imbalance() < 1e-3, "{e:?}");
+}
+
+#[test]
+fn d2_weld_break_chatter_creates_no_energy() {
+    chatter::<D2>();
+}
+#[test]
+fn d3_weld_break_chatter_creates_no_energy() {
+    chatter::<D3>();
 }

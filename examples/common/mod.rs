@@ -324,7 +324,7 @@ pub fn resume<T>(
     let stored: String = Codec::get(&mut r).map_err(e)?;
     if stored != key {
         return Err(format!(
-            "{name} was written by a run with other physics settings:\n  checkpoint: {stored}\n  \
+            "{name} was written by a run with other settings:\n  checkpoint: {stored}\n  \
              now:        {key}\ngive the same options as the run being resumed"
         ));
     }
@@ -340,4 +340,85 @@ pub fn payload(key: &str) -> mca::core::checkpoint::Writer {
     let mut w = mca::core::checkpoint::Writer::new();
     key.to_string().put(&mut w);
     w
+}
+
+/// The finished parts of an example whose work is a list of independent cases (the runs of a
+/// benchmark, the studies of a report, the slabs of a conduction check): each case's result is
+/// kept, as it finishes, in a checkpoint in `<out>/checkpoints`, so that `--resume <out>` reuses
+/// the finished cases and runs only the rest. A case is the unit: one killed in the middle is
+/// run again from its start.
+pub struct Finished {
+    ck: mca::core::checkpoint::CheckpointDir,
+    kind: String,
+    key: String,
+    done: Vec<(String, Vec<u8>)>,
+}
+
+impl Finished {
+    /// Open the case ledger of checkpoint kind `kind` for output folder `out`; `key` names the
+    /// options that change the results (a resume with other options is refused). Without
+    /// `resume` any earlier ledger in the folder is removed.
+    pub fn open(
+        out: &std::path::Path,
+        kind: &str,
+        key: &str,
+        resume: bool,
+    ) -> Result<Self, String> {
+        use mca::core::checkpoint::{CheckpointDir, Codec, Schedule};
+        let dir = out.join("checkpoints");
+        let done = if resume {
+            match self::resume(&dir, kind, key, Vec::<(String, Vec<u8>)>::get)? {
+                Some((d, _)) => d,
+                None => {
+                    eprintln!(
+                        "no checkpoint in {}: starting from the first case",
+                        dir.display()
+                    );
+                    Vec::new()
+                }
+            }
+        } else {
+            Vec::new()
+        };
+        let ck = CheckpointDir::new(&dir, 2, Schedule::default()).map_err(|e| e.to_string())?;
+        if !resume {
+            for (_, p) in ck.files().map_err(|e| e.to_string())? {
+                std::fs::remove_file(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            }
+        }
+        Ok(Finished {
+            ck,
+            kind: kind.into(),
+            key: key.into(),
+            done,
+        })
+    }
+
+    /// The result of case `name`: from the checkpoint if it finished before, otherwise computed
+    /// by `run` and recorded (atomically) before it is returned.
+    pub fn case<T: mca::core::checkpoint::Codec>(
+        &mut self,
+        name: &str,
+        run: impl FnOnce() -> Result<T, String>,
+    ) -> Result<T, String> {
+        use mca::core::checkpoint::{Codec, Reader, Writer};
+        if let Some((_, b)) = self.done.iter().find(|(n, _)| n == name) {
+            let e = |e: mca::McaError| e.to_string();
+            let mut r = Reader::payload(b, name);
+            let t = T::get(&mut r).map_err(e)?;
+            r.finish().map_err(e)?;
+            eprintln!("{name}: finished earlier, result reused");
+            return Ok(t);
+        }
+        let t = run()?;
+        let mut w = Writer::new();
+        t.put(&mut w);
+        self.done.push((name.to_string(), w.as_bytes().to_vec()));
+        let mut w = payload(&self.key);
+        self.done.put(&mut w);
+        self.ck
+            .write(self.done.len() as u64, &w.finish(&self.kind))
+            .map_err(|e| e.to_string())?;
+        Ok(t)
+    }
 }

@@ -8,7 +8,12 @@ pub struct EnergyLedger {
     /// Kinetic energy, translational and rotational, now.
     pub kinetic: f64,
     /// Elastic energy stored in the pairs: the accumulated work of the pair forces on the pair
-    /// displacements (trapezoidal rule), less what friction and damping dissipated.
+    /// displacements (trapezoidal rule, with the forces the automata felt: a radial return or a
+    /// break at the end of a step is taken out of the step's trapezoid), less what friction,
+    /// damping and plastic flow dissipated. A bond that breaks keeps here the elastic energy it
+    /// held at the break: it is released (fracture does not give it back to the motion), so
+    /// after fragmentation `stored` is the elastic energy of the intact pairs plus the energy
+    /// the broken bonds took with them.
     pub stored: f64,
     /// Work done on the system from outside: applied forces, prescribed motions (grips), and the
     /// initial kinetic energy given by the user. The deformation of a periodic cell by

@@ -1177,16 +1177,25 @@ impl<D: Dim> Simulation<D> {
                 let r1 = d1.norm2().sqrt();
                 s.r1 = r1;
                 if p.kind == PairKind::Open {
+                    // A candidate keeps its distance at the start of the step in `r`.
                     let rc = 0.5 * (diam[p.i as usize] + diam[p.j as usize]);
-                    if r1 < rc {
-                        // A new contact: stress-free at the contact distance, so the overlap of
-                        // this step is not lost.
+                    let r_free = rc.min(p.r);
+                    if r1 < r_free {
+                        // A new contact, stress-free where the surfaces met in this step: at
+                        // the contact distance if the pair came from outside it (the overlap
+                        // of this step is not lost), at the start-of-step distance if it was
+                        // already inside — a bond that broke open in tension, or a contact the
+                        // many-body term pulled to zero force, while closer than `rc`. Starting
+                        // such a pair at `rc` would hand it the elastic energy of an overlap
+                        // no force ever worked through (weld–break chatter then pumps energy).
                         p.kind = PairKind::Contact;
                         p.reset_stress();
                         p.n = d1 * (1.0 / r1);
-                        p.r = rc;
+                        p.r = r_free;
                         let di = diam[p.i as usize];
-                        p.q_ij = rc * di / (di + diam[p.j as usize]);
+                        p.q_ij = r_free * di / (di + diam[p.j as usize]);
+                    } else {
+                        p.r = r1;
                     }
                 }
             };
@@ -1734,8 +1743,16 @@ impl<D: Dim> Simulation<D> {
     /// tensors interpolated to the contact point, with the pair's own traction on the face) is
     /// checked against `σ_eq = ½(a+1)σ_int + (3/2)(a−1)σ_m ≥ σ_c`, `a = σ_c/σ_t`; the bonded
     /// fraction φ then falls by the material's breaking law. Events are recorded in pair order.
+    ///
+    /// The step's stored work was booked with the pair's end force before the break; the break
+    /// happens at fixed geometry after it, so, as in [`Self::correct_pairs`], half the drop of
+    /// the end force times the step's displacement is taken back: the trapezoid then uses the
+    /// force the automata actually felt. (Without it a bond that opens within one step — a fast
+    /// tear moves a pair farther in a step than its elastic stretch at the break — leaves half
+    /// its last force's work booked and the ledger open by several per cent.)
     fn break_bonds(&mut self, dt: f64) {
         let h = self.thickness;
+        let mut back = 0.0;
         for k in 0..self.pairs.len() {
             let p = self.pairs[k];
             if p.kind == PairKind::Contact {
@@ -1838,8 +1855,22 @@ impl<D: Dim> Simulation<D> {
                     }
                 }
             }
+            if q.aux != before {
+                let (wn0, wt0) = p.weights();
+                let (wn1, wt1) = q.weights();
+                let m = &self.motion[k];
+                back += 0.5
+                    * p.area
+                    * ((wn0 * p.sigma_mean() - wn1 * q.sigma_mean()) * m.dr
+                        + (p.tau_mean() * wt0 - q.tau_mean() * wt1).dot(&m.dut));
+                // The moment of resistance to rotation, dropped on a full break: its work was
+                // booked as −(M₀ + M₁)·Δφ/2 with Δφ = (ω_i − ω_j)Δt at mid-step.
+                let dphi = (self.w[i] - self.w[j]) * dt;
+                back -= 0.5 * (p.moment - q.moment).dot(&dphi);
+            }
             self.pairs[k] = q;
         }
+        self.ledger.stored -= back;
     }
 
     /// Bond formation (formulation §6): an unbonded pair compressed to yield (`|σ̄| ≥ σ_Y` of the
