@@ -1,5 +1,9 @@
-//! Throughput of the elastic MCA step: a bonded block of N automata stepped for a while, printing
-//! automaton-steps per second, bytes per automaton and the share of each stage.
+//! Throughput of the MCA step: a bonded block of N automata stepped for a while, printing
+//! automaton-steps per second, bytes per automaton and the share of each stage. `--law elastic`
+//! (default) is the elastic many-body law; `--law plastic` the full D16 law of a welding run:
+//! Wilkins radial return on the bilinear curve, Drucker–Prager bond breaking (σ_t = 800 MPa,
+//! σ_c = 700 MPa) and unbonded contacts with friction (the step does all of it every step,
+//! whether or not anything yields or breaks).
 //!
 //! ```text
 //! cargo run --release --example throughput                      # default: N = 1e5, 2D and 3D (~1 min)
@@ -23,6 +27,7 @@ struct Args {
     seconds: f64,
     out: String,
     resume: bool,
+    plastic: bool,
 }
 
 fn parse() -> std::result::Result<Args, String> {
@@ -33,6 +38,7 @@ fn parse() -> std::result::Result<Args, String> {
         seconds: 8.0,
         out: "out/throughput".into(),
         resume: false,
+        plastic: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -49,6 +55,13 @@ fn parse() -> std::result::Result<Args, String> {
             "--threads" => a.threads = val()?.parse().map_err(|e| format!("--threads: {e}"))?,
             "--seconds" => a.seconds = val()?.parse().map_err(|e| format!("--seconds: {e}"))?,
             "--out" => a.out = val()?,
+            "--law" => {
+                a.plastic = match val()?.as_str() {
+                    "elastic" => false,
+                    "plastic" => true,
+                    other => return Err(format!("--law must be elastic or plastic, got {other}")),
+                }
+            }
             "--resume" => {
                 a.out = val()?;
                 a.resume = true;
@@ -56,7 +69,7 @@ fn parse() -> std::result::Result<Args, String> {
             "-h" | "--help" => {
                 println!(
                     "throughput [--dim 2|3] [--n N1,N2,...] [--threads T] [--seconds S per size] \
-                     [--out DIR (default out/throughput)] [--resume DIR]"
+                     [--law elastic|plastic] [--out DIR (default out/throughput)] [--resume DIR]"
                 );
                 std::process::exit(0);
             }
@@ -69,7 +82,7 @@ fn parse() -> std::result::Result<Args, String> {
     Ok(a)
 }
 
-fn block<D: Dim>(n: usize, threads: usize) -> Result<Simulation<D>> {
+fn block<D: Dim>(n: usize, threads: usize, plastic: bool) -> Result<Simulation<D>> {
     let d = 1e-4;
     let packing = if D::N == 2 {
         Packing::Hexagonal
@@ -79,7 +92,11 @@ fn block<D: Dim>(n: usize, threads: usize) -> Result<Simulation<D>> {
     let per_site = packing.cell_volume(d, 1.0);
     let side = (n as f64 * per_site).powf(1.0 / D::N as f64);
     let mut b = SceneBuilder::<D>::new();
-    let m = b.material(Material::duralumin_d16());
+    let m = b.material(if plastic {
+        Material::duralumin_d16_plastic().with_fracture(Fracture::d16())
+    } else {
+        Material::duralumin_d16()
+    });
     b.body(
         "block",
         &Region::cuboid([0.0; 3], [side, side, side]),
@@ -112,9 +129,9 @@ fn block<D: Dim>(n: usize, threads: usize) -> Result<Simulation<D>> {
 }
 
 /// Measure one size; returns its line of figures.
-fn measure<D: Dim>(n: usize, threads: usize, seconds: f64) -> Result<String> {
+fn measure<D: Dim>(n: usize, threads: usize, seconds: f64, plastic: bool) -> Result<String> {
     let t_build = Instant::now();
-    let mut sim = block::<D>(n, threads)?;
+    let mut sim = block::<D>(n, threads, plastic)?;
     let build = t_build.elapsed().as_secs_f64();
     sim.run_steps(5)?;
     let t0 = sim.stage_times();
@@ -128,9 +145,9 @@ fn measure<D: Dim>(n: usize, threads: usize, seconds: f64) -> Result<String> {
     let t1 = sim.stage_times();
     let share = |a: f64, b: f64| 100.0 * (a - b) / (t1.total() - t0.total());
     Ok(format!(
-        "{}D {:>8} automata, {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
+        "{}D {} {:>8} automata, {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
          integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s",
-        D::N, sim.len(), threads, steps, wall, sim.len() as f64 * steps as f64 / wall,
+        D::N, if plastic { "elastic-plastic" } else { "elastic" }, sim.len(), threads, steps, wall, sim.len() as f64 * steps as f64 / wall,
         sim.memory_bytes() as f64 / sim.len() as f64,
         share(t1.integrate, t0.integrate), share(t1.neighbours, t0.neighbours), share(t1.geometry, t0.geometry),
         share(t1.pairs, t0.pairs), share(t1.gather, t0.gather), build
@@ -146,7 +163,7 @@ fn main() {
         }
     };
     println!(
-        "machine: {} logical cores; elastic bonded block, default settings (Δt = 0.5 Δt_crit)",
+        "machine: {} logical cores; bonded block, default settings (Δt = 0.5 Δt_crit)",
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
@@ -161,9 +178,10 @@ fn main() {
 fn sizes(args: &Args) -> std::result::Result<(), String> {
     let out = common::output_dir(&args.out)?;
     let key = format!(
-        "throughput threads {} seconds {} (build {})",
+        "throughput threads {} seconds {} plastic {} (build {})",
         args.threads,
         args.seconds,
+        args.plastic,
         env!("CARGO_PKG_VERSION")
     );
     let mut done = common::Finished::open(&out, "throughput sizes", &key, args.resume)?;
@@ -172,9 +190,9 @@ fn sizes(args: &Args) -> std::result::Result<(), String> {
         for &n in &args.ns {
             let line = done.case(&format!("{dim}D N {n}"), || {
                 let r = if dim == 2 {
-                    measure::<D2>(n, args.threads, args.seconds)
+                    measure::<D2>(n, args.threads, args.seconds, args.plastic)
                 } else {
-                    measure::<D3>(n, args.threads, args.seconds)
+                    measure::<D3>(n, args.threads, args.seconds, args.plastic)
                 };
                 r.map_err(|e| e.to_string())
             })?;

@@ -175,6 +175,76 @@ fn d3_n6_stiff_impact() {
     n6::<D3>();
 }
 
+/// A rigid pin (mca-fsw's tool, penalty contact with damping and Coulomb friction, turning at
+/// 2000 rad/s) driven at 10 m/s into a plastic, breakable D16 block held at its back face until
+/// it is one automaton size deep: no blow-up, no guard fired, the pin in contact at the end, the ledger closed (the
+/// tool's forces are external work).
+fn pin_impact<D: Dim>() {
+    use mca::fsw::{ContactLaw, Kinematics, PinShape, Tool};
+    let d = 1e-3;
+    let n = if D::N == 2 { 12.0 } else { 6.0 };
+    let m = Material::duralumin_d16_plastic().with_fracture(Fracture::d16());
+    let mut b = common::block::<D>(m, common::packing::<D>(), d, [n, n, n]);
+    // The back face held: the block takes the impact instead of flying off.
+    let back = b.group(
+        "back",
+        &Region::cuboid([(n - 1.5) * d, -1.0, -1.0], [1.0; 3]),
+    );
+    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    sim.fix(back).unwrap();
+    let r = 1e-3;
+    let gap = 0.05 * d;
+    let kin = Kinematics {
+        omega: 2000.0,
+        v_trans: 10.0,
+        start: 0.0,
+        plunge: None,
+        ultrasonic: None,
+    };
+    let centre = [-(0.5 * d + r + gap), 0.5 * n * d, 0.5 * n * d];
+    let mut tool = Tool::new(
+        &sim,
+        PinShape::disc(2.0 * r),
+        centre,
+        kin,
+        ContactLaw::default(),
+    )
+    .unwrap();
+    let steps = ((gap + d) / (10.0 * sim.dt())).ceil() as usize;
+    let mut most = 0;
+    for _ in 0..steps {
+        tool.step(&mut sim).unwrap();
+        most = most.max(tool.loads().contacts);
+    }
+    let e = sim.energy();
+    let loads = tool.loads();
+    println!(
+        "pin impact {}: {steps} steps at {:.3e} s, pin 1 d deep, {} contacts (most {most}), \
+         force {:.3e} N, kinetic/external {:.3}, plastic/external {:.3}, relative imbalance {:.2e}",
+        common::name::<D>(),
+        sim.dt(),
+        loads.contacts,
+        loads.force[0],
+        e.kinetic / e.external,
+        e.plastic / e.external,
+        e.relative_imbalance()
+    );
+    assert!(loads.contacts > 0 && most >= loads.contacts);
+    assert!(loads.force[0] < 0.0, "the block pushes the pin back");
+    assert!(sim.positions().iter().all(|p| p.is_finite()));
+    assert!(e.plastic > 0.0, "the impact yields the block");
+    assert!(e.relative_imbalance() < 1e-3, "{e:?}");
+}
+
+#[test]
+fn d2_rigid_pin_impact_at_10_m_per_s() {
+    pin_impact::<D2>();
+}
+#[test]
+fn d3_rigid_pin_impact_at_10_m_per_s() {
+    pin_impact::<D3>();
+}
+
 /// Complete fragmentation: a weak bar under a fast uniform expansion loses every bond; the run
 /// stays finite, no energy is created (kinetic ≤ work put in) and the ledger closes to 1e-3
 /// although each bond opens within about one step (the pairs move farther per step than their

@@ -450,8 +450,19 @@ impl Dim for D3 {
     fn rot_identity() -> Self::Rotation {
         nalgebra::UnitQuaternion::identity()
     }
+    #[inline]
     fn rot_advance(r: &Self::Rotation, w_dt: &Self::Angular) -> Self::Rotation {
-        nalgebra::UnitQuaternion::from_scaled_axis(*w_dt) * r
+        let t2 = w_dt.norm_squared();
+        if t2 < 1e-4 {
+            // The rotation of angle θ = |w dt| < 1e-2 of one step by Taylor series (error
+            // < 1e-20): cos(θ/2) and sin(θ/2)/θ without the library's sin/cos.
+            let c = 1.0 - t2 / 8.0 * (1.0 - t2 / 48.0 * (1.0 - t2 / 120.0));
+            let s = 0.5 * (1.0 - t2 / 24.0 * (1.0 - t2 / 80.0 * (1.0 - t2 / 168.0)));
+            let q = nalgebra::Quaternion::new(c, s * w_dt.x, s * w_dt.y, s * w_dt.z);
+            nalgebra::UnitQuaternion::new_unchecked(q) * r
+        } else {
+            nalgebra::UnitQuaternion::from_scaled_axis(*w_dt) * r
+        }
     }
     fn rot_vector(r: &Self::Rotation) -> [f64; 3] {
         let v = r.scaled_axis();
@@ -500,6 +511,19 @@ mod tests {
         let m0 = Vector2::new(1.0, 0.0);
         let m1 = Vector2::new(0.6, 0.8);
         assert!((D2::carry(&m0, &m0, &m1, 0.0) - m1).norm() < 1e-15);
+    }
+
+    #[test]
+    fn small_step_rotation_matches_the_library() {
+        let r0 = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -1.2, 0.7));
+        for &a in &[0.0, 1e-9, 1e-5, 3e-3, 9.9e-3, 1.2e-2, 0.5] {
+            let w = Vector3::new(0.6, -0.48, 0.64) * a;
+            let ours = D3::rot_advance(&r0, &w);
+            let lib = nalgebra::UnitQuaternion::from_scaled_axis(w) * r0;
+            let d = (ours.coords - lib.coords).norm();
+            assert!(d < 4e-16, "angle {a}: {d:e}");
+            assert!((ours.coords.norm() - 1.0).abs() < 4e-16);
+        }
     }
 
     #[test]

@@ -375,6 +375,201 @@ fn law_step<D: Dim, const MOTION: bool>(
 /// Pairs per chunk of the energy reduction: fixed, so sums are the same for any thread count.
 const CHUNK: usize = 2048;
 
+/// Automata per chunk of the radial return (fixed: its dissipation sums the same for any thread
+/// count).
+const RETURN_CHUNK: usize = 1024;
+
+/// Automata per chunk of the kick and the drift.
+const KICK_CHUNK: usize = 2048;
+
+/// What bond breaking and bond formation read of the automata in one step.
+struct BreakContext<'a, D: Dim> {
+    stress: &'a [Sym3],
+    materials: &'a [Material],
+    material: &'a [u16],
+    motion: &'a [PairMotion<D>],
+    w: &'a [D::Angular],
+    plastic: Option<&'a PlasticState>,
+    thickness: f64,
+    dt: f64,
+    /// Number of the step being taken and the time at its end (s), for the events.
+    step: u64,
+    time: f64,
+}
+
+/// One chunk's share of bond breaking and formation.
+#[derive(Default)]
+struct BreakChunk {
+    /// Work taken back from `stored` (J).
+    back: f64,
+    broken: u64,
+    formed: u64,
+    events: Vec<BondEvent>,
+}
+
+impl<D: Dim> BreakContext<'_, D> {
+    fn event(&self, p: &Pair<D>, kind: EventKind) -> BondEvent {
+        BondEvent {
+            step: self.step,
+            time: self.time,
+            i: p.i,
+            j: p.j,
+            kind,
+        }
+    }
+
+    /// Breaking of bond `k` (or formation, for a contact).
+    #[inline]
+    fn pair(&self, k: usize, pk: &mut Pair<D>, out: &mut BreakChunk) {
+        let p = *pk;
+        if p.kind == PairKind::Contact {
+            self.weld(pk, out);
+            return;
+        }
+        if p.kind != PairKind::Bonded {
+            return;
+        }
+        let (i, j) = (p.i as usize, p.j as usize);
+        let (mi, mj) = (
+            &self.materials[self.material[i] as usize],
+            &self.materials[self.material[j] as usize],
+        );
+        let fr = match (&mi.fracture, &mj.fracture) {
+            (Some(a), Some(b)) => {
+                if a.tensile <= b.tensile {
+                    a
+                } else {
+                    b
+                }
+            }
+            (Some(a), None) | (None, Some(a)) => a,
+            (None, None) => return,
+        };
+        let r = p.r;
+        let sc = self.stress[i]
+            .scale(p.q_ji() / r)
+            .add(&self.stress[j].scale(p.q_ij / r));
+        // The face carries the bonded part's own specific forces (the bridge that breaks).
+        let tp = p.n * p.sigma_mean() + p.tau_mean();
+        let diff = tp - D::tensor_dot(&sc, &p.n);
+        let mut c = sc;
+        D::add_sym_outer(&mut c, 2.0, &diff, &p.n);
+        D::add_sym_outer(&mut c, -diff.dot(&p.n), &p.n, &p.n);
+        let a = fr.compressive / fr.tensile;
+        let sig_eq = 0.5 * (a + 1.0) * c.von_mises() + 1.5 * (a - 1.0) * c.mean();
+        let over = sig_eq >= fr.compressive;
+        let mut q = p;
+        let before = q.aux;
+        match fr.law {
+            BreakLaw::Instantaneous => {
+                if over {
+                    q.aux = 0.0;
+                }
+            }
+            BreakLaw::Stable { rate } => {
+                if over {
+                    q.aux = (q.aux - rate * self.motion[k].deq).max(0.0);
+                }
+            }
+            BreakLaw::Unstable { crack_speed } => {
+                if over {
+                    q.crack = true;
+                }
+                if q.crack {
+                    let l = if D::N == 2 {
+                        q.area / self.thickness
+                    } else {
+                        q.area.sqrt()
+                    };
+                    q.aux = (q.aux - crack_speed / l * self.dt).max(0.0);
+                }
+            }
+        }
+        if q.aux != before && before == 1.0 || q.aux == 0.0 {
+            // Mode by the stress triaxiality η = σ_m/σ_int of the contact: uniaxial
+            // tension has η = 1/3, pure shear 0, uniaxial compression −1/3; split halfway.
+            let eta = c.mean() / c.von_mises().max(1e-300);
+            let mode = if eta > 1.0 / 6.0 {
+                BreakMode::Tension
+            } else if eta < -1.0 / 6.0 {
+                BreakMode::Compression
+            } else {
+                BreakMode::Shear
+            };
+            if before == 1.0 && q.aux < 1.0 {
+                out.events
+                    .push(self.event(&p, EventKind::BreakStarted(mode)));
+            }
+            if q.aux == 0.0 {
+                out.events.push(self.event(&p, EventKind::Broken(mode)));
+                out.broken += 1;
+                // Fully broken: a contact if compressed, otherwise a candidate.
+                q.aux = 0.0;
+                q.crack = false;
+                q.moment = D::Angular::default();
+                if q.sigma_mean() < 0.0 {
+                    q.kind = PairKind::Contact;
+                } else {
+                    q.kind = PairKind::Open;
+                    q.reset_stress();
+                }
+            }
+        }
+        if q.aux != before {
+            let (wn0, wt0) = p.weights();
+            let (wn1, wt1) = q.weights();
+            let m = &self.motion[k];
+            out.back += 0.5
+                * p.area
+                * ((wn0 * p.sigma_mean() - wn1 * q.sigma_mean()) * m.dr
+                    + (p.tau_mean() * wt0 - q.tau_mean() * wt1).dot(&m.dut));
+            // The moment of resistance to rotation, dropped on a full break: its work was
+            // booked as −(M₀ + M₁)·Δφ/2 with Δφ = (ω_i − ω_j)Δt at mid-step.
+            let dphi = (self.w[i] - self.w[j]) * self.dt;
+            out.back -= 0.5 * (p.moment - q.moment).dot(&dphi);
+        }
+        *pk = q;
+    }
+
+    /// Bond formation (formulation §6): an unbonded pair compressed to yield (`|σ̄| ≥ σ_Y` of
+    /// the weaker side) accumulates the mean plastic work density of its two automata; at the
+    /// bond energy `W_b` it becomes a bond with its current (compressive) forces, free to carry
+    /// tension.
+    #[inline]
+    fn weld(&self, p: &mut Pair<D>, out: &mut BreakChunk) {
+        let Some(pl) = self.plastic else {
+            return;
+        };
+        let (i, j) = (p.i as usize, p.j as usize);
+        let (mi, mj) = (
+            &self.materials[self.material[i] as usize],
+            &self.materials[self.material[j] as usize],
+        );
+        let (Some(wi), Some(wj)) = (mi.bond_energy, mj.bond_energy) else {
+            return;
+        };
+        let yield_of = |m: &Material, e: f64| {
+            m.plasticity
+                .as_ref()
+                .map(|pp| pp.hardening.yield_stress(e))
+                .unwrap_or(f64::INFINITY)
+        };
+        let sy = yield_of(mi, pl.ep[i]).min(yield_of(mj, pl.ep[j]));
+        let s = p.sigma_mean();
+        if s < 0.0 && -s >= sy {
+            p.aux += 0.5 * (pl.dwp[i] + pl.dwp[j]);
+            if p.aux >= wi.max(wj) {
+                p.kind = PairKind::Bonded;
+                p.aux = 1.0;
+                p.crack = false;
+                p.moment = D::Angular::default();
+                out.formed += 1;
+                out.events.push(self.event(p, EventKind::Bonded));
+            }
+        }
+    }
+}
+
 /// A running simulation of a scene.
 pub struct Simulation<D: Dim> {
     // Scene data.
@@ -1042,77 +1237,134 @@ impl<D: Dim> Simulation<D> {
         let ld = self.settings.local_damping;
         let has_ext = !self.f_ext.is_empty();
         let has_field = !self.f_field.is_empty();
-        let mut w_ext = 0.0;
-        let mut w_num = 0.0;
-        let mut ke = 0.0;
-        for i in 0..self.x.len() {
-            if self.kind[i] == FREE {
-                let mut ft = self.f[i];
-                let mut fe = D::zero();
-                if has_ext {
-                    fe += self.f_ext[i];
-                }
-                if has_field {
-                    fe += self.f_field[i];
-                }
-                ft += fe;
-                let v0 = self.v[i];
-                let mut fd = D::zero();
-                if ld > 0.0 {
-                    for k in 0..D::N {
-                        fd[k] = -ld * ft[k].abs() * v0[k].signum() * (v0[k] != 0.0) as u8 as f64;
+        let n = self.x.len();
+        let chunks = n.div_ceil(KICK_CHUNK);
+        // The thermal model's dissipation per automaton, written only with local damping.
+        let heat: Vec<Option<&mut [f64]>> = match self.heat.as_mut() {
+            Some(hs) if ld > 0.0 => hs.dissipated.chunks_mut(KICK_CHUNK).map(Some).collect(),
+            _ => (0..chunks).map(|_| None).collect(),
+        };
+        type Job<'a, V, W> = (usize, ((&'a mut [V], &'a mut [W]), Option<&'a mut [f64]>));
+        let jobs: Vec<Job<'_, D::Vector, D::Angular>> = self
+            .v
+            .chunks_mut(KICK_CHUNK)
+            .zip(self.w.chunks_mut(KICK_CHUNK))
+            .zip(heat)
+            .enumerate()
+            .collect();
+        let (f, f_ext, f_field, torque) = (&self.f, &self.f_ext, &self.f_field, &self.torque);
+        let (kind, mass, inv_mass, inertia) =
+            (&self.kind, &self.mass, &self.inv_mass, &self.inertia);
+        // Per chunk: external work, numerical-damping work, kinetic energy (J).
+        let body = |(c, ((vs, ws), mut hd)): Job<'_, D::Vector, D::Angular>| -> [f64; 3] {
+            let (mut w_ext, mut w_num, mut ke) = (0.0, 0.0, 0.0);
+            for l in 0..vs.len() {
+                let i = c * KICK_CHUNK + l;
+                if kind[i] == FREE {
+                    let mut ft = f[i];
+                    let mut fe = D::zero();
+                    if has_ext {
+                        fe += f_ext[i];
                     }
-                }
-                let v1 = v0 + (ft + fd) * (self.inv_mass[i] * h);
-                let va = (v0 + v1) * 0.5;
-                if has_ext || has_field {
-                    w_ext += fe.dot(&va) * h;
-                }
-                let mut wi = 0.0;
-                if ld > 0.0 {
-                    wi -= fd.dot(&va) * h;
-                }
-                self.v[i] = v1;
-                let tq = self.torque[i];
-                let w0 = self.w[i];
-                let mut td = D::Angular::default();
-                if ld > 0.0 {
-                    // Damp the spin the same way, on the torque's magnitude.
-                    let tn = tq.norm2().sqrt();
-                    let wn = w0.norm2().sqrt();
-                    if wn > 0.0 {
-                        td = w0 * (-ld * tn / wn);
+                    if has_field {
+                        fe += f_field[i];
                     }
-                }
-                let w1 = w0 + (tq + td) * (h / self.inertia[i]);
-                if ld > 0.0 {
-                    wi -= td.dot(&((w0 + w1) * 0.5)) * h;
-                    w_num += wi;
-                    if let Some(hs) = self.heat.as_mut() {
-                        hs.dissipated[i] += wi;
+                    ft += fe;
+                    let v0 = vs[l];
+                    let mut fd = D::zero();
+                    if ld > 0.0 {
+                        for k in 0..D::N {
+                            fd[k] =
+                                -ld * ft[k].abs() * v0[k].signum() * (v0[k] != 0.0) as u8 as f64;
+                        }
                     }
+                    let v1 = v0 + (ft + fd) * (inv_mass[i] * h);
+                    let va = (v0 + v1) * 0.5;
+                    if has_ext || has_field {
+                        w_ext += fe.dot(&va) * h;
+                    }
+                    let mut wi = 0.0;
+                    if ld > 0.0 {
+                        wi -= fd.dot(&va) * h;
+                    }
+                    vs[l] = v1;
+                    let tq = torque[i];
+                    let w0 = ws[l];
+                    let mut td = D::Angular::default();
+                    if ld > 0.0 {
+                        // Damp the spin the same way, on the torque's magnitude.
+                        let tn = tq.norm2().sqrt();
+                        let wn = w0.norm2().sqrt();
+                        if wn > 0.0 {
+                            td = w0 * (-ld * tn / wn);
+                        }
+                    }
+                    let w1 = w0 + (tq + td) * (h / inertia[i]);
+                    if ld > 0.0 {
+                        wi -= td.dot(&((w0 + w1) * 0.5)) * h;
+                        w_num += wi;
+                        if let Some(hd) = hd.as_deref_mut() {
+                            hd[l] += wi;
+                        }
+                    }
+                    ws[l] = w1;
                 }
-                self.w[i] = w1;
+                ke += 0.5 * (mass[i] * vs[l].norm2() + inertia[i] * ws[l].norm2());
             }
-            ke += 0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+            [w_ext, w_num, ke]
+        };
+        let par = self.pool.is_some();
+        let sums: Vec<[f64; 3]> = Self::run(&self.pool, || {
+            if par {
+                jobs.into_par_iter().map(body).collect()
+            } else {
+                jobs.into_iter().map(body).collect()
+            }
+        });
+        // Summed chunk by chunk in automaton order (the same for any thread count).
+        let mut ke = 0.0;
+        for [we, wn, k] in sums {
+            self.ledger.external += we;
+            self.ledger.numerical += wn;
+            ke += k;
         }
-        self.ledger.external += w_ext;
-        self.ledger.numerical += w_num;
         ke
     }
 
+    /// Drift positions (and orientations) by `dt`.
     fn drift(&mut self, dt: f64) {
-        let mut maxd2: f64 = self.max_disp2;
-        for i in 0..self.x.len() {
-            if self.kind[i] == FREE {
-                self.x[i] += self.v[i] * dt;
-                self.rot[i] = D::rot_advance(&self.rot[i], &(self.w[i] * dt));
-                let dd = (self.x[i] - self.x_build[i]).norm2();
-                if dd > maxd2 {
-                    maxd2 = dd;
+        let (v, w, kind, x_build) = (&self.v, &self.w, &self.kind, &self.x_build);
+        type Job<'a, X, R> = (usize, (&'a mut [X], &'a mut [R]));
+        let body = |(c, (xs, rs)): Job<'_, D::Vector, D::Rotation>| -> f64 {
+            let mut maxd2: f64 = 0.0;
+            for l in 0..xs.len() {
+                let i = c * KICK_CHUNK + l;
+                if kind[i] == FREE {
+                    xs[l] += v[i] * dt;
+                    rs[l] = D::rot_advance(&rs[l], &(w[i] * dt));
+                    maxd2 = maxd2.max((xs[l] - x_build[i]).norm2());
                 }
             }
-        }
+            maxd2
+        };
+        let par = self.pool.is_some();
+        let (x, rot) = (&mut self.x, &mut self.rot);
+        let most: Vec<f64> = Self::run(&self.pool, || {
+            if par {
+                x.par_chunks_mut(KICK_CHUNK)
+                    .zip(rot.par_chunks_mut(KICK_CHUNK))
+                    .enumerate()
+                    .map(body)
+                    .collect()
+            } else {
+                x.chunks_mut(KICK_CHUNK)
+                    .zip(rot.chunks_mut(KICK_CHUNK))
+                    .enumerate()
+                    .map(body)
+                    .collect()
+            }
+        });
+        let mut maxd2 = most.into_iter().fold(self.max_disp2, f64::max);
         let t1 = self.time + dt;
         let mut react = 0.0;
         for g in &mut self.motions {
@@ -1167,6 +1419,7 @@ impl<D: Dim> Simulation<D> {
         let x = &self.x;
         let diam = &self.diameter;
         let par = self.pool.is_some();
+        let fused = !par && self.faces.is_none();
         // 4a. geometry per pair.
         {
             let pairs = &mut self.pairs;
@@ -1199,16 +1452,32 @@ impl<D: Dim> Simulation<D> {
                     }
                 }
             };
-            Self::run(&self.pool, || {
-                if par {
-                    pairs
-                        .par_iter_mut()
-                        .zip(scratch.par_iter_mut())
-                        .for_each(body)
-                } else {
-                    pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
+            if fused {
+                // Sequential: each pair scatters its share of the predictor (4b) to its two
+                // automata while its geometry is in cache. The adjacency lists are in pair
+                // order, so every automaton sums the same terms in the same order as the
+                // gather below: bitwise the same Δσ_m, one pass over the pairs fewer.
+                let dsm = &mut self.dsm;
+                dsm.fill(0.0);
+                for (p, s) in pairs.iter_mut().zip(scratch.iter_mut()) {
+                    body((&mut *p, &mut *s));
+                    if p.kind != PairKind::Open {
+                        dsm[p.i as usize] += p.q_ij * p.area * (s.r1 - p.r) / p.r;
+                        dsm[p.j as usize] += p.q_ji() * p.area * (s.r1 - p.r) / p.r;
+                    }
                 }
-            });
+            } else {
+                Self::run(&self.pool, || {
+                    if par {
+                        pairs
+                            .par_iter_mut()
+                            .zip(scratch.par_iter_mut())
+                            .for_each(body)
+                    } else {
+                        pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
+                    }
+                });
+            }
         }
         if self.faces.is_some() {
             self.faces_prepare(dt);
@@ -1242,7 +1511,11 @@ impl<D: Dim> Simulation<D> {
             };
             let dsm = &mut self.dsm;
             Self::run(&self.pool, || {
-                if par {
+                if fused {
+                    for (i, d) in dsm.iter_mut().enumerate() {
+                        *d = coeffs[mat[i] as usize].k_m * *d / vol[i];
+                    }
+                } else if par {
                     dsm.par_iter_mut().enumerate().for_each(body)
                 } else {
                     dsm.iter_mut().enumerate().for_each(body)
@@ -1667,73 +1940,142 @@ impl<D: Dim> Simulation<D> {
             return;
         };
         let plane_stress = D::N == 2 && self.plane == PlaneMode::Stress;
-        let mut dissipated = 0.0;
-        for i in 0..self.x.len() {
-            let mat = &self.materials[self.material[i] as usize];
-            let Some(p) = mat.plasticity.as_ref() else {
-                pl.alpha[i] = 1.0;
-                pl.beta[i] = 0.0;
-                continue;
-            };
-            let g = mat.shear;
-            let tf = match &p.temperature_factor {
-                Some(f) => f(pl.temperature.get(i).copied().unwrap_or(293.15)),
-                None => 1.0,
-            };
-            pl.dwp[i] = 0.0;
-            let mut s = self.stress[i];
-            let (mut alpha, mut beta) = (1.0, 0.0);
-            let lam = mat.lame();
-            let zz_coupling = lam / (lam + 2.0 * g);
-            let temp = pl.temperature.get(i).copied().unwrap_or(293.15);
-            for _ in 0..if plane_stress { 12 } else { 1 } {
-                let r = match &p.thermal_curves {
-                    Some(tc) => crate::plasticity::radial_return_with(
-                        |e| tc.segment(e, temp),
-                        s.von_mises(),
-                        pl.ep[i],
-                        g,
+        let n = self.x.len();
+        let chunks = n.div_ceil(RETURN_CHUNK);
+        let PlasticState {
+            ep,
+            wp,
+            dwp,
+            alpha,
+            beta,
+            temperature,
+            ..
+        } = pl;
+        let temperature = &*temperature;
+        // The optional per-automaton outputs, chunked alike (none where absent).
+        let szz: Vec<Option<&mut [f64]>> = if self.szz.is_empty() {
+            (0..chunks).map(|_| None).collect()
+        } else {
+            self.szz.chunks_mut(RETURN_CHUNK).map(Some).collect()
+        };
+        let heat: Vec<Option<&mut [f64]>> = match self.heat.as_mut() {
+            Some(h) => h.plastic.chunks_mut(RETURN_CHUNK).map(Some).collect(),
+            None => (0..chunks).map(|_| None).collect(),
+        };
+        type Job<'a> = (
+            usize,
+            (
+                (
+                    (
+                        (
+                            ((&'a mut [Sym3], &'a mut [f64]), &'a mut [f64]),
+                            &'a mut [f64],
+                        ),
+                        &'a mut [f64],
                     ),
-                    None => crate::plasticity::radial_return(
-                        &p.hardening,
-                        s.von_mises(),
-                        pl.ep[i],
-                        g,
-                        tf,
-                    ),
+                    &'a mut [f64],
+                ),
+                (Option<&'a mut [f64]>, Option<&'a mut [f64]>),
+            ),
+        );
+        let jobs: Vec<Job<'_>> = self
+            .stress
+            .chunks_mut(RETURN_CHUNK)
+            .zip(ep.chunks_mut(RETURN_CHUNK))
+            .zip(wp.chunks_mut(RETURN_CHUNK))
+            .zip(dwp.chunks_mut(RETURN_CHUNK))
+            .zip(alpha.chunks_mut(RETURN_CHUNK))
+            .zip(beta.chunks_mut(RETURN_CHUNK))
+            .zip(szz.into_iter().zip(heat))
+            .enumerate()
+            .collect();
+        let materials = &self.materials;
+        let material = &self.material;
+        let volume = &self.volume;
+        let body = |(c, ((((((stress, ep), wp), dwp), alpha), beta), (mut szz, mut heat))): Job<
+            '_,
+        >|
+         -> f64 {
+            let mut dissipated = 0.0;
+            for l in 0..stress.len() {
+                let i = c * RETURN_CHUNK + l;
+                let mat = &materials[material[i] as usize];
+                let Some(p) = mat.plasticity.as_ref() else {
+                    alpha[l] = 1.0;
+                    beta[l] = 0.0;
+                    continue;
                 };
-                if r.dep == 0.0 {
-                    break;
+                let g = mat.shear;
+                let temp = temperature.get(i).copied().unwrap_or(293.15);
+                let tf = match &p.temperature_factor {
+                    Some(f) => f(temp),
+                    None => 1.0,
+                };
+                dwp[l] = 0.0;
+                let mut s = stress[l];
+                let (mut al, mut be) = (1.0, 0.0);
+                let lam = mat.lame();
+                let zz_coupling = lam / (lam + 2.0 * g);
+                for _ in 0..if plane_stress { 12 } else { 1 } {
+                    let r = match &p.thermal_curves {
+                        Some(tc) => crate::plasticity::radial_return_with(
+                            |e| tc.segment(e, temp),
+                            s.von_mises(),
+                            ep[l],
+                            g,
+                        ),
+                        None => crate::plasticity::radial_return(
+                            &p.hardening,
+                            s.von_mises(),
+                            ep[l],
+                            g,
+                            tf,
+                        ),
+                    };
+                    if r.dep == 0.0 {
+                        break;
+                    }
+                    ep[l] += r.dep;
+                    wp[l] += r.work;
+                    dwp[l] += r.work;
+                    dissipated += r.work * volume[i];
+                    if let Some(h) = heat.as_deref_mut() {
+                        h[l] += r.work * volume[i];
+                    }
+                    let m = s.mean();
+                    let dev = s.deviator().scale(r.factor);
+                    s = dev.add(&Sym3::iso(m));
+                    al *= r.factor;
+                    be = be * r.factor + m * (1.0 - r.factor);
+                    if plane_stress {
+                        // Remove the σ_zz the return created by an elastic ε_zz: in-plane
+                        // Δσ = −σ_zz λ/(λ + 2G), isotropic in the plane.
+                        let c = -s.zz * zz_coupling;
+                        s.xx += c;
+                        s.yy += c;
+                        s.zz = 0.0;
+                        be += c;
+                    }
                 }
-                pl.ep[i] += r.dep;
-                pl.wp[i] += r.work;
-                pl.dwp[i] += r.work;
-                dissipated += r.work * self.volume[i];
-                if let Some(h) = self.heat.as_mut() {
-                    h.plastic[i] += r.work * self.volume[i];
+                if let Some(z) = szz.as_deref_mut() {
+                    z[l] = s.zz;
                 }
-                let m = s.mean();
-                let dev = s.deviator().scale(r.factor);
-                s = dev.add(&Sym3::iso(m));
-                alpha *= r.factor;
-                beta = beta * r.factor + m * (1.0 - r.factor);
-                if plane_stress {
-                    // Remove the σ_zz the return created by an elastic ε_zz: in-plane
-                    // Δσ = −σ_zz λ/(λ + 2G), isotropic in the plane.
-                    let c = -s.zz * zz_coupling;
-                    s.xx += c;
-                    s.yy += c;
-                    s.zz = 0.0;
-                    beta += c;
-                }
+                stress[l] = s;
+                alpha[l] = al;
+                beta[l] = be;
             }
-            if !self.szz.is_empty() {
-                self.szz[i] = s.zz;
+            dissipated
+        };
+        let par = self.pool.is_some();
+        let sums: Vec<f64> = Self::run(&self.pool, || {
+            if par {
+                jobs.into_par_iter().map(body).collect()
+            } else {
+                jobs.into_iter().map(body).collect()
             }
-            self.stress[i] = s;
-            pl.alpha[i] = alpha;
-            pl.beta[i] = beta;
-        }
+        });
+        // Summed chunk by chunk in automaton order (the same for any thread count).
+        let dissipated = sums.into_iter().fold(0.0, |a, x| a + x);
         pl.dissipated += dissipated;
         self.ledger.plastic += dissipated;
         self.ledger.stored -= dissipated;
@@ -1750,174 +2092,45 @@ impl<D: Dim> Simulation<D> {
     /// force the automata actually felt. (Without it a bond that opens within one step — a fast
     /// tear moves a pair farther in a step than its elastic stretch at the break — leaves half
     /// its last force's work booked and the ledger open by several per cent.)
+    /// The pairs are visited in fixed chunks (in parallel when the simulation has a pool); each
+    /// chunk's events, counts and ledger correction are merged in chunk order, so the events come
+    /// in pair order and every sum is the same for any thread count.
     fn break_bonds(&mut self, dt: f64) {
-        let h = self.thickness;
-        let mut back = 0.0;
-        for k in 0..self.pairs.len() {
-            let p = self.pairs[k];
-            if p.kind == PairKind::Contact {
-                self.weld(k, dt);
-                continue;
-            }
-            if p.kind != PairKind::Bonded {
-                continue;
-            }
-            let (i, j) = (p.i as usize, p.j as usize);
-            let (mi, mj) = (
-                &self.materials[self.material[i] as usize],
-                &self.materials[self.material[j] as usize],
-            );
-            let fr = match (&mi.fracture, &mj.fracture) {
-                (Some(a), Some(b)) => {
-                    if a.tensile <= b.tensile {
-                        a
-                    } else {
-                        b
-                    }
-                }
-                (Some(a), None) | (None, Some(a)) => a,
-                (None, None) => continue,
-            };
-            let r = p.r;
-            let sc = self.stress[i]
-                .scale(p.q_ji() / r)
-                .add(&self.stress[j].scale(p.q_ij / r));
-            // The face carries the bonded part's own specific forces (the bridge that breaks).
-            let tp = p.n * p.sigma_mean() + p.tau_mean();
-            let diff = tp - D::tensor_dot(&sc, &p.n);
-            let mut c = sc;
-            D::add_sym_outer(&mut c, 2.0, &diff, &p.n);
-            D::add_sym_outer(&mut c, -diff.dot(&p.n), &p.n, &p.n);
-            let a = fr.compressive / fr.tensile;
-            let sig_eq = 0.5 * (a + 1.0) * c.von_mises() + 1.5 * (a - 1.0) * c.mean();
-            let over = sig_eq >= fr.compressive;
-            let mut q = p;
-            let before = q.aux;
-            match fr.law {
-                BreakLaw::Instantaneous => {
-                    if over {
-                        q.aux = 0.0;
-                    }
-                }
-                BreakLaw::Stable { rate } => {
-                    if over {
-                        q.aux = (q.aux - rate * self.motion[k].deq).max(0.0);
-                    }
-                }
-                BreakLaw::Unstable { crack_speed } => {
-                    if over {
-                        q.crack = true;
-                    }
-                    if q.crack {
-                        let l = if D::N == 2 { q.area / h } else { q.area.sqrt() };
-                        q.aux = (q.aux - crack_speed / l * dt).max(0.0);
-                    }
-                }
-            }
-            if q.aux != before && before == 1.0 || q.aux == 0.0 {
-                // Mode by the stress triaxiality η = σ_m/σ_int of the contact: uniaxial
-                // tension has η = 1/3, pure shear 0, uniaxial compression −1/3; split halfway.
-                let eta = c.mean() / c.von_mises().max(1e-300);
-                let mode = if eta > 1.0 / 6.0 {
-                    BreakMode::Tension
-                } else if eta < -1.0 / 6.0 {
-                    BreakMode::Compression
-                } else {
-                    BreakMode::Shear
-                };
-                if before == 1.0 && q.aux < 1.0 {
-                    self.events.push(BondEvent {
-                        step: self.steps + 1,
-                        time: self.time + dt,
-                        i: p.i,
-                        j: p.j,
-                        kind: EventKind::BreakStarted(mode),
-                    });
-                }
-                if q.aux == 0.0 {
-                    self.events.push(BondEvent {
-                        step: self.steps + 1,
-                        time: self.time + dt,
-                        i: p.i,
-                        j: p.j,
-                        kind: EventKind::Broken(mode),
-                    });
-                    self.broken += 1;
-                    // Fully broken: a contact if compressed, otherwise a candidate.
-                    q.aux = 0.0;
-                    q.crack = false;
-                    q.moment = D::Angular::default();
-                    if q.sigma_mean() < 0.0 {
-                        q.kind = PairKind::Contact;
-                    } else {
-                        q.kind = PairKind::Open;
-                        q.reset_stress();
-                    }
-                }
-            }
-            if q.aux != before {
-                let (wn0, wt0) = p.weights();
-                let (wn1, wt1) = q.weights();
-                let m = &self.motion[k];
-                back += 0.5
-                    * p.area
-                    * ((wn0 * p.sigma_mean() - wn1 * q.sigma_mean()) * m.dr
-                        + (p.tau_mean() * wt0 - q.tau_mean() * wt1).dot(&m.dut));
-                // The moment of resistance to rotation, dropped on a full break: its work was
-                // booked as −(M₀ + M₁)·Δφ/2 with Δφ = (ω_i − ω_j)Δt at mid-step.
-                let dphi = (self.w[i] - self.w[j]) * dt;
-                back -= 0.5 * (p.moment - q.moment).dot(&dphi);
-            }
-            self.pairs[k] = q;
-        }
-        self.ledger.stored -= back;
-    }
-
-    /// Bond formation (formulation §6): an unbonded pair compressed to yield (`|σ̄| ≥ σ_Y` of the
-    /// weaker side) accumulates the mean plastic work density of its two automata; at the bond
-    /// energy `W_b` it becomes a bond with its current (compressive) forces, free to carry tension.
-    fn weld(&mut self, k: usize, dt: f64) {
-        let Some(pl) = self.plastic.as_ref() else {
-            return;
+        let ctx = BreakContext::<D> {
+            stress: &self.stress,
+            materials: &self.materials,
+            material: &self.material,
+            motion: &self.motion,
+            w: &self.w,
+            plastic: self.plastic.as_ref(),
+            thickness: self.thickness,
+            dt,
+            step: self.steps + 1,
+            time: self.time + dt,
         };
-        let p = &self.pairs[k];
-        let (i, j) = (p.i as usize, p.j as usize);
-        let (mi, mj) = (
-            &self.materials[self.material[i] as usize],
-            &self.materials[self.material[j] as usize],
-        );
-        let (Some(wi), Some(wj)) = (mi.bond_energy, mj.bond_energy) else {
-            return;
-        };
-        let yield_of = |m: &Material, e: f64| {
-            m.plasticity
-                .as_ref()
-                .map(|pp| pp.hardening.yield_stress(e))
-                .unwrap_or(f64::INFINITY)
-        };
-        let sy = yield_of(mi, pl.ep[i]).min(yield_of(mj, pl.ep[j]));
-        let s = p.sigma_mean();
-        if s < 0.0 && -s >= sy {
-            let add = 0.5 * (pl.dwp[i] + pl.dwp[j]);
-            let p = &mut self.pairs[k];
-            p.aux += add;
-            if p.aux >= wi.max(wj) {
-                p.kind = PairKind::Bonded;
-                p.aux = 1.0;
-                p.crack = false;
-                p.moment = D::Angular::default();
-                self.formed += 1;
-                self.events.push(BondEvent {
-                    step: self.steps + 1,
-                    time: self.time + dt,
-                    i: p.i,
-                    j: p.j,
-                    kind: EventKind::Bonded,
-                });
+        let chunk = |(c, pc): (usize, &mut [Pair<D>])| -> BreakChunk {
+            let mut out = BreakChunk::default();
+            for (l, p) in pc.iter_mut().enumerate() {
+                ctx.pair(c * CHUNK + l, p, &mut out);
             }
+            out
+        };
+        let par = self.pool.is_some();
+        let pairs = &mut self.pairs;
+        let outs: Vec<BreakChunk> = Self::run(&self.pool, || {
+            if par {
+                pairs.par_chunks_mut(CHUNK).enumerate().map(chunk).collect()
+            } else {
+                pairs.chunks_mut(CHUNK).enumerate().map(chunk).collect()
+            }
+        });
+        for o in outs {
+            self.ledger.stored -= o.back;
+            self.broken += o.broken;
+            self.formed += o.formed;
+            self.events.extend(o.events);
         }
     }
-
     /// Apply each automaton's radial-return correction to its side of every pair. The step's
     /// stored work was booked with the trial forces at its end; the return happens at fixed
     /// geometry after it, so half the drop of the end force times the step's displacement is
