@@ -119,6 +119,34 @@ fn go() -> R<()> {
     std::fs::remove_dir_all(&ck).map_err(|e| format!("{}: {e}", ck.display()))
 }
 
+/// The welding half of the mass-scaling advice, from the study's own rows (porosity, peak
+/// temperature, kinetic/stored ratio and wall time at each factor).
+fn weld_mass_scaling_advice(studies: &[Study]) -> String {
+    let Some(s) = studies.iter().find(|s| s.id == "weld_mass_scaling") else {
+        return "(The welding scene's mass-scaling study is not in the smoke report.)".into();
+    };
+    let col = |r: &[String], k: usize| r[k].parse::<f64>().unwrap_or(f64::NAN);
+    let at = |k: usize, unit: &str| -> String {
+        s.rows
+            .iter()
+            .map(|r| format!("{}{unit} at ×{}", fmt(col(r, k)), col(r, 1)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let row = |f: f64| s.rows.iter().find(|r| col(r, 1) == f);
+    let (speedup, warmer) = match (row(1.0), row(100.0)) {
+        (Some(a), Some(b)) => (col(a, 8) / col(b, 8), 100.0 * (col(b, 6) / col(a, 6) - 1.0)),
+        _ => (f64::NAN, f64::NAN),
+    };
+    let ratio_1000 = row(1000.0).map(|r| col(r, 7)).unwrap_or(f64::NAN);
+    format!(
+        "In welding (study *Mass scaling — the 2D welding scene*) the coarse weld's porosity reads {}: at d = 0.5 mm the weld band holds so few automata that the porosity scatters between runs by as much as mass scaling moves it; the peak temperature reads {}; the kinetic/stored ratio {}. ×100 is the quick profiles' choice ({speedup:.0}× faster than ×1, peak temperature {warmer:+.0} %); ×1000 is too much (kinetic/stored {ratio_1000:.2}); none for vibration studies (the wave speed falls as √s).",
+        at(3, ""),
+        at(6, " K"),
+        at(7, "")
+    )
+}
+
 fn fmt(x: f64) -> String {
     if x == 0.0 {
         "0".into()
@@ -604,7 +632,7 @@ fn write_report(
     let _ = writeln!(md, "## Recommended defaults\n");
     let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 (study *Time step*), the margin is for spins and contacts (validation N1).");
     let _ = writeln!(md, "- Heat: explicit with automatic super-cycling at 0.9 of the bound (`Solver::Explicit`), the most accurate and, up to 10⁵ automata here, the cheapest; implicit when a long interval must be covered in few steps (study *Heat*).");
-    let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*). In welding (study *Mass scaling — the 2D welding scene*) the porosity of the coarse weld reads 0.119 at ×1 and ×100 but 0.033 at ×10: at d = 0.5 mm the weld band holds so few automata that the porosity scatters more between runs than mass scaling moves it; what mass scaling does move is the peak temperature (534 K at ×1, 651 K at ×100, 784 K at ×1000) and, at ×1000, the intense share and the kinetic/stored ratio (0.35). ×100 is the quick profiles' choice (10× faster than ×1 for the same metrics within their scatter, temperatures +20 %); ×1000 is too much; none for vibration studies (the wave speed falls as √s).");
+    let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*). {}", weld_mass_scaling_advice(studies));
     let _ = writeln!(md, "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the welding metrics have not converged at the quick resolutions (study *Resolution — the 2D welding metrics*).");
     let path = doc_dir.join("accuracy.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;

@@ -69,7 +69,7 @@ pub struct Settings {
     /// quasi-static codes; its cost in accuracy is measured, never assumed (the kinetic to
     /// internal energy ratio is the indicator). Heat capacities stay those of the true mass.
     /// Recommended: ×100 for quasi-static loading and quick welding runs (the D16 curve moves by
-    /// 1e-4, weld metrics stay within their scatter, peak temperatures rise about 20 %), not
+    /// 1e-4, weld metrics stay within their scatter, peak temperatures rise about 9 %), not
     /// ×1000, none for vibration studies (docs/accuracy.md, study *Mass scaling*).
     pub mass_scaling: f64,
     /// Accept a user step above the critical one (stability studies only; default false, when
