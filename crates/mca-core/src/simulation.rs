@@ -382,6 +382,15 @@ const RETURN_CHUNK: usize = 1024;
 /// Automata per chunk of the kick and the drift.
 const KICK_CHUNK: usize = 2048;
 
+/// An optional per-automaton array of `n` values in chunks of `size`, or as many `None`s as
+/// there are chunks: to zip with the other arrays of a chunked loop over the automata.
+fn optional_chunks(v: Option<&mut [f64]>, n: usize, size: usize) -> Vec<Option<&mut [f64]>> {
+    match v {
+        Some(v) => v.chunks_mut(size).map(Some).collect(),
+        None => (0..n.div_ceil(size)).map(|_| None).collect(),
+    }
+}
+
 /// What bond breaking and bond formation read of the automata in one step.
 struct BreakContext<'a, D: Dim> {
     stress: &'a [Sym3],
@@ -1237,13 +1246,15 @@ impl<D: Dim> Simulation<D> {
         let ld = self.settings.local_damping;
         let has_ext = !self.f_ext.is_empty();
         let has_field = !self.f_field.is_empty();
-        let n = self.x.len();
-        let chunks = n.div_ceil(KICK_CHUNK);
         // The thermal model's dissipation per automaton, written only with local damping.
-        let heat: Vec<Option<&mut [f64]>> = match self.heat.as_mut() {
-            Some(hs) if ld > 0.0 => hs.dissipated.chunks_mut(KICK_CHUNK).map(Some).collect(),
-            _ => (0..chunks).map(|_| None).collect(),
-        };
+        let heat = optional_chunks(
+            self.heat
+                .as_mut()
+                .filter(|_| ld > 0.0)
+                .map(|h| &mut h.dissipated[..]),
+            self.x.len(),
+            KICK_CHUNK,
+        );
         type Job<'a, V, W> = (usize, ((&'a mut [V], &'a mut [W]), Option<&'a mut [f64]>));
         let jobs: Vec<Job<'_, D::Vector, D::Angular>> = self
             .v
@@ -1941,7 +1952,6 @@ impl<D: Dim> Simulation<D> {
         };
         let plane_stress = D::N == 2 && self.plane == PlaneMode::Stress;
         let n = self.x.len();
-        let chunks = n.div_ceil(RETURN_CHUNK);
         let PlasticState {
             ep,
             wp,
@@ -1953,15 +1963,16 @@ impl<D: Dim> Simulation<D> {
         } = pl;
         let temperature = &*temperature;
         // The optional per-automaton outputs, chunked alike (none where absent).
-        let szz: Vec<Option<&mut [f64]>> = if self.szz.is_empty() {
-            (0..chunks).map(|_| None).collect()
-        } else {
-            self.szz.chunks_mut(RETURN_CHUNK).map(Some).collect()
-        };
-        let heat: Vec<Option<&mut [f64]>> = match self.heat.as_mut() {
-            Some(h) => h.plastic.chunks_mut(RETURN_CHUNK).map(Some).collect(),
-            None => (0..chunks).map(|_| None).collect(),
-        };
+        let szz = optional_chunks(
+            Some(&mut self.szz[..]).filter(|z| !z.is_empty()),
+            n,
+            RETURN_CHUNK,
+        );
+        let heat = optional_chunks(
+            self.heat.as_mut().map(|h| &mut h.plastic[..]),
+            n,
+            RETURN_CHUNK,
+        );
         type Job<'a> = (
             usize,
             (
