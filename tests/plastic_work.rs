@@ -45,7 +45,7 @@ fn d3_pure_shear() {
     pure_shear::<D3>();
 }
 
-fn work<D: Dim>() {
+fn work<D: Dim>(finite_strain: bool) {
     let d = 1e-3;
     let packing = common::packing::<D>();
     let mut b = SceneBuilder::<D>::new();
@@ -82,6 +82,7 @@ fn work<D: Dim>() {
         b.build().unwrap(),
         Settings {
             local_damping: 0.2,
+            finite_strain,
             ..Settings::default()
         },
     )
@@ -96,6 +97,7 @@ fn work<D: Dim>() {
         },
     )
     .unwrap();
+    let vol0 = sim.volumes().to_vec();
     // Pull to about 3 % strain.
     let steps = (0.03 * len / 2.0 / sim.dt()) as u64;
     sim.run_steps(steps).unwrap();
@@ -103,30 +105,55 @@ fn work<D: Dim>() {
     let wp = sim.plastic_work_density();
     let mut worst: f64 = 0.0;
     let mut total = 0.0;
+    // With faces that follow, Ω changes in the run (Ω = J Ω₀) and the ledger sums Ω Δw_p step by
+    // step: it lies between the sums over the smaller and the larger of Ω₀ and Ω (J monotone).
+    let (mut lo, mut hi) = (0.0, 0.0);
     for i in 0..sim.len() {
         let want = sy * ep[i] + 0.5 * h * ep[i] * ep[i];
         if want > 0.0 {
             worst = worst.max((wp[i] - want).abs() / want);
         }
-        total += wp[i] * sim.volumes()[i];
+        let v = sim.volumes()[i];
+        total += wp[i] * v;
+        lo += wp[i] * v.min(vol0[i]);
+        hi += wp[i] * v.max(vol0[i]);
     }
     let e = sim.energy();
     let plastic_n = ep.iter().filter(|&&x| x > 0.0).count();
     println!(
-        "P3 {}: {plastic_n} of {} automata plastic, max ε_p {:.4}; max |w_p − ∫σ_Y dε_p|/w_p = {worst:.2e}; Σ Ω w_p = {total:.4e} J vs ledger {:.4e} J; ledger: external {:.4e} J, kinetic {:.3e}, stored {:.4e}, plastic {:.4e}, numerical {:.3e}, imbalance/W {:.2e}",
-        common::name::<D>(), sim.len(), ep.iter().cloned().fold(0.0, f64::max), e.plastic, e.external, e.kinetic, e.stored, e.plastic, e.numerical, e.relative_imbalance()
+        "P3 {}{}: {plastic_n} of {} automata plastic, max ε_p {:.4}; max |w_p − ∫σ_Y dε_p|/w_p = {worst:.2e}; Σ Ω w_p = {total:.4e} J vs ledger {:.4e} J; ledger: external {:.4e} J, kinetic {:.3e}, stored {:.4e}, plastic {:.4e}, numerical {:.3e}, imbalance/W {:.2e}",
+        common::name::<D>(), if finite_strain { " finite strain" } else { "" }, sim.len(), ep.iter().cloned().fold(0.0, f64::max), e.plastic, e.external, e.kinetic, e.stored, e.plastic, e.numerical, e.relative_imbalance()
     );
     assert!(plastic_n > 0);
     assert!(worst < 1e-6);
-    assert!((total - e.plastic).abs() <= 1e-9 * total);
+    if finite_strain {
+        println!(
+            "  Σ Ω₀ w_p … Σ Ω w_p bracket: {lo:.6e} … {hi:.6e} J, ledger {:.6e} J",
+            e.plastic
+        );
+        assert!(e.plastic >= lo * (1.0 - 1e-9) && e.plastic <= hi * (1.0 + 1e-9));
+    } else {
+        assert!((total - e.plastic).abs() <= 1e-9 * total);
+    }
     assert!(e.relative_imbalance() < 1e-3);
 }
 
 #[test]
 fn d2_plastic_work() {
-    work::<D2>();
+    work::<D2>(false);
 }
 #[test]
 fn d3_plastic_work() {
-    work::<D3>();
+    work::<D3>(false);
+}
+/// The same bar with faces that follow the deformation (`Settings::finite_strain`): the ledger
+/// books the pair forces' work on the contact points' displacement, not on the face-frame
+/// kinematics that drive the law (it missed 1.2 % / 2.9 % of the work when it did).
+#[test]
+fn d2_plastic_work_finite_strain() {
+    work::<D2>(true);
+}
+#[test]
+fn d3_plastic_work_finite_strain() {
+    work::<D3>(true);
 }

@@ -363,13 +363,18 @@ pub fn update_pair_with<D: Dim>(
 
     let sig1 = p.sigma_mean();
     let tau1 = p.tau_mean();
-    let mut stored =
-        p.area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(&du_t)) + stored_rot - slip;
+    // The ledger books the work the pair force does on the automata: on the displacement of the
+    // contact points (`dr_work`, `du_t_work`), not on the kinematics that drive the law (they
+    // differ by the face-frame correction when faces follow the deformation).
+    let (dr_w, du_t_w) = (k.dr_work, &k.du_t_work);
+    let mut stored = p.area * (0.5 * (sig0 + sig1) * dr_w + ((tau0 + tau1) * 0.5).dot(du_t_w))
+        + stored_rot
+        - slip;
     if law.partial_bonds {
         let (wn, wt) = p.weights();
         if wn != 1.0 || wt != 1.0 {
             stored = p.area
-                * (wn * 0.5 * (sig0 + sig1) * dr + wt * ((tau0 + tau1) * 0.5).dot(&du_t))
+                * (wn * 0.5 * (sig0 + sig1) * dr_w + wt * ((tau0 + tau1) * 0.5).dot(du_t_w))
                 + stored_rot
                 - slip;
         }
@@ -381,9 +386,9 @@ pub fn update_pair_with<D: Dim>(
         // normal stiffness k_n = S/(q_ij/M_i + q_ji/M_j), M = K + 4G/3 the P-wave modulus.
         let kn = p.area / (qi / si.pm + qj / sj.pm);
         let c = 2.0 * law.damping * (kn * reduced_mass()).sqrt();
-        let rate = dr / dt;
+        let rate = dr_w / dt;
         damping_force = c * rate;
-        damped = c * rate * dr;
+        damped = c * rate * dr_w;
     }
     p.n = n1;
     p.r = r1;

@@ -60,9 +60,9 @@ pub struct Settings {
     pub parallelism: Parallelism,
     /// In scenes with plasticity, let volumes and the faces of bonds follow the deformation
     /// (Nanson, [`crate::finite_strain`]). Default false for now: it brings the D16 curve within
-    /// 3 % to 10 % true strain (validation P1, against +10 % with fixed faces), but its energy
-    /// ledger does not close yet (1–3 % of the work in P3) and bars break first at their edges.
-    /// Elastic scenes never pay for it.
+    /// 3 % to 10 % true strain (validation P1, against +10 % with fixed faces) and its ledger
+    /// closes (1.6e-6 of the work in P3), but bars break first at their edges (3D D16 bar at
+    /// −17 % of σ_t) and its pair law runs sequentially. Elastic scenes never pay for it.
     pub finite_strain: bool,
     /// Mass scaling factor s ≥ 1 (default 1): every automaton's mass and rotational inertia are
     /// multiplied by s, so the critical step grows by √s. The standard shortcut of explicit
