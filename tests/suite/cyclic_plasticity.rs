@@ -2,7 +2,7 @@
 //! each reversal yields again at |τ| = σ_Y(ε_p)/√3 of the plastic strain reached (no drift of the
 //! yield-surface centre, within 3 %). The spurious mean stress the finite-strain drift creates in
 //! this volume-preserving loading is printed (about 2.5 % of the shear stress at 1.6 % strain).
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn case<D: Dim>() {

@@ -2,7 +2,7 @@
 //! at tool speed (ω = 1600π rad/s) about a skew axis stays stress-free (σ_int < 1e-6 G over
 //! several revolutions), and a pre-stressed block turned the same way carries its stress rotated
 //! with it (within 1e-5 of the stress).
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 const OMEGA: f64 = 1600.0 * std::f64::consts::PI;

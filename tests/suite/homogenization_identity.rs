@@ -1,5 +1,5 @@
 //! E1: for every interior automaton of every packing, `Σ_j q_ij S_ij n_ij ⊗ n_ij = Ω_i I` to 1e-12.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn case<D: Dim>(packing: Packing) {

@@ -1,7 +1,7 @@
 //! The critical step measured on the real law agrees with the analytic spin-mode limit
 //! `√κ d/c_s` where that mode binds, and with the formulation's table (§7) where the pressure
 //! mode binds (ν = 0.49).
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn case<D: Dim>(nu: f64, want_over_dcp: f64) {

@@ -1,7 +1,7 @@
 //! E6: free undamped vibration of a bonded block for 1e5 steps: the energy ledger closes,
 //! external work = kinetic + stored elastic, to 1e-3 of the work (the stored energy is
 //! accumulated independently from the pair forces, so this checks the law and the integrator).
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn case<D: Dim>() {

@@ -1,7 +1,7 @@
 //! E3: the uniaxial-stress test loaded along different lattice directions gives the same E
 //! (3D fcc [100], [110], [111]; 2D hexagonal 0°, 13.9° (the lattice direction nearest 15° with a
 //! short period, (3a₁ + a₂)) and 30°), within 1 %.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 const D: f64 = 1e-3;

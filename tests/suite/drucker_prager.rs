@@ -1,7 +1,7 @@
 //! F1: Drucker–Prager bond breaking on a small elastic specimen (a fully periodic cell under a
 //! homogeneous affine load): bonds start to break in uniaxial tension at σ_t, in uniaxial
 //! compression at σ_c, and in pure shear at τ = 2σ_c/((a+1)√3), a = σ_c/σ_t, within 2 %.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 /// Load the periodic cell along `dir` (strain increments per axis per unit load) until the first

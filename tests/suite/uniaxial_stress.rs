@@ -2,7 +2,7 @@
 //! interior match the input for ν ∈ {0, 0.2, 0.32, 0.45} within 1 % (2D plane strain: the
 //! in-plane E/(1−ν²), ν/(1−ν); plane stress: E, ν). The block-level E from the transmitted force
 //! is reported (no surface correction: the surface automata miss faces).
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn case<D: Dim>(plane: PlaneMode) {

@@ -6,7 +6,7 @@
 //! The mid-write kill is made certain by the fault-injection hook of
 //! `mca::core::checkpoint::STALL_ENV`: the chosen write stops half-way with half its temporary
 //! file on disk and waits, and the test kills the process then. `cargo test` builds the examples
-//! this test runs; run alone (`cargo test --test kill_resume`) it uses the `fsw2d` built last,
+//! this test runs; run alone (`cargo test --test suite kill_resume::`) it uses the `fsw2d` built last,
 //! so build it first (`cargo build --profile test --example fsw2d`).
 //!
 //! The reference and the killed run use one thread, the resumed run two: the fingerprint leaves

@@ -6,7 +6,7 @@ use mca::prelude::*;
 use mca::scene_file::{self, Built};
 use proptest::prelude::*;
 
-const BAR: &str = include_str!("../examples/scenes/notched_bar.toml");
+const BAR: &str = include_str!("../../examples/scenes/notched_bar.toml");
 
 fn err(text: &str) -> String {
     match scene_file::parse(text, "t.toml").and_then(|f| f.build("t.toml")) {

@@ -2,7 +2,7 @@
 //! `∫ σ_Y dε_p` of its curve (1e-6), its sum over Ω equals the ledger's plastic dissipation
 //! (1e-9), and with plasticity on the ledger closes: external work = kinetic + stored + plastic
 //! (+ numerical damping) to 1e-3 of the work, in a gripped bar pulled into plastic flow.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn pure_shear<D: Dim>() {

@@ -2,7 +2,7 @@
 //! pair damping, contact friction, numerical damping) becomes heat, `Σ C_i ΔT_i = Σ Q` to 1e-9.
 //! H4: adiabatic plastic deformation of D16 — `ΔT = β ∫ σ_Y dε_p / (ρ c)` per automaton (1 %).
 //! Bad input gets clear errors.
-mod common;
+use crate::common;
 use mca::prelude::*;
 use mca::thermal::{Heat, HeatSettings, Softening, Solver, ThermalMaterial};
 

@@ -2,7 +2,7 @@
 //! a block stays stable for 1e5 steps with bounded energy; at 1.1 of it the blow-up is detected
 //! and reported as an error. N2: a user step above the critical one is refused with an error
 //! that names both steps.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn scene<D: Dim>(periodic: bool) -> Scene<D> {

@@ -1,5 +1,5 @@
 //! E7: with internal forces only, linear momentum is conserved to round-off.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn case<D: Dim>() {

@@ -1,7 +1,7 @@
 //! VTK output is read back by an independent reader (meshio, the Python library ParaView users
 //! script with) and gives the simulation's own numbers: point count, bonds as lines, positions,
 //! stress and von Mises fields, bond counts, body ids, and the `.pvd` time index.
-mod common;
+use crate::common;
 use mca::output::vtk::VtkSeries;
 use mca::prelude::*;
 use std::process::Command;

@@ -2,7 +2,7 @@
 //! 2D and 3D welding runs with plasticity, fracture, re-bonding, heat and the tool on — also when
 //! the continuation runs on another thread count (N3 after a restart). Damaged, foreign and
 //! other-version files are refused with a message, never misread.
-mod common;
+use crate::common;
 use mca::core::checkpoint::{self, CheckpointDir, Schedule};
 use mca::fsw::{two_plates_3d, ContactLaw, Kinematics, Plates3, Protocol, Stage, Weld};
 use mca::prelude::*;

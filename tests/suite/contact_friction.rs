@@ -3,7 +3,7 @@
 //! sideways slides with interface shear τ = μ σ_n (2 %), and the energy ledger, with the friction
 //! slip work as one of its accounts, closes. C2: two blocks pressed together elastically do not weld; pressed beyond
 //! yield with plastic work ≥ W_b they do, and the weld then carries tension.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn two_blocks<D: Dim>(

@@ -1,7 +1,7 @@
 //! A short 2D weld end to end: the protocol reaches its end with the pin where its kinematics put
 //! it, the heat ledger closes and the plastic heat equals the mechanical plastic work, bonds break
 //! and form, the metrics come out finite, and the run is bitwise identical on 1 and 2 threads.
-mod common;
+use crate::common;
 use mca::fsw::{ContactLaw, Kinematics, Plates, Protocol, Stage, Weld};
 use mca::prelude::*;
 use mca::thermal::HeatSettings;

@@ -3,7 +3,7 @@
 //! reported. H2: the steady state between two walls is linear (0.5 %). H5: explicit conduction
 //! far beyond its bound (automatic sub-cycling) and implicit backward Euler agree on H1 (0.5 %),
 //! and so does the super-cycled thermo-mechanical coupling. 2D hexagonal, 3D fcc.
-mod common;
+use crate::common;
 use mca::prelude::*;
 use mca::thermal::{experiments, ConductanceModel, Heat, HeatSettings, Solver, ThermalMaterial};
 

@@ -1,7 +1,7 @@
 //! E4: a longitudinal standing wave in a confined bar (periodic in every direction: uniaxial
 //! strain) oscillates at `ω = c_p k`, `c_p = √((K + 4G/3)/ρ)`: within 2 % at ≥ 20 automata a
 //! wavelength, with an error that falls as `(d/λ)²`.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 use mca::core::experiments::{confined_wave_speed, standing_wave};

@@ -1,6 +1,6 @@
 //! N3: the same scene gives bitwise the same state for 1, 2 and 4 threads (two bodies in
 //! contact, pulled apart and pushed together, so contacts open and close).
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn run<D: Dim>(par: Parallelism) -> (Vec<D::Vector>, Vec<Sym3>, f64) {

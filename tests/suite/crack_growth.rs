@@ -2,7 +2,7 @@
 //! (φ falls by V_crack Δt/ℓ every step once triggered, whatever the load) and stable growth
 //! (φ falls by rate × Δε_eq while the criterion holds). F3: a bar pulled apart to complete
 //! separation conserves momentum to round-off, and no broken pair carries tension.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn pair_scene(law: BreakLaw) -> (Simulation<D3>, GroupId) {

@@ -8,7 +8,7 @@
 //! surface softening measured in E2 (no surface correction, docs/theory.md §3). Without
 //! `finite_strain` the hardening branch is too steep (+10 % at 0.10 in the 3D interior); those
 //! figures are printed too.
-mod common;
+use crate::common;
 use mca::prelude::*;
 
 fn target(e: f64, strain: f64) -> f64 {

@@ -3,7 +3,7 @@
 //! 10 m/s keeps the energy ledger closed; complete fragmentation, a re-bonding storm and a
 //! thermal-softening runaway stay finite and bounded; degenerate scenes build and step; a scene
 //! of a million automata builds and steps.
-mod common;
+use crate::common;
 use mca::prelude::*;
 use mca::thermal::{Heat, HeatSettings, Softening, Solver, ThermalMaterial};
 
