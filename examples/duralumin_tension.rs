@@ -3,10 +3,12 @@
 //! yield stress, the stresses at 5 % and 10 % true strain, the fracture stress and their errors.
 //!
 //! ```text
-//! cargo run --release --example duralumin_tension               # 3D fcc bar, about a minute
-//! cargo run --release --example duralumin_tension -- --dim 2    # 2D plane-stress strip
-//! options: --out DIR (default out/duralumin_tension_{2d,3d}) --width W_in_d (13) --increments N (3000)
+//! cargo run --release --example duralumin_tension               # 3D fcc bar, about 4 minutes
+//! cargo run --release --example duralumin_tension -- --dim 2    # 2D plane-stress strip, 20 s
+//! options: --out DIR (default out/duralumin_tension_{2d,3d}) --width W_in_d (21 in 3D, 13 in 2D)
+//!          --increments N (3000)
 //!          --fixed-faces (faces and volumes at their reference values, the pre-Nanson model)
+//!          --no-surface-correction (surface automata read their stress as (1/Ω) Σ q S b⊗t)
 //! ```
 mod common;
 use mca::core::experiments::{TensionRun, TensionSample, TensionSetup};
@@ -21,6 +23,7 @@ struct Args {
     width: f64,
     increments: usize,
     finite_strain: bool,
+    surface_correction: bool,
     resume: bool,
     every: Option<u64>,
 }
@@ -29,9 +32,10 @@ fn parse() -> R<Args> {
     let mut a = Args {
         dim: 3,
         out: None,
-        width: 13.0,
+        width: 0.0,
         increments: 3000,
         finite_strain: true,
+        surface_correction: true,
         resume: false,
         every: None,
     };
@@ -42,6 +46,7 @@ fn parse() -> R<Args> {
             "--dim" => a.dim = v()?.parse().map_err(|e| format!("--dim: {e}"))?,
             "--out" => a.out = Some(v()?),
             "--fixed-faces" => a.finite_strain = false,
+            "--no-surface-correction" => a.surface_correction = false,
             "--resume" => {
                 a.out = Some(v()?);
                 a.resume = true;
@@ -60,7 +65,7 @@ fn parse() -> R<Args> {
                 a.increments = v()?.parse().map_err(|e| format!("--increments: {e}"))?
             }
             "-h" | "--help" => {
-                println!("duralumin_tension [--dim 2|3] [--out DIR] [--width W (automata)] [--increments N] [--fixed-faces]\n  [--checkpoint-every N (increments; default every 300 s and at the end)] [--resume DIR]");
+                println!("duralumin_tension [--dim 2|3] [--out DIR] [--width W (automata; 21 in 3D, 13 in 2D)] [--increments N] [--fixed-faces] [--no-surface-correction]\n  [--checkpoint-every N (increments; default every 300 s and at the end)] [--resume DIR]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown argument {k}")),
@@ -68,6 +73,11 @@ fn parse() -> R<Args> {
     }
     if a.dim != 2 && a.dim != 3 {
         return Err(format!("--dim must be 2 or 3, got {}", a.dim));
+    }
+    if a.width == 0.0 {
+        // P1 by both measures needs the block-level stiffness deficit of the free surfaces
+        // (∝ d/W) under 3 %: 21 automata in 3D (−2.1 %), 13 in 2D (−2.0 %).
+        a.width = if a.dim == 3 { 21.0 } else { 13.0 };
     }
     if !(a.width >= 7.0 && a.width.is_finite()) {
         return Err(format!(
@@ -101,6 +111,7 @@ fn run<D: Dim>(a: &Args) -> R<()> {
         increments: a.increments,
         relax: 10,
         finite_strain: a.finite_strain,
+        surface_correction: a.surface_correction,
         ..TensionSetup::default()
     };
     println!(
@@ -213,6 +224,18 @@ fn run<D: Dim>(a: &Args) -> R<()> {
         ],
     )?;
     let at = |x: f64| samples.iter().find(|s| s.strain >= x - 1e-9).copied();
+    // Elastic slope at true strain 0.002 (below yield, 274/72000 = 3.8e-3), as the P1 test.
+    if let Some(s) = at(0.002) {
+        let (si, sf) = (s.stress_interior / s.strain, s.stress_force / s.strain);
+        println!(
+            "elastic slope: interior {:.2} GPa ({:+.2} %), block {:.2} GPa ({:+.2} %), E = {:.2} GPa",
+            si / 1e9,
+            100.0 * (si / e - 1.0),
+            sf / 1e9,
+            100.0 * (sf / e - 1.0),
+            e / 1e9
+        );
+    }
     let yield_i = samples
         .iter()
         .find(|s| s.strain - s.stress_interior / e > 0.002)

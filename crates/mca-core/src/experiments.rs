@@ -50,6 +50,8 @@ pub struct TensionSetup {
     pub relax: u64,
     /// Let faces follow the deformation (`Settings::finite_strain`).
     pub finite_strain: bool,
+    /// Correct the stress of automata that miss faces (`Settings::surface_correction`).
+    pub surface_correction: bool,
     /// Stop early once the transmitted stress has fallen below this fraction of its maximum after
     /// bonds started to break (fracture).
     pub stop_after_drop: f64,
@@ -69,6 +71,7 @@ impl Default for TensionSetup {
             relax: 10,
             stop_after_drop: 0.5,
             finite_strain: true,
+            surface_correction: false,
             mass_scaling: 1.0,
             step_fraction: 0.5,
         }
@@ -147,6 +150,7 @@ impl<D: Dim> TensionRun<D> {
             Settings {
                 local_damping: 0.8,
                 finite_strain: setup.finite_strain,
+                surface_correction: setup.surface_correction,
                 mass_scaling: setup.mass_scaling,
                 step_fraction: setup.step_fraction,
                 ..Settings::default()
@@ -299,8 +303,8 @@ impl<D: Dim> TensionRun<D> {
 
 crate::codec_struct!([] TensionSample { strain, stress_interior, stress_force, volumetric, mean_stress, broken });
 crate::codec_struct!([] TensionSetup {
-    spacing, width, max_strain, increments, relax, finite_strain, stop_after_drop, mass_scaling,
-    step_fraction,
+    spacing, width, max_strain, increments, relax, finite_strain, surface_correction,
+    stop_after_drop, mass_scaling, step_fraction,
 });
 
 /// Give a bar periodic along x the velocity field of a standing longitudinal wave of wavelength

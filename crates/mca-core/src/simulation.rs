@@ -64,6 +64,15 @@ pub struct Settings {
     /// closes (1.6e-6 of the work in P3), but bars break first at their edges (3D D16 bar at
     /// −17 % of σ_t) and its pair law runs sequentially. Elastic scenes never pay for it.
     pub finite_strain: bool,
+    /// Correct the homogenized stress of automata that miss faces (free surfaces, fracture
+    /// edges): `σ_i = sym(A_i⁻¹ Σ q S b⊗t)` with the fabric `A_i = Σ q S b⊗m` of the faces it
+    /// has, instead of `(1/Ω_i) Σ q S b⊗t` (the two agree where `A_i = Ω_i I`, the interior).
+    /// Exact for a homogeneous stress seen through any set of faces that spans the space; an
+    /// automaton whose faces do not (det A below 5 % of the isotropic fabric of the same trace)
+    /// keeps the uncorrected estimate. Without it a surface automaton reads 71–83 % of the
+    /// stress it carries, so it yields late and its bonds break early (docs/theory.md §3).
+    /// Default false; costs one more pass over the pairs after each stress gather.
+    pub surface_correction: bool,
     /// Mass scaling factor s ≥ 1 (default 1): every automaton's mass and rotational inertia are
     /// multiplied by s, so the critical step grows by √s. The standard shortcut of explicit
     /// quasi-static codes; its cost in accuracy is measured, never assumed (the kinetic to
@@ -94,6 +103,7 @@ impl Default for Settings {
             parallelism: Parallelism::Sequential,
             allow_supercritical: false,
             finite_strain: false,
+            surface_correction: false,
             mass_scaling: 1.0,
             overlap_limit: 0.3,
         }
@@ -1504,21 +1514,60 @@ impl<D: Dim> Simulation<D> {
             let vol = &self.volume;
             let mat = &self.material;
             let coeffs = &self.coeffs;
+            // Surface correction with faces that follow: an automaton whose bonded faces do not
+            // close its cell (reference fabric Σ (q/r) S₀ d₀⊗d₀/|d₀| ≠ Ω₀ I) takes its volumetric
+            // increment from its fitted strain increment, tr Δε (exact for any spanning set of
+            // bonds), instead of the pair sum (which is exact only for a closed cell).
+            let surface = if faces && self.settings.surface_correction {
+                self.faces.as_ref()
+            } else {
+                None
+            };
             let body = |(i, dsm): (usize, &mut f64)| {
                 let mut s = 0.0;
+                let mut a0 = [[0.0f64; 3]; 3];
                 for &e in &adj[start[i] as usize..start[i + 1] as usize] {
-                    let p = &pairs[(e >> 1) as usize];
+                    let k = (e >> 1) as usize;
+                    let p = &pairs[k];
                     if p.kind == PairKind::Open {
                         continue;
                     }
                     let q = if e & 1 == 0 { p.q_ij } else { p.q_ji() };
                     if faces {
-                        s += q * face_kin[(e >> 1) as usize].1;
+                        s += q * face_kin[k].1;
+                        if let Some(fs) = surface {
+                            let fp = &fs.pairs[k];
+                            if p.kind == PairKind::Bonded && fp.follows() {
+                                let d0 = D::to3(&fp.d_ref);
+                                let l0 = fp.d_ref.norm2().sqrt();
+                                let w = q / p.r * fp.s0 / l0;
+                                for (r, row) in a0.iter_mut().enumerate() {
+                                    for (c, x) in row.iter_mut().enumerate() {
+                                        *x += w * d0[r] * d0[c];
+                                    }
+                                }
+                            }
+                        }
                     } else {
-                        s += q * p.area * (scratch[(e >> 1) as usize].r1 - p.r) / p.r;
+                        s += q * p.area * (scratch[k].r1 - p.r) / p.r;
                     }
                 }
-                *dsm = coeffs[mat[i] as usize].k_m * s / vol[i];
+                let km = coeffs[mat[i] as usize].k_m;
+                if let Some(fs) = surface {
+                    let om = fs.omega0[i];
+                    let closed = (0..D::N).all(|r| {
+                        (0..D::N).all(|c| {
+                            let id = if r == c { om } else { 0.0 };
+                            (a0[r][c] - id).abs() <= 1e-6 * om
+                        })
+                    });
+                    let de = &fs.deps[i];
+                    if !closed && *de != nalgebra::Matrix3::zeros() {
+                        *dsm = km * (0..D::N).map(|r| de[(r, r)]).sum::<f64>();
+                        return;
+                    }
+                }
+                *dsm = km * s / vol[i];
             };
             let dsm = &mut self.dsm;
             Self::run(&self.pool, || {
@@ -1639,6 +1688,7 @@ impl<D: Dim> Simulation<D> {
         // correction of the pair forces, then forces.
         if self.plastic.is_none() && !self.fracture {
             self.gather::<true, true, false, false>();
+            self.surface_correct();
             self.plane_strain_zz();
         } else {
             if self.faces.is_some() {
@@ -1646,6 +1696,7 @@ impl<D: Dim> Simulation<D> {
             } else {
                 self.gather::<false, true, true, false>();
             }
+            self.surface_correct();
             self.plane_strain_zz();
             self.radial_return();
             self.correct_pairs();
@@ -1938,6 +1989,113 @@ impl<D: Dim> Simulation<D> {
                     .zip(stress.iter_mut())
                     .enumerate()
                     .for_each(body)
+            }
+        });
+    }
+
+    /// The surface correction of the homogenized stress ([`Settings::surface_correction`]):
+    /// `σ_i = sym(A_i⁻¹ T_i)`, `A_i = Σ q S b⊗m`, `T_i = Σ q S b⊗t` over the faces `i` has (the
+    /// in-plane block in 2D). For a homogeneous σ, `t = σ m` and `T = A σ`, so this recovers σ
+    /// from any set of faces that spans the space; where `A_i = Ω_i I` (interior) the gather's
+    /// value is kept bitwise.
+    fn surface_correct(&mut self) {
+        if !self.settings.surface_correction {
+            return;
+        }
+        let n = D::N;
+        let faces = self.faces.is_some();
+        let fracture = self.fracture;
+        let (pairs, scratch, adj, start, vol) = (
+            &self.pairs,
+            &self.scratch,
+            &self.adj,
+            &self.adj_start,
+            &self.volume,
+        );
+        let body = |(i, st): (usize, &mut Sym3)| {
+            let mut a = [[0.0f64; 3]; 3];
+            let mut t = [[0.0f64; 3]; 3];
+            for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                let k = (e >> 1) as usize;
+                let p = &pairs[k];
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let side_j = e & 1 == 1;
+                let (wn, wt) = if fracture { p.weights() } else { (1.0, 1.0) };
+                let b = if faces {
+                    scratch[k].d1 * (1.0 / scratch[k].r1)
+                } else {
+                    p.n
+                };
+                let (q, tr) = if side_j {
+                    (p.q_ji(), p.n * (wn * p.sig_j) + p.tau_j * wt)
+                } else {
+                    (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
+                };
+                let (b3, m3, t3) = (D::to3(&b), D::to3(&p.n), D::to3(&tr));
+                let w = q * p.area;
+                for r in 0..n {
+                    for c in 0..n {
+                        a[r][c] += w * b3[r] * m3[c];
+                        t[r][c] += w * b3[r] * t3[c];
+                    }
+                }
+            }
+            let om = vol[i];
+            let mut dev: f64 = 0.0;
+            let mut tr_a = 0.0;
+            for r in 0..n {
+                tr_a += a[r][r];
+                for c in 0..n {
+                    let id = if r == c { om } else { 0.0 };
+                    dev = dev.max((a[r][c] - id).abs());
+                }
+            }
+            if dev <= 1e-9 * om {
+                return;
+            }
+            // det and inverse of the n×n block.
+            let (det, inv) = if n == 2 {
+                let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+                let mut inv = [[0.0; 3]; 3];
+                inv[0][0] = a[1][1] / det;
+                inv[0][1] = -a[0][1] / det;
+                inv[1][0] = -a[1][0] / det;
+                inv[1][1] = a[0][0] / det;
+                (det, inv)
+            } else {
+                let m = nalgebra::Matrix3::from_fn(|r, c| a[r][c]);
+                let det = m.determinant();
+                let inv = m.try_inverse().unwrap_or_else(nalgebra::Matrix3::zeros);
+                (det, [0, 1, 2].map(|r| [0, 1, 2].map(|c| inv[(r, c)])))
+            };
+            let iso = (tr_a / n as f64).powi(n as i32);
+            if det.is_nan() || det <= 0.05 * iso {
+                return;
+            }
+            let mut sg = [[0.0; 3]; 3];
+            for r in 0..n {
+                for c in 0..n {
+                    sg[r][c] = (0..n).map(|k| inv[r][k] * t[k][c]).sum();
+                }
+            }
+            st.xx = sg[0][0];
+            st.yy = sg[1][1];
+            st.xy = 0.5 * (sg[0][1] + sg[1][0]);
+            if n == 3 {
+                st.zz = sg[2][2];
+                st.yz = 0.5 * (sg[1][2] + sg[2][1]);
+                st.xz = 0.5 * (sg[0][2] + sg[2][0]);
+            }
+        };
+        let par = self.pool.is_some();
+        let stress = &mut self.stress;
+        Self::run(&self.pool, || {
+            if par {
+                stress.par_iter_mut().enumerate().for_each(body)
+            } else {
+                stress.iter_mut().enumerate().for_each(body)
             }
         });
     }
@@ -2816,7 +2974,8 @@ fn make_pool(parallelism: Parallelism) -> Result<Option<rayon::ThreadPool>> {
 crate::codec_enum!([] Parallelism { 0 => Sequential, 1 => Threads(t) });
 crate::codec_struct!([] Settings {
     dt, step_fraction, skin, friction, rotational_resistance, pair_damping, local_damping,
-    parallelism, finite_strain, mass_scaling, allow_supercritical, overlap_limit,
+    parallelism, finite_strain, surface_correction, mass_scaling, allow_supercritical,
+    overlap_limit,
 });
 crate::codec_struct!([D: Dim] Motion<D> { velocity, angular_velocity, center });
 crate::codec_struct!([D: Dim] MotionGroup<D> { members, x_ref, dx, motion, t_start });
