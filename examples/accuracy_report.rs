@@ -375,10 +375,52 @@ fn step_fraction(level: Level) -> R<Study> {
         pareto.push((wall, e.abs()));
         rows.push(vec![fmt(f), fmt(e), fmt(wall)]);
     }
+    // Up to instability: at and beyond the critical step (allowed explicitly), the same wave,
+    // then stepping on to 20 000 steps in all; the stability guard names what blew up.
+    use mca::core::experiments::{confined_wave_beyond_critical, StepOutcome};
+    let beyond: Vec<f64> = match level {
+        Level::Smoke => vec![1.1],
+        _ => vec![1.0, 1.02, 1.1, 1.5],
+    };
+    let mut unstable_at = Vec::new();
+    for &f in &beyond {
+        let t0 = Instant::now();
+        let out = confined_wave_beyond_critical::<D2>(&m, 1e-3, 10, f, 20_000)
+            .map_err(|e| e.to_string())?;
+        let wall = t0.elapsed().as_secs_f64();
+        match out {
+            StepOutcome::Stable(c) => {
+                let e = c / cp - 1.0;
+                pareto.push((wall, e.abs()));
+                rows.push(vec![
+                    fmt(f),
+                    format!("{} (stable 20 000 steps)", fmt(e)),
+                    fmt(wall),
+                ]);
+            }
+            StepOutcome::Unstable(n, msg) => {
+                // "unstable at step N: <quantity> of automaton i is v; <cause>" → the quantity.
+                let what = msg
+                    .split_once(": ")
+                    .map(|(_, r)| r.split(" of automaton").next().unwrap_or(r))
+                    .unwrap_or(&msg)
+                    .to_string();
+                rows.push(vec![
+                    fmt(f),
+                    format!("unstable at step {n}: {what} diverged"),
+                    fmt(wall),
+                ]);
+                unstable_at.push(f);
+            }
+        }
+    }
+    if !unstable_at.iter().any(|&f| f >= 1.1) {
+        return Err("time step: the run at 1.1 × the critical step did not blow up — the critical step is not where the scheme loses stability".into());
+    }
     Ok(Study {
         id: "step_fraction".into(),
         title: "Time step — fraction of the critical step (E4, 10 automata per wavelength)".into(),
-        what: "The same standing wave at several steps; above 1 the run is refused (N2) or blows up (N1).".into(),
+        what: "The same standing wave at several steps, and beyond the critical one (`Settings::allow_supercritical`; a user step above it is otherwise refused, N2) up to instability: each supercritical run measures the wave, then steps on to 20 000 steps; the stability guard stops a run that blows up.".into(),
         header: ["fraction of critical", "relative error of c", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
@@ -534,35 +576,107 @@ fn weld_resolution(level: Level) -> R<Study> {
         Level::Full => vec![5e-4, 4e-4, 3e-4, 2.5e-4],
         _ => vec![5e-4, 4e-4],
     };
+    // Three replicas per resolution: the pin started 0, d/3 and 2d/3 farther along the joint,
+    // the same weld placed differently against the lattice. Their spread is the scatter a
+    // single run carries; a change between resolutions smaller than it is not measurable.
+    let replicas: &[f64] = match level {
+        Level::Full => &[0.0, 1.0 / 3.0, 2.0 / 3.0],
+        _ => &[0.0, 0.5],
+    };
     let mut rows = Vec::new();
-    let mut runs = Vec::new();
+    let mut stats = Vec::new();
     for &d in &ds {
-        let cfg = Config {
-            spacing: d,
-            v_trans: 0.4,
-            travel: 5.5e-3,
-            threads: 2,
-            ..Config::default()
+        let mut por = Vec::new();
+        let mut share = Vec::new();
+        let mut wall_sum = 0.0;
+        for &shift in replicas {
+            let cfg = Config {
+                spacing: d,
+                v_trans: 0.4,
+                travel: 5.5e-3,
+                threads: 2,
+                pin_shift: shift * d,
+                ..Config::default()
+            };
+            let (row, wall, p) = weld_row(&cfg)?;
+            // weld_row's columns: d, s, automata, porosity, intense share, mixing, T, ke, wall.
+            let mut row = row;
+            row.insert(1, fmt(shift));
+            share.push(row[5].parse::<f64>().unwrap_or(f64::NAN));
+            rows.push(row);
+            por.push(p);
+            wall_sum += wall;
+        }
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+        let sd = |x: &[f64]| {
+            let m = mean(x);
+            (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (x.len() as f64 - 1.0)).sqrt()
         };
-        let (row, wall, por) = weld_row(&cfg)?;
-        rows.push(row);
-        runs.push((wall, por));
+        let (pm, ps, sm, ss) = (mean(&por), sd(&por), mean(&share), sd(&share));
+        if !(pm.is_finite() && ps.is_finite() && sm.is_finite()) {
+            return Err(format!("weld resolution d = {d}: non-finite metrics"));
+        }
+        rows.push(vec![
+            fmt(d * 1e3),
+            "mean ± sd".into(),
+            "".into(),
+            "".into(),
+            format!("{} ± {}", fmt(pm), fmt(ps)),
+            format!("{} ± {}", fmt(sm), fmt(ss)),
+            "".into(),
+            "".into(),
+            "".into(),
+            fmt(wall_sum),
+        ]);
+        stats.push((d, pm, ps, sm, ss, wall_sum / replicas.len() as f64));
     }
-    // The finest run is the reference and has no error estimate: it is left out of the plot.
-    let finest = runs[runs.len() - 1].1;
-    let pareto = runs[..runs.len() - 1]
+    // The finest mean is the reference; each coarser one's error is its distance to it.
+    let (_, fp, _, _, _, _) = stats[stats.len() - 1];
+    let pareto = stats[..stats.len() - 1]
         .iter()
-        .map(|&(w, p)| (w, (p - finest).abs().max(1e-4)))
+        .map(|&(_, p, _, _, _, w)| (w, (p - fp).abs().max(1e-4)))
+        .collect();
+    let mut verdict = String::new();
+    for w in stats.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let dp = b.1 - a.1;
+        // Standard error of the difference of two means of n replicas each.
+        let n = replicas.len() as f64;
+        let se = ((a.2 * a.2 + b.2 * b.2) / n).sqrt();
+        let ds = b.3 - a.3;
+        let se_s = ((a.4 * a.4 + b.4 * b.4) / n).sqrt();
+        let _ = write!(
+            verdict,
+            "d {} → {} mm: porosity mean moves {:+.4} (standard error of the difference {:.4}, {:.1} σ), intense share {:+.4} ({:.4}, {:.1} σ). ",
+            fmt(a.0 * 1e3),
+            fmt(b.0 * 1e3),
+            dp,
+            se,
+            dp.abs() / se.max(1e-12),
+            ds,
+            se_s,
+            ds.abs() / se_s.max(1e-12)
+        );
+    }
+    let scatter: Vec<String> = stats
+        .iter()
+        .map(|s| {
+            format!(
+                "{:.0} % at d = {} mm",
+                100.0 * s.2 / s.1.abs().max(1e-12),
+                fmt(s.0 * 1e3)
+            )
+        })
         .collect();
     Ok(Study {
         id: "weld_resolution".into(),
         title: "Resolution — the 2D welding metrics (V_trans = 0.4 m/s, mass scaling 100, 5.5 mm travel)".into(),
-        what: "At what resolution do porosity and mass transfer stop changing? The Pareto error is the porosity change against the finest run.".into(),
-        header: ["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
+        what: format!("At what resolution do porosity and mass transfer stop changing? {} replicas per resolution (the pin started 0…{:.2} d farther along the joint: the same weld placed differently against the lattice) give each metric's scatter; the Pareto error is the distance of each resolution's mean porosity to the finest one's.", replicas.len(), replicas[replicas.len() - 1]),
+        header: ["d (mm)", "pin shift (d)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
-        error_label: "|porosity − porosity(finest)|".into(),
-        notes: "This is the study that fixes the `--paper` profile; until the metrics change by less than a few percent between two resolutions, the paper profile's d = 0.1 mm is a choice, not a measured convergence.".into(),
+        error_label: "|mean porosity − mean porosity(finest)|".into(),
+        notes: format!("{verdict}The replicas' scatter of the porosity (sd/mean): {}. A change smaller than about 2 standard errors is not resolved by this many replicas; until the means stop moving by more than a few percent between resolutions, the paper profile's d = 0.1 mm is a choice, not a measured convergence.", scatter.join(", ")),
     })
 }
 

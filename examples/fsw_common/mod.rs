@@ -25,6 +25,9 @@ pub struct Config {
     pub threads: usize,
     pub no_conduction: bool,
     pub all_heat: bool,
+    /// Shift of the pin's start along the joint (m), default 0: replicas of one weld with the
+    /// pin placed differently against the lattice (the scatter of the metrics).
+    pub pin_shift: f64,
     /// Checkpoint folder of the run (`<out>/checkpoints`), set by the example; `None`: none.
     pub checkpoints: Option<std::path::PathBuf>,
     /// Checkpoint every this many steps (default: by time only).
@@ -49,6 +52,7 @@ impl Default for Config {
             threads: 1,
             no_conduction: false,
             all_heat: false,
+            pin_shift: 0.0,
             checkpoints: None,
             checkpoint_every: None,
             checkpoint_seconds: 300.0,
@@ -59,9 +63,11 @@ impl Default for Config {
 
 impl Config {
     pub fn plates(&self) -> Plates {
+        let p = Plates::default();
         Plates {
             spacing: self.spacing,
-            ..Plates::default()
+            pin_start: p.pin_start + self.pin_shift,
+            ..p
         }
     }
 
@@ -78,7 +84,7 @@ impl Config {
     pub fn physics_key(&self) -> String {
         format!(
             "v_trans {:e} omega {:e} us {:e} {:e} {} spacing {:e} ms {:e} travel {:e} \
-             no_conduction {} all_heat {}",
+             no_conduction {} all_heat {} pin_shift {:e}",
             self.v_trans,
             self.omega,
             self.us_amplitude,
@@ -88,7 +94,8 @@ impl Config {
             self.mass_scaling,
             self.travel,
             self.no_conduction,
-            self.all_heat
+            self.all_heat,
+            self.pin_shift
         )
     }
 
@@ -135,6 +142,7 @@ impl Config {
             "--resume" => self.resume = Some(it.next().ok_or("--resume needs a folder")?),
             "--no-conduction" => self.no_conduction = true,
             "--all-heat" => self.all_heat = true,
+            "--pin-shift" => self.pin_shift = num()?,
             _ => return Ok(false),
         }
         Ok(true)
@@ -149,6 +157,8 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
   --spacing D           automaton size (m)
   --mass-scaling S      mass scaling factor ≥ 1
   --travel L            pin travel in the welding stage (m)
+  --pin-shift X         start the pin X (m) farther along the joint (default 0): a replica of
+                        the same weld placed differently against the lattice
   --no-conduction       each automaton keeps its heat (the paper's setting)
   --all-heat            heat also from pin friction, damping and contact friction (default:
                         plastic work only, as in the paper)

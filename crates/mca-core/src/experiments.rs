@@ -346,15 +346,13 @@ pub fn standing_wave<D: Dim>(sim: &mut Simulation<D>, lambda: f64) -> Result<f64
     Ok(2.0 * std::f64::consts::PI / period / k)
 }
 
-/// E4, the confined bar: a bar periodic in every direction (uniaxial strain) of automaton size
-/// `d` (m), a wavelength of `cells` lattice periods along x (3D fcc, 2D hexagonal); returns the
-/// measured wave speed (m/s) and the wavelength in automaton sizes. `settings` sets the step.
-pub fn confined_wave_speed<D: Dim>(
+/// The scene of [`confined_wave_speed`] and its wavelength (m).
+fn confined_bar<D: Dim>(
     material: &Material,
     d: f64,
     cells: usize,
     settings: Settings,
-) -> Result<(f64, f64)> {
+) -> Result<(Simulation<D>, f64)> {
     let packing = if D::N == 2 {
         Packing::Hexagonal
     } else {
@@ -376,7 +374,58 @@ pub fn confined_wave_speed<D: Dim>(
         &lat,
         id,
     )?;
-    let mut sim = Simulation::new(b.build()?, settings)?;
+    Ok((Simulation::new(b.build()?, settings)?, lambda))
+}
+
+/// E4, the confined bar: a bar periodic in every direction (uniaxial strain) of automaton size
+/// `d` (m), a wavelength of `cells` lattice periods along x (3D fcc, 2D hexagonal); returns the
+/// measured wave speed (m/s) and the wavelength in automaton sizes. `settings` sets the step.
+pub fn confined_wave_speed<D: Dim>(
+    material: &Material,
+    d: f64,
+    cells: usize,
+    settings: Settings,
+) -> Result<(f64, f64)> {
+    let (mut sim, lambda) = confined_bar::<D>(material, d, cells, settings)?;
     let c = standing_wave(&mut sim, lambda)?;
     Ok((c, lambda / d))
+}
+
+/// What [`confined_wave_beyond_critical`] saw.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepOutcome {
+    /// The run stayed stable for all its steps; the wave speed it measured (m/s).
+    Stable(f64),
+    /// The stability guard stopped the run at this step, with its message.
+    Unstable(u64, String),
+}
+
+/// The confined bar of [`confined_wave_speed`] stepped at `fraction` (may exceed 1, with
+/// `Settings::allow_supercritical`) of the scene's critical step: measures the standing wave,
+/// then keeps stepping to `steps` in all. Returns the outcome.
+pub fn confined_wave_beyond_critical<D: Dim>(
+    material: &Material,
+    d: f64,
+    cells: usize,
+    fraction: f64,
+    steps: u64,
+) -> Result<StepOutcome> {
+    let probe = |settings| confined_bar::<D>(material, d, cells, settings);
+    let (sim, _) = probe(Settings::default())?;
+    let crit = sim.critical_step().map(|c| c.dt).unwrap_or(sim.dt() * 2.0);
+    let (mut sim, lambda) = probe(Settings {
+        dt: Some(fraction * crit),
+        allow_supercritical: true,
+        ..Settings::default()
+    })?;
+    let c = match standing_wave(&mut sim, lambda) {
+        Ok(c) => c,
+        Err(e) => return Ok(StepOutcome::Unstable(sim.steps(), e.to_string())),
+    };
+    while sim.steps() < steps {
+        if let Err(e) = sim.step() {
+            return Ok(StepOutcome::Unstable(sim.steps(), e.to_string()));
+        }
+    }
+    Ok(StepOutcome::Stable(c))
 }
