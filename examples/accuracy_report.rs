@@ -383,6 +383,7 @@ fn step_fraction(level: Level) -> R<Study> {
         _ => vec![1.0, 1.02, 1.1, 1.5],
     };
     let mut unstable_at = Vec::new();
+    let mut stable_beyond = Vec::new();
     for &f in &beyond {
         let t0 = Instant::now();
         let out = confined_wave_beyond_critical::<D2>(&m, 1e-3, 10, f, 20_000)
@@ -397,6 +398,7 @@ fn step_fraction(level: Level) -> R<Study> {
                     format!("{} (stable 20 000 steps)", fmt(e)),
                     fmt(wall),
                 ]);
+                stable_beyond.push(f);
             }
             StepOutcome::Unstable(n, msg) => {
                 // "unstable at step N: <quantity> of automaton i is v; <cause>" → the quantity.
@@ -414,6 +416,18 @@ fn step_fraction(level: Level) -> R<Study> {
             }
         }
     }
+    let highest_stable = stable_beyond
+        .iter()
+        .chain(&fractions)
+        .cloned()
+        .fold(0.0, f64::max);
+    let lowest_unstable = unstable_at.iter().cloned().fold(f64::INFINITY, f64::min);
+    let threshold = format!(
+        " Beyond it: stable at {} of the computed critical step (20 000 steps), blown up at {} — the computed step is where velocity Verlet loses stability on this lattice, to within {:.0} %.",
+        fmt(highest_stable),
+        fmt(lowest_unstable),
+        100.0 * (lowest_unstable / highest_stable - 1.0)
+    );
     if !unstable_at.iter().any(|&f| f >= 1.1) {
         return Err("time step: the run at 1.1 × the critical step did not blow up — the critical step is not where the scheme loses stability".into());
     }
@@ -425,7 +439,7 @@ fn step_fraction(level: Level) -> R<Study> {
         rows,
         pareto,
         error_label: "|c/c_p − 1|".into(),
-        notes: "Velocity Verlet's phase error (ω Δt)²/24 stiffens the wave slightly as the step grows, partly cancelling the lattice dispersion (which softens it): at this resolution the error is dominated by space, so the step can go to 0.9 of critical for waves. The default 0.5 is kept for the rotational modes and contacts (N1).".into(),
+        notes: "Velocity Verlet's phase error (ω Δt)²/24 stiffens the wave slightly as the step grows, partly cancelling the lattice dispersion (which softens it): at this resolution the error is dominated by space, so the step can go to 0.9 of critical for waves. The default 0.5 is kept for the rotational modes and contacts (N1).".to_string() + &threshold,
     })
 }
 

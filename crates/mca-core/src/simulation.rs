@@ -311,6 +311,28 @@ pub struct HeatSources {
 }
 
 /// One automaton's outputs in the gather: index, force, torque, stress.
+/// The arm of a pair in the homogenization and the torques: the bond direction (the pair normal
+/// unless faces follow the deformation).
+#[inline(always)]
+fn arm<D: Dim>(p: &Pair<D>, s: &PairScratch<D>, faces: bool) -> D::Vector {
+    if faces {
+        s.d1 * (1.0 / s.r1)
+    } else {
+        p.n
+    }
+}
+
+/// One side's arm length `q` (m) and traction `σ_side n + τ_side` (Pa) on a pair's face, with the
+/// bonded-part weights `(wn, wt)` of a partly broken bond.
+#[inline(always)]
+fn side_traction<D: Dim>(p: &Pair<D>, side_j: bool, wn: f64, wt: f64) -> (f64, D::Vector) {
+    if side_j {
+        (p.q_ji(), p.n * (wn * p.sig_j) + p.tau_j * wt)
+    } else {
+        (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
+    }
+}
+
 type GatherItem<'a, D> = (
     usize,
     (
@@ -1934,12 +1956,7 @@ impl<D: Dim> Simulation<D> {
                 }
                 let side_j = e & 1 == 1;
                 let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
-                // The arm: the bond direction (the pair normal unless faces follow the deformation).
-                let b = if FACES {
-                    scratch[k].d1 * (1.0 / scratch[k].r1)
-                } else {
-                    p.n
-                };
+                let b = arm(p, &scratch[k], FACES);
                 if want_force {
                     let tau = p.tau_mean() * (wt * p.area);
                     let force = p.n * (wn * p.sigma_mean() * p.area + scratch[k].fd) + tau;
@@ -1957,11 +1974,7 @@ impl<D: Dim> Simulation<D> {
                     }
                 }
                 if want_stress {
-                    let (q, tr) = if side_j {
-                        (p.q_ji(), p.n * (wn * p.sig_j) + p.tau_j * wt)
-                    } else {
-                        (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
-                    };
+                    let (q, tr) = side_traction(p, side_j, wn, wt);
                     D::add_sym_outer(&mut si, q * p.area, &b, &tr);
                 }
             }
@@ -2023,16 +2036,8 @@ impl<D: Dim> Simulation<D> {
                 }
                 let side_j = e & 1 == 1;
                 let (wn, wt) = if fracture { p.weights() } else { (1.0, 1.0) };
-                let b = if faces {
-                    scratch[k].d1 * (1.0 / scratch[k].r1)
-                } else {
-                    p.n
-                };
-                let (q, tr) = if side_j {
-                    (p.q_ji(), p.n * (wn * p.sig_j) + p.tau_j * wt)
-                } else {
-                    (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
-                };
+                let b = arm(p, &scratch[k], faces);
+                let (q, tr) = side_traction(p, side_j, wn, wt);
                 let (b3, m3, t3) = (D::to3(&b), D::to3(&p.n), D::to3(&tr));
                 let w = q * p.area;
                 for r in 0..n {
