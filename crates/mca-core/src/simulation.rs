@@ -43,8 +43,9 @@ pub struct Settings {
     /// Time step (s); `None` uses `step_fraction` × the critical step.
     pub dt: Option<f64>,
     /// Fraction of the critical step used when `dt` is `None` (default 0.5; validation N1 shows
-    /// 0.9 is stable). Recommended: the default — the wave error is set by space up to 0.9
-    /// (docs/accuracy.md, study *Time step*); the margin is for spins and contacts.
+    /// 0.9 is stable, the wave study 1.0 over 20 000 steps, 1.02 blows up). Recommended: the
+    /// default — the wave error is set by space up to 0.9 (docs/accuracy.md, study *Time
+    /// step*); the margin is for spins and contacts.
     pub step_fraction: f64,
     /// Verlet skin as a fraction of the largest automaton diameter (default 0.2).
     pub skin: f64,
@@ -82,7 +83,9 @@ pub struct Settings {
     /// ×1000, none for vibration studies (docs/accuracy.md, study *Mass scaling*).
     pub mass_scaling: f64,
     /// Accept a user step above the critical one (stability studies only; default false, when
-    /// such a step is refused with [`McaError::StepTooLarge`]).
+    /// such a step is refused with [`McaError::StepTooLarge`]). The computed critical step is
+    /// the scheme's limit to within 2 %: the E4 wave runs stable at 1.00 of it over 20 000 steps
+    /// and blows up at 1.02 within 71 (docs/accuracy.md, study *Time step*).
     pub allow_supercritical: bool,
     /// The stability guard stops the run when two automata come closer than this fraction of
     /// their contact distance (default 0.3, a 70 % compression no material allows; coarse
