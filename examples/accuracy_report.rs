@@ -94,7 +94,7 @@ fn go() -> R<()> {
     // Each study is a case: kept in <doc_dir>/checkpoints as it finishes, reused by --resume.
     let key = format!("accuracy_report {level:?}");
     let mut done = common::Finished::open(&doc_dir, "accuracy_report studies", &key, resume)?;
-    let all: [(&str, StudyFn); 7] = [
+    let all: [(&str, StudyFn); 8] = [
         ("heat_resolution", heat_resolution),
         ("heat_step", heat_step),
         ("wave_resolution", wave_resolution),
@@ -102,6 +102,7 @@ fn go() -> R<()> {
         ("tension", tension),
         ("weld_mass_scaling", weld_mass_scaling),
         ("weld_resolution", weld_resolution),
+        ("weld_skin", weld_skin),
     ];
     let count = if level == Level::Smoke { 4 } else { all.len() };
     let mut studies = Vec::new();
@@ -694,6 +695,72 @@ fn weld_resolution(level: Level) -> R<Study> {
     })
 }
 
+fn weld_skin(level: Level) -> R<Study> {
+    let skins: Vec<f64> = match level {
+        Level::Full => vec![0.05, 0.1, 0.2, 0.4, 0.8],
+        _ => vec![0.1, 0.4],
+    };
+    let mut rows = Vec::new();
+    let mut runs = Vec::new();
+    for &skin in &skins {
+        let cfg = Config {
+            spacing: 4e-4,
+            v_trans: 0.4,
+            travel: 5.5e-3,
+            threads: 2,
+            skin,
+            ..Config::default()
+        };
+        let (weld, wall) = fsw_common::run(&cfg, None, &format!("weld skin {skin}"))?;
+        let m = weld.metrics(&cfg.plates()).map_err(|e| e.to_string())?;
+        let por = m.porosity.map(|p| p.0).unwrap_or(f64::NAN);
+        let sim = &weld.work.sim;
+        let st = sim.stage_times();
+        let share = st.neighbours / st.total().max(1e-30);
+        if !(por.is_finite() && share.is_finite()) {
+            return Err(format!("weld skin {skin}: non-finite metrics"));
+        }
+        rows.push(vec![
+            fmt(skin),
+            sim.neighbour_builds().to_string(),
+            format!("{:.1} %", 100.0 * share),
+            fmt(por),
+            fmt(m.mass_transfer.intense_share),
+            fmt(m.peak.value),
+            fmt(wall),
+        ]);
+        runs.push((skin, wall, por, m.mass_transfer.intense_share));
+    }
+    // The default skin's run is the reference (0.2, or the first run without it).
+    let reference = runs.iter().find(|r| r.0 == 0.2).copied().unwrap_or(runs[0]);
+    let pareto = runs
+        .iter()
+        .filter(|r| r.0 != reference.0)
+        .map(|r| (r.1, (r.2 - reference.2).abs().max(1e-4)))
+        .collect();
+    let max_dp = runs
+        .iter()
+        .map(|r| (r.2 - reference.2).abs())
+        .fold(0.0, f64::max);
+    let max_ds = runs
+        .iter()
+        .map(|r| (r.3 - reference.3).abs())
+        .fold(0.0, f64::max);
+    let (fast, slow) = runs.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
+        (a.min(r.1), b.max(r.1))
+    });
+    Ok(Study {
+        id: "weld_skin".into(),
+        title: "Neighbour search — the Verlet skin in the 2D welding scene (d = 0.4 mm, V_trans = 0.4 m/s, mass scaling 100)".into(),
+        what: "The contact search is exact for any skin: the candidates within r_c + skin are rebuilt whenever the largest displacement since the last build reaches skin/2, so no contact is missed and the skin sets only the cost. It also sets the order in which new candidate pairs enter the pair list, hence the rounding of the sums. Builds, the search's share of the step, the metrics and the wall time against the skin; the Pareto error is the porosity change against the default skin 0.2.".into(),
+        header: ["skin (× d)", "neighbour builds", "search share of the step", "porosity", "intense share", "T peak (K)", "wall (s)"].map(String::from).to_vec(),
+        rows,
+        pareto,
+        error_label: "|porosity − porosity(skin 0.2)|".into(),
+        notes: format!("Across the skins the porosity moves by up to {max_dp:.4} and the intense share by up to {max_ds:.4} from the default skin's run — through rounding alone, which the chaotic stirring amplifies: compare the replicas' scatter at d = 0.4 mm in the resolution study above. The wall time spans {fast:.0}–{slow:.0} s. The default 0.2 is kept (search a few per cent of the step)."),
+    })
+}
+
 // --- report ---------------------------------------------------------------------------------
 
 fn write_report(
@@ -722,7 +789,7 @@ fn write_report(
     let mut md = String::new();
     let _ = writeln!(md, "# Speed against error\n");
     let _ = writeln!(md, "Regenerate: `cargo run --release --example accuracy_report{flag}` ({:.0} s on {machine}, {cores} cores). Each study: a table and a plot of log₁₀ error against log₁₀ wall time (a Pareto view: down and left is better). Wall times are single measurements on a shared machine: compare them as ratios within one study.\n", wall);
-    let _ = writeln!(md, "Studies not yet available: sleeping regions and selective neighbour search (the performance issue builds them).\n");
+    let _ = writeln!(md, "Study not yet available: sleeping regions (not built; the quick weld has no region at rest — issue 7). The neighbour-search threshold, the Verlet skin, is studied last.\n");
     let rel = |p: &PathBuf| -> String {
         p.strip_prefix(doc_dir)
             .map(|q| q.display().to_string())

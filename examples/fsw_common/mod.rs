@@ -28,6 +28,8 @@ pub struct Config {
     /// Shift of the pin's start along the joint (m), default 0: replicas of one weld with the
     /// pin placed differently against the lattice (the scatter of the metrics).
     pub pin_shift: f64,
+    /// Verlet skin as a fraction of the largest automaton diameter (`Settings::skin`, default 0.2).
+    pub skin: f64,
     /// Checkpoint folder of the run (`<out>/checkpoints`), set by the example; `None`: none.
     pub checkpoints: Option<std::path::PathBuf>,
     /// Checkpoint every this many steps (default: by time only).
@@ -53,6 +55,7 @@ impl Default for Config {
             no_conduction: false,
             all_heat: false,
             pin_shift: 0.0,
+            skin: 0.2,
             checkpoints: None,
             checkpoint_every: None,
             checkpoint_seconds: 300.0,
@@ -84,7 +87,7 @@ impl Config {
     pub fn physics_key(&self) -> String {
         format!(
             "v_trans {:e} omega {:e} us {:e} {:e} {} spacing {:e} ms {:e} travel {:e} \
-             no_conduction {} all_heat {} pin_shift {:e}",
+             no_conduction {} all_heat {} pin_shift {:e} skin {:e}",
             self.v_trans,
             self.omega,
             self.us_amplitude,
@@ -95,7 +98,8 @@ impl Config {
             self.travel,
             self.no_conduction,
             self.all_heat,
-            self.pin_shift
+            self.pin_shift,
+            self.skin
         )
     }
 
@@ -143,6 +147,12 @@ impl Config {
             "--no-conduction" => self.no_conduction = true,
             "--all-heat" => self.all_heat = true,
             "--pin-shift" => self.pin_shift = num()?,
+            "--skin" => {
+                self.skin = num()?;
+                if self.skin <= 0.0 {
+                    return Err("--skin must be > 0".into());
+                }
+            }
             _ => return Ok(false),
         }
         Ok(true)
@@ -159,6 +169,7 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
   --travel L            pin travel in the welding stage (m)
   --pin-shift X         start the pin X (m) farther along the joint (default 0): a replica of
                         the same weld placed differently against the lattice
+  --skin F              Verlet skin, fraction of the automaton size (default 0.2)
   --no-conduction       each automaton keeps its heat (the paper's setting)
   --all-heat            heat also from pin friction, damping and contact friction (default:
                         plastic work only, as in the paper)
@@ -212,6 +223,7 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
     let plates = cfg.plates();
     let settings = Settings {
         mass_scaling: cfg.mass_scaling,
+        skin: cfg.skin,
         pair_damping: 0.1,
         parallelism: if cfg.threads > 1 {
             Parallelism::Threads(cfg.threads)
