@@ -518,19 +518,21 @@ fn tension(level: Level) -> R<Study> {
 
 // --- welding --------------------------------------------------------------------------------
 
-fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64)> {
-    let (weld, wall) = fsw_common::run(
-        cfg,
-        None,
-        &format!(
-            "weld d = {} mm, s = {}",
-            cfg.spacing * 1e3,
-            cfg.mass_scaling
-        ),
-    )?;
+/// One weld of `cfg`: the finished run, its metrics, its wall time (s) and its porosity.
+fn weld_run(cfg: &Config, label: &str) -> R<(mca::fsw::Weld<D2>, mca::fsw::WeldMetrics, f64, f64)> {
+    let (weld, wall) = fsw_common::run(cfg, None, label)?;
     let m = weld.metrics(&cfg.plates()).map_err(|e| e.to_string())?;
     let por = m.porosity.map(|p| p.0).unwrap_or(f64::NAN);
-    let ke = m.kinetic_ratio;
+    Ok((weld, m, wall, por))
+}
+
+fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64)> {
+    let label = format!(
+        "weld d = {} mm, s = {}",
+        cfg.spacing * 1e3,
+        cfg.mass_scaling
+    );
+    let (weld, m, wall, por) = weld_run(cfg, &label)?;
     Ok((
         vec![
             fmt(cfg.spacing * 1e3),
@@ -540,7 +542,7 @@ fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64)> {
             fmt(m.mass_transfer.intense_share),
             fmt(m.mixing_index),
             fmt(m.peak.value),
-            fmt(ke),
+            fmt(m.kinetic_ratio),
             fmt(wall),
         ],
         wall,
@@ -711,9 +713,7 @@ fn weld_skin(level: Level) -> R<Study> {
             skin,
             ..Config::default()
         };
-        let (weld, wall) = fsw_common::run(&cfg, None, &format!("weld skin {skin}"))?;
-        let m = weld.metrics(&cfg.plates()).map_err(|e| e.to_string())?;
-        let por = m.porosity.map(|p| p.0).unwrap_or(f64::NAN);
+        let (weld, m, wall, por) = weld_run(&cfg, &format!("weld skin {skin}"))?;
         let sim = &weld.work.sim;
         let st = sim.stage_times();
         let share = st.neighbours / st.total().max(1e-30);
