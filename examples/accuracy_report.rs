@@ -94,7 +94,7 @@ fn go() -> R<()> {
     // Each study is a case: kept in <doc_dir>/checkpoints as it finishes, reused by --resume.
     let key = format!("accuracy_report {level:?}");
     let mut done = common::Finished::open(&doc_dir, "accuracy_report studies", &key, resume)?;
-    let all: [(&str, StudyFn); 8] = [
+    let all: [(&str, StudyFn); 10] = [
         ("heat_resolution", heat_resolution),
         ("heat_step", heat_step),
         ("wave_resolution", wave_resolution),
@@ -103,6 +103,8 @@ fn go() -> R<()> {
         ("weld_mass_scaling", weld_mass_scaling),
         ("weld_resolution", weld_resolution),
         ("weld_skin", weld_skin),
+        ("pulse_sleep", pulse_sleep),
+        ("weld_sleep", weld_sleep),
     ];
     let count = if level == Level::Smoke { 4 } else { all.len() };
     let mut studies = Vec::new();
@@ -761,6 +763,148 @@ fn weld_skin(level: Level) -> R<Study> {
     })
 }
 
+fn pulse_sleep(level: Level) -> R<Study> {
+    use mca::core::experiments::{probe_error, pulse_through_bar};
+    let (length, thresholds): (f64, Vec<f64>) = match level {
+        Level::Full => (400.0, vec![1e-2, 1e-3, 1e-4, 1e-5]),
+        _ => (100.0, vec![1e-2, 1e-3]),
+    };
+    let (d, v0) = (1e-3, 1.0);
+    let run = |vs: Option<f64>| -> R<mca::core::experiments::PulseRun> {
+        let settings = Settings {
+            sleep: match vs {
+                Some(v) => Some(Sleep::new(v * v0, 20).map_err(|e| e.to_string())?),
+                None => None,
+            },
+            ..Settings::default()
+        };
+        pulse_through_bar::<D3>(d, length, v0, settings).map_err(|e| e.to_string())
+    };
+    let awake = run(None)?;
+    let mut rows = vec![vec![
+        "off".into(),
+        "0 %".into(),
+        "–".into(),
+        fmt(awake.relative_imbalance),
+        fmt(awake.wall),
+        "1.00".into(),
+    ]];
+    let mut pareto = Vec::new();
+    let mut errors = Vec::new();
+    for &vs in &thresholds {
+        let r = run(Some(vs))?;
+        let err = probe_error(&awake.probe, &r.probe);
+        if !(err.is_finite() && r.wall.is_finite()) {
+            return Err(format!("pulse v_s = {vs}: non-finite error"));
+        }
+        rows.push(vec![
+            fmt(vs),
+            format!("{:.1} %", 100.0 * r.asleep_mean),
+            fmt(err),
+            fmt(r.relative_imbalance),
+            fmt(r.wall),
+            format!("{:.2}", awake.wall / r.wall),
+        ]);
+        pareto.push((r.wall, err));
+        errors.push(err);
+    }
+    let orders = observed_order(&thresholds, &errors);
+    if level != Level::Full && orders.iter().any(|o| !(*o > 0.7)) {
+        return Err(format!(
+            "pulse: the error does not fall at first order with the threshold: orders {orders:?}"
+        ));
+    }
+    Ok(Study {
+        id: "pulse_sleep".into(),
+        title: format!("Sleeping regions — a pulse through a 3D bar at rest ({length:.0} × 4 × 4 automata, fcc, D16)"),
+        what: "A bar at rest falls asleep; its end is driven at V₀ = 1 m/s for the time a wave crosses 10 automata, then held; the run ends when the reflected front is back at 3/4 of the bar (`experiments::pulse_through_bar`, the case of the tests `sleeping::`). Error: the largest difference of the probe slab's velocity history (at 3/4 of the bar) from the bar that never slept, over its peak; the share asleep averaged over the run; the ledger's imbalance; wall time. Thresholds v_s in units of V₀, 20 quiet steps.".into(),
+        header: ["v_s / V₀", "asleep (mean)", "probe error", "ledger imbalance", "wall (s)", "speed-up"].map(String::from).to_vec(),
+        rows,
+        pareto,
+        error_label: "probe error".into(),
+        notes: format!("The error is first order in the threshold (observed orders {}): a sleeper ahead of the front wakes once the front's load has given it v_s, so the probe lags by a few v_s. The ledger is as closed as without sleeping. The gain is the share asleep: here the region ahead of the front and, behind it, the automata the pulse has left at rest.", orders.iter().map(|o| format!("{o:.2}")).collect::<Vec<_>>().join(", ")),
+    })
+}
+
+fn weld_sleep(level: Level) -> R<Study> {
+    // None: sleeping regions off (the reference).
+    let thresholds: Vec<Option<f64>> = match level {
+        Level::Full => vec![None, Some(0.1), Some(0.3), Some(1.0), Some(3.0)],
+        _ => vec![None, Some(1.0)],
+    };
+    let mut rows = Vec::new();
+    let mut runs = Vec::new();
+    for &vs in &thresholds {
+        let cfg = Config {
+            spacing: 4e-4,
+            v_trans: 0.4,
+            travel: 5.5e-3,
+            threads: 2,
+            sleep: vs,
+            ..Config::default()
+        };
+        let label = match vs {
+            Some(v) => format!("weld sleep {v} m/s"),
+            None => "weld sleep off".into(),
+        };
+        let (weld, m, wall, por) = weld_run(&cfg, &label)?;
+        let share = m.asleep_share;
+        let st = weld.work.sim.stage_times();
+        let pair_share = (st.geometry + st.pairs + st.gather) / wall.max(1e-30);
+        if !(por.is_finite() && share.is_finite() && m.peak.value.is_finite()) {
+            return Err(format!("{label}: non-finite metrics"));
+        }
+        runs.push((
+            vs,
+            wall,
+            por,
+            m.mass_transfer.intense_share,
+            m.peak.value,
+            share,
+        ));
+        let reference_wall = runs[0].1;
+        rows.push(vec![
+            vs.map(fmt).unwrap_or_else(|| "off".into()),
+            format!("{:.1} %", 100.0 * share),
+            format!("{:.1} %", 100.0 * pair_share),
+            fmt(por),
+            fmt(m.mass_transfer.intense_share),
+            fmt(m.peak.value),
+            fmt(wall),
+            format!("{:.2}", reference_wall / wall),
+        ]);
+    }
+    let reference = runs[0];
+    let pareto = runs[1..]
+        .iter()
+        .map(|r| (r.1, (r.2 - reference.2).abs().max(1e-4)))
+        .collect();
+    let changes: Vec<String> = runs[1..]
+        .iter()
+        .map(|r| {
+            format!(
+                "{} m/s: asleep {:.0} %, {:.2}× faster, porosity {:+.4}, intense share {:+.4}, T peak {:+.1} K",
+                fmt(r.0.unwrap_or(0.0)),
+                100.0 * r.5,
+                reference.1 / r.1,
+                r.2 - reference.2,
+                r.3 - reference.3,
+                r.4 - reference.4
+            )
+        })
+        .collect();
+    Ok(Study {
+        id: "weld_sleep".into(),
+        title: "Sleeping regions — the 2D welding scene (d = 0.4 mm, V_trans = 0.4 m/s, mass scaling 100)".into(),
+        what: "Automata under the speed threshold v_s (and whose load would not bring them to it) for 100 steps sleep: they are not integrated and the pairs among sleepers are not computed until something wakes them; the automata within two pin radii of the pin axis are held awake (`Settings::sleep`, `Weld::awake_margin`; docs/theory.md §9). The share asleep while welding, the share of the step spent in the pair stages (geometry, law, gather), the metrics and the wall time against v_s; the Pareto error is the porosity change against the run without sleeping. The pulse test `sleeping::` shows the error is first order in v_s on an elastic bar.".into(),
+        header: ["v_s (m/s)", "asleep while welding", "pair stages share of the step", "porosity", "intense share", "T peak (K)", "wall (s)", "speed-up"].map(String::from).to_vec(),
+        rows,
+        pareto,
+        error_label: "|porosity − porosity(no sleep)|".into(),
+        notes: format!("Against the run without sleeping: {}. Compare the changes with the replicas' scatter at d = 0.4 mm in the resolution study (a change below it is not measurable with one run).", changes.join("; ")),
+    })
+}
+
 // --- report ---------------------------------------------------------------------------------
 
 fn write_report(
@@ -789,7 +933,6 @@ fn write_report(
     let mut md = String::new();
     let _ = writeln!(md, "# Speed against error\n");
     let _ = writeln!(md, "Regenerate: `cargo run --release --example accuracy_report{flag}` ({:.0} s on {machine}, {cores} cores). Each study: a table and a plot of log₁₀ error against log₁₀ wall time (a Pareto view: down and left is better). Wall times are single measurements on a shared machine: compare them as ratios within one study.\n", wall);
-    let _ = writeln!(md, "Study not yet available: sleeping regions (not built; the quick weld has no region at rest — issue 7). The neighbour-search threshold, the Verlet skin, is studied last.\n");
     let rel = |p: &PathBuf| -> String {
         p.strip_prefix(doc_dir)
             .map(|q| q.display().to_string())

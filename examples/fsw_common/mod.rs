@@ -30,6 +30,12 @@ pub struct Config {
     pub pin_shift: f64,
     /// Verlet skin as a fraction of the largest automaton diameter (`Settings::skin`, default 0.2).
     pub skin: f64,
+    /// Sleeping regions: speed threshold v_s (m/s), `None` (default): off.
+    pub sleep: Option<f64>,
+    /// Quiet steps before an automaton sleeps (default 100).
+    pub sleep_quiet: u32,
+    /// Held-awake margin around the pin (m; default: one pin radius).
+    pub sleep_margin: Option<f64>,
     /// Checkpoint folder of the run (`<out>/checkpoints`), set by the example; `None`: none.
     pub checkpoints: Option<std::path::PathBuf>,
     /// Checkpoint every this many steps (default: by time only).
@@ -56,6 +62,9 @@ impl Default for Config {
             all_heat: false,
             pin_shift: 0.0,
             skin: 0.2,
+            sleep: None,
+            sleep_quiet: 100,
+            sleep_margin: None,
             checkpoints: None,
             checkpoint_every: None,
             checkpoint_seconds: 300.0,
@@ -87,7 +96,7 @@ impl Config {
     pub fn physics_key(&self) -> String {
         format!(
             "v_trans {:e} omega {:e} us {:e} {:e} {} spacing {:e} ms {:e} travel {:e} \
-             no_conduction {} all_heat {} pin_shift {:e} skin {:e}",
+             no_conduction {} all_heat {} pin_shift {:e} skin {:e} sleep {:?} {} {:?}",
             self.v_trans,
             self.omega,
             self.us_amplitude,
@@ -99,7 +108,10 @@ impl Config {
             self.no_conduction,
             self.all_heat,
             self.pin_shift,
-            self.skin
+            self.skin,
+            self.sleep,
+            self.sleep_quiet,
+            self.sleep_margin
         )
     }
 
@@ -153,6 +165,27 @@ impl Config {
                     return Err("--skin must be > 0".into());
                 }
             }
+            "--sleep" => {
+                let v = num()?;
+                if v <= 0.0 {
+                    return Err("--sleep must be > 0 (m/s)".into());
+                }
+                self.sleep = Some(v);
+            }
+            "--sleep-quiet" => {
+                let n = num()?;
+                if n < 1.0 {
+                    return Err("--sleep-quiet must be at least 1 step".into());
+                }
+                self.sleep_quiet = n as u32;
+            }
+            "--sleep-margin" => {
+                let m = num()?;
+                if m < 0.0 {
+                    return Err("--sleep-margin must be ≥ 0 (m)".into());
+                }
+                self.sleep_margin = Some(m);
+            }
             _ => return Ok(false),
         }
         Ok(true)
@@ -170,6 +203,11 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
   --pin-shift X         start the pin X (m) farther along the joint (default 0): a replica of
                         the same weld placed differently against the lattice
   --skin F              Verlet skin, fraction of the automaton size (default 0.2)
+  --sleep V             sleeping regions: automata under V (m/s) for --sleep-quiet steps sleep
+                        until disturbed (default off)
+  --sleep-quiet N       quiet steps before sleeping (default 100)
+  --sleep-margin M      held awake within the pin radius + M (m) of the axis (default: one pin
+                        radius)
   --no-conduction       each automaton keeps its heat (the paper's setting)
   --all-heat            heat also from pin friction, damping and contact friction (default:
                         plastic work only, as in the paper)
@@ -224,6 +262,10 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
     let settings = Settings {
         mass_scaling: cfg.mass_scaling,
         skin: cfg.skin,
+        sleep: match cfg.sleep {
+            Some(v) => Some(mca::core::sleep::Sleep::new(v, cfg.sleep_quiet).map_err(e)?),
+            None => None,
+        },
         pair_damping: 0.1,
         parallelism: if cfg.threads > 1 {
             Parallelism::Threads(cfg.threads)
@@ -274,6 +316,9 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
             let mut weld =
                 Weld::new(work, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
             weld.tool_friction_heat = cfg.all_heat;
+            if let Some(m) = cfg.sleep_margin {
+                weld.awake_margin = m;
+            }
             let series = match vtk {
                 Some((dir, _)) => {
                     Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw2d", false).map_err(e)?)
@@ -368,6 +413,19 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
         fingerprint(weld)
     );
     let _ = writeln!(t, "{}", common::stage_line(sim.stage_times(), wall));
+    if let Some(v) = cfg.sleep {
+        let _ = writeln!(
+            t,
+            "sleeping regions: v_s = {v} m/s after {} quiet steps, held awake within {:.3} mm of \
+             the pin axis; asleep while welding {:.1} % on average, {:.1} % at the end; {:.3e} J \
+             of kinetic energy removed",
+            cfg.sleep_quiet,
+            (r_pin + weld.awake_margin) * 1e3,
+            100.0 * m.asleep_share,
+            100.0 * sim.asleep_count() as f64 / sim.len() as f64,
+            sim.sleep_energy()
+        );
+    }
     if let Some(u) = cfg.ultrasonic() {
         let _ = writeln!(
             t,

@@ -28,6 +28,7 @@ mod plastic_work;
 mod public_api;
 mod rigid_rotation;
 mod scene_file;
+mod sleeping;
 mod step_stability;
 mod uniaxial_stress;
 mod vtk_output;

@@ -429,3 +429,118 @@ pub fn confined_wave_beyond_critical<D: Dim>(
     }
     Ok(StepOutcome::Stable(c))
 }
+
+/// What [`pulse_through_bar`] measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PulseRun {
+    /// The probe slab's mean x velocity after every step of the pulse (m/s).
+    pub probe: Vec<f64>,
+    /// Share of the automata asleep before the pulse (sleeping regions; 0 when off).
+    pub asleep_start: f64,
+    /// Share asleep when the front has crossed a quarter of the bar.
+    pub asleep_quarter: f64,
+    /// Mean share asleep over the pulse.
+    pub asleep_mean: f64,
+    /// The ledger's imbalance over its largest account, signed, at the end.
+    pub relative_imbalance: f64,
+    /// Wall time of the pulse's steps (s).
+    pub wall: f64,
+    /// State fingerprint at the end ([`Simulation::fingerprint`]).
+    pub fingerprint: u64,
+}
+
+/// A pulse through a bar at rest (the sleeping-region case, tests `sleeping::` and the
+/// accuracy report): a D16 bar `length` automata long along x, 4 across (2D plane strain,
+/// 3D fcc), of automaton size `d` (m), settles for 40 steps; its left end (x < 1.2 d) is then
+/// driven at `v0` (m/s) for the time a longitudinal wave takes to cross 10 automata and held;
+/// the run goes on until the front, reflected, is back at 3/4 of the bar. The probe is the
+/// slab 2 d wide at 3/4 of the bar.
+pub fn pulse_through_bar<D: Dim>(
+    d: f64,
+    length: f64,
+    v0: f64,
+    settings: Settings,
+) -> Result<PulseRun> {
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    let mut b = SceneBuilder::<D>::new();
+    let m = Material::duralumin_d16();
+    let c = m.c_p();
+    let id = b.material(m);
+    if D::N == 2 {
+        b.plane(PlaneMode::Strain, d)?;
+    }
+    let lat = Lattice::new(packing, d)?;
+    let hi = [length * d, 4.0 * d, if D::N == 3 { 4.0 * d } else { 1.0 }];
+    b.body(
+        "bar",
+        &Region::cuboid([-0.01 * d, -0.01 * d, -0.01 * d], hi),
+        &lat,
+        id,
+    )?;
+    let left = b.group("left", &Region::cuboid([-1.0; 3], [1.2 * d, 1.0, 1.0]));
+    let mut sim = Simulation::new(b.build()?, settings)?;
+    let n = sim.len() as f64;
+    sim.run_steps(40)?;
+    let asleep_start = sim.asleep_count() as f64 / n;
+    let dt = sim.dt();
+    let drive = (10.0 * d / c / dt).ceil() as u64;
+    let quarter = (0.25 * length * d / c / dt).ceil() as u64;
+    let total = (1.25 * length * d / c / dt).ceil() as u64;
+    let probe_at = 0.75 * length * d;
+    let slab: Vec<usize> = (0..sim.len())
+        .filter(|&i| {
+            let x = D::to3(&sim.positions()[i])[0];
+            x >= probe_at && x < probe_at + 2.0 * d
+        })
+        .collect();
+    sim.prescribe(
+        left,
+        crate::simulation::Motion {
+            velocity: D::vec([v0, 0.0, 0.0]),
+            angular_velocity: Default::default(),
+            center: D::zero(),
+        },
+    )?;
+    let mut probe = Vec::with_capacity(total as usize);
+    let (mut asleep_quarter, mut asleep_sum) = (0.0, 0.0);
+    let t0 = std::time::Instant::now();
+    for k in 0..total {
+        if k == drive {
+            sim.fix(left)?;
+        }
+        sim.step()?;
+        let asleep = sim.asleep_count() as f64 / n;
+        asleep_sum += asleep;
+        if k == quarter {
+            asleep_quarter = asleep;
+        }
+        let v = sim.velocities();
+        probe.push(slab.iter().map(|&i| D::to3(&v[i])[0]).sum::<f64>() / slab.len() as f64);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let e = sim.energy();
+    Ok(PulseRun {
+        probe,
+        asleep_start,
+        asleep_quarter,
+        asleep_mean: asleep_sum / total as f64,
+        relative_imbalance: e.imbalance().signum() * e.relative_imbalance(),
+        wall,
+        fingerprint: sim.fingerprint(),
+    })
+}
+
+/// The largest difference between two probe records over the largest magnitude of the first
+/// (–): the error of a pulse run against a reference.
+pub fn probe_error(reference: &[f64], run: &[f64]) -> f64 {
+    let peak = reference.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    reference
+        .iter()
+        .zip(run)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()))
+        / peak
+}

@@ -26,6 +26,7 @@ pub mod plasticity;
 pub mod region;
 pub mod scene;
 pub mod simulation;
+pub mod sleep;
 pub mod timestep;
 
 pub use dim::{Dim, Linear, Sym3, D2, D3};
@@ -41,6 +42,7 @@ pub use simulation::{
     BondEvent, BreakMode, EventKind, ExternalField, HeatSources, Motion, Parallelism, Settings,
     Simulation, StageTimes,
 };
+pub use sleep::Sleep;
 pub use timestep::{lattice_critical_step, CriticalStep};
 
 /// Everything a typical user needs, in one import.
@@ -56,4 +58,5 @@ pub mod prelude {
     pub use crate::simulation::{
         BondEvent, BreakMode, EventKind, Motion, Parallelism, Settings, Simulation,
     };
+    pub use crate::sleep::Sleep;
 }

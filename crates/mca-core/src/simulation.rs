@@ -23,6 +23,7 @@ use crate::material::{BreakLaw, LawCoefficients, Material, PlaneMode};
 use crate::neighbor::CellGrid;
 use crate::pair::{update_pair, update_pair_with, Kinematics, LawSettings, Pair, PairKind, Side};
 use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
+use crate::sleep::{Sleep, SleepState, AWAKE, HELD};
 use crate::timestep::CriticalStep;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -91,6 +92,11 @@ pub struct Settings {
     /// their contact distance (default 0.3, a 70 % compression no material allows; coarse
     /// welding scenes squeeze pairs under the pin to 0.5; 0 switches the check off).
     pub overlap_limit: f64,
+    /// Sleeping regions (default `None`): automata at rest stop being integrated and the pairs
+    /// between two of them stop being computed until something reaches them
+    /// ([`crate::sleep`]). Not available with `finite_strain`. Its cost in accuracy is measured
+    /// on the welding scene (docs/accuracy.md, study *Sleeping regions*).
+    pub sleep: Option<Sleep>,
 }
 
 impl Default for Settings {
@@ -109,6 +115,7 @@ impl Default for Settings {
             surface_correction: false,
             mass_scaling: 1.0,
             overlap_limit: 0.3,
+            sleep: None,
         }
     }
 }
@@ -160,6 +167,16 @@ impl Settings {
                 value: self.local_damping,
                 allowed: "0 ≤ a < 1",
             });
+        }
+        if let Some(s) = &self.sleep {
+            s.validate()?;
+            if self.finite_strain {
+                return Err(McaError::Invalid(
+                    "sleeping regions are not available with finite strain (faces that follow \
+                     the deformation are computed for every pair)"
+                        .into(),
+                ));
+            }
         }
         if let Parallelism::Threads(0) = self.parallelism {
             return Err(McaError::OutOfRange {
@@ -426,6 +443,21 @@ fn optional_chunks(v: Option<&mut [f64]>, n: usize, size: usize) -> Vec<Option<&
     }
 }
 
+/// The partners of automaton `k` over its pairs, in adjacency order.
+fn partners<'a, D: Dim>(
+    adj: &'a [u32],
+    start: &[u32],
+    pairs: &'a [Pair<D>],
+    k: usize,
+) -> impl Iterator<Item = usize> + 'a {
+    adj[start[k] as usize..start[k + 1] as usize]
+        .iter()
+        .map(move |&e| {
+            let p = &pairs[(e >> 1) as usize];
+            (if e & 1 == 0 { p.j } else { p.i }) as usize
+        })
+}
+
 /// What bond breaking and bond formation read of the automata in one step.
 struct BreakContext<'a, D: Dim> {
     stress: &'a [Sym3],
@@ -439,6 +471,8 @@ struct BreakContext<'a, D: Dim> {
     /// Number of the step being taken and the time at its end (s), for the events.
     step: u64,
     time: f64,
+    /// Sleep flags of the step ([`SleepState::view`]).
+    sleep: Option<&'a [u8]>,
 }
 
 /// One chunk's share of bond breaking and formation.
@@ -466,6 +500,10 @@ impl<D: Dim> BreakContext<'_, D> {
     #[inline]
     fn pair(&self, k: usize, pk: &mut Pair<D>, out: &mut BreakChunk) {
         let p = *pk;
+        if !p.crack && !crate::sleep::active(self.sleep, p.i, p.j) {
+            // Both ends asleep: no stress or plastic work changed (a running crack still grows).
+            return;
+        }
         if p.kind == PairKind::Contact {
             self.weld(pk, out);
             return;
@@ -685,6 +723,8 @@ pub struct Simulation<D: Dim> {
     reaction_work: f64,
     cell_deformed: bool,
     times: StageTimes,
+    /// Sleeping regions ([`Settings::sleep`]); `None` when off.
+    sleep: Option<SleepState>,
     pool: Option<rayon::ThreadPool>,
 }
 
@@ -842,8 +882,12 @@ impl<D: Dim> Simulation<D> {
             reaction_work: 0.0,
             cell_deformed: false,
             times: StageTimes::default(),
+            sleep: None,
             pool,
         };
+        if sim.settings.sleep.is_some() {
+            sim.sleep = Some(SleepState::new(n));
+        }
         sim.set_domain();
         let mut pairs = Vec::with_capacity(scene.bonds.len());
         for b in &scene.bonds {
@@ -993,6 +1037,10 @@ impl<D: Dim> Simulation<D> {
             f.pairs = faces;
         }
         self.rebuild_adjacency();
+        if let Some(sl) = self.sleep.as_mut() {
+            sl.relive_all(self.pairs.iter().map(|p| (p.i, p.j)));
+            sl.all_pairs = true;
+        }
         self.x_build.clone_from(&self.x);
         self.max_disp2 = 0.0;
         self.rebuilds += 1;
@@ -1081,7 +1129,7 @@ impl<D: Dim> Simulation<D> {
         self.compute_forces(dt);
         let t1 = Instant::now();
         self.finish_motions();
-        let ke = self.kick(0.5 * dt);
+        let ke = self.kick(0.5 * dt) + self.sleep_update();
         self.ledger.verlet = -0.125 * dt * dt * self.force_norm2();
         self.time += dt;
         self.steps += 1;
@@ -1112,6 +1160,223 @@ impl<D: Dim> Simulation<D> {
             });
         }
         Ok(())
+    }
+
+    /// The half kick a sleeper missed, given as it wakes: at rest it had `v_{n−½} = 0`, so
+    /// velocity Verlet's `v_n = F_n Δt/(2m)` (and the spin alike), the state of an automaton
+    /// that has been at rest under its load. Returns the kinetic energy it adds and the work of
+    /// the applied and field forces in it (J).
+    fn wake_kick(&mut self, i: usize) -> (f64, f64) {
+        let h = 0.5 * self.dt;
+        let mut fe = D::zero();
+        if !self.f_ext.is_empty() {
+            fe += self.f_ext[i];
+        }
+        if !self.f_field.is_empty() {
+            fe += self.f_field[i];
+        }
+        self.v[i] = (self.f[i] + fe) * (self.inv_mass[i] * h);
+        self.w[i] = self.torque[i] * (h / self.inertia[i]);
+        let ke = 0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+        (ke, fe.dot(&self.v[i]) * 0.5 * h)
+    }
+
+    /// The sleep pass at the end of a step ([`crate::sleep`]): quiet automata fall asleep,
+    /// disturbed sleepers wake. Returns the change of kinetic energy it made (J): what falling
+    /// asleep removed (booked as numerical) and what the wake kicks gave.
+    fn sleep_update(&mut self) -> f64 {
+        let (Some(cfg), Some(sl)) = (self.settings.sleep, self.sleep.as_mut()) else {
+            return 0.0;
+        };
+        let vs2 = cfg.speed * cfg.speed;
+        let alpha = self.plastic.as_ref().map(|p| &p.alpha[..]);
+        let (has_ext, has_field) = (!self.f_ext.is_empty(), !self.f_field.is_empty());
+        let (kind, f, f_ext, f_field, torque) = (
+            &self.kind,
+            &self.f,
+            &self.f_ext,
+            &self.f_field,
+            &self.torque,
+        );
+        let (diameter, mass, inv_mass, inertia) =
+            (&self.diameter, &self.mass, &self.inv_mass, &self.inertia);
+        let dt = self.dt;
+        type Job<'a, V, W> = (
+            usize,
+            (
+                (
+                    (
+                        ((&'a mut [u8], &'a mut [u32]), &'a mut [[f64; 3]]),
+                        &'a mut [[f64; 3]],
+                    ),
+                    &'a mut [V],
+                ),
+                &'a mut [W],
+            ),
+        );
+        let jobs: Vec<Job<'_, D::Vector, D::Angular>> = sl
+            .flags
+            .chunks_mut(KICK_CHUNK)
+            .zip(sl.quiet.chunks_mut(KICK_CHUNK))
+            .zip(sl.load0.chunks_mut(KICK_CHUNK))
+            .zip(sl.drift.chunks_mut(KICK_CHUNK))
+            .zip(self.v.chunks_mut(KICK_CHUNK))
+            .zip(self.w.chunks_mut(KICK_CHUNK))
+            .enumerate()
+            .collect();
+        // Per chunk: kinetic energy removed (J), automata asleep, automata that changed state.
+        let body = |(c, (((((flags, quiet), load0), drift), v), w)): Job<
+            '_,
+            D::Vector,
+            D::Angular,
+        >|
+         -> (f64, usize, Vec<u32>) {
+            let (mut removed, mut asleep, mut changed) = (0.0, 0, Vec::new());
+            for l in 0..flags.len() {
+                let i = c * KICK_CHUNK + l;
+                let was = flags[l] & AWAKE != 0;
+                let now = match kind[i] {
+                    MOVED => true,
+                    FIXED => false,
+                    _ => {
+                        let mut ft = f[i];
+                        if has_ext {
+                            ft += f_ext[i];
+                        }
+                        let pushed = has_field && f_field[i].norm2() > 0.0;
+                        if pushed {
+                            ft += f_field[i];
+                        }
+                        let held = flags[l] & HELD != 0 || pushed;
+                        if was {
+                            let r = 0.5 * diameter[i];
+                            let speed = v[l].norm2() + w[l].norm2() * r * r;
+                            if !held && speed < vs2 {
+                                quiet[l] += 1;
+                                if quiet[l] >= cfg.quiet_steps {
+                                    // Its leapfrog kinetic energy `½ m v_{n−½}·v_{n+½}`: the
+                                    // kinetic account with its Verlet term, which it leaves.
+                                    removed += 0.5
+                                        * (mass[i] * v[l].norm2() + inertia[i] * w[l].norm2())
+                                        - 0.125
+                                            * dt
+                                            * dt
+                                            * (f[i].norm2() * inv_mass[i]
+                                                + torque[i].norm2() / inertia[i]);
+                                    v[l] = D::zero();
+                                    w[l] = D::Angular::default();
+                                    load0[l] = D::to3(&ft);
+                                    drift[l] = [0.0; 3];
+                                    false
+                                } else {
+                                    true
+                                }
+                            } else {
+                                quiet[l] = 0;
+                                true
+                            }
+                        } else {
+                            let flowed = alpha.is_some_and(|a| a[i] < 1.0 - 1e-9);
+                            // The velocity the change of load would have given it (m/s).
+                            let u = D::vec(drift[l]) + (ft - D::vec(load0[l])) * (dt * inv_mass[i]);
+                            drift[l] = D::to3(&u);
+                            held || flowed || u.norm2() > vs2
+                        }
+                    }
+                };
+                if now != was {
+                    flags[l] ^= AWAKE;
+                    quiet[l] = 0;
+                    changed.push(i as u32);
+                }
+                if !now && kind[i] == FREE {
+                    asleep += 1;
+                }
+            }
+            (removed, asleep, changed)
+        };
+        let par = self.pool.is_some();
+        let outs: Vec<(f64, usize, Vec<u32>)> = Self::run(&self.pool, || {
+            if par {
+                jobs.into_par_iter().map(body).collect()
+            } else {
+                jobs.into_iter().map(body).collect()
+            }
+        });
+        // Merged chunk by chunk in automaton order (the same for any thread count).
+        let (mut removed, mut asleep, mut changed) = (0.0, 0, Vec::new());
+        for (r, a, c) in outs {
+            removed += r;
+            asleep += a;
+            changed.extend(c);
+        }
+        sl.asleep = asleep;
+        sl.all_pairs = false;
+        if !changed.is_empty() {
+            let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+            sl.relive_around(&changed, |k| partners(adj, start, pairs, k));
+        }
+        sl.removed += removed;
+        self.ledger.numerical += removed;
+        let mut added = 0.0;
+        for &i in &changed {
+            let i = i as usize;
+            if self.kind[i] == FREE && self.sleep.as_ref().unwrap().flags[i] & AWAKE != 0 {
+                let (ke, we) = self.wake_kick(i);
+                added += ke;
+                self.ledger.external += we;
+            }
+        }
+        added - removed
+    }
+
+    /// Hold awake, from now until the next call, the automata for which `inside(x)` is true
+    /// (positions in m), and wake those of them asleep: a zone around a tool that moves, say.
+    /// Does nothing without sleeping regions ([`Settings::sleep`]).
+    pub fn hold_awake(&mut self, inside: impl Fn(&D::Vector) -> bool) {
+        let Some(sl) = self.sleep.as_mut() else {
+            return;
+        };
+        let mut changed: Vec<u32> = Vec::new();
+        for (i, x) in self.x.iter().enumerate() {
+            if inside(x) {
+                sl.flags[i] |= HELD;
+                if sl.flags[i] & AWAKE == 0 && self.kind[i] == FREE {
+                    sl.flags[i] |= AWAKE;
+                    sl.quiet[i] = 0;
+                    changed.push(i as u32);
+                }
+            } else {
+                sl.flags[i] &= !HELD;
+            }
+        }
+        if !changed.is_empty() {
+            sl.asleep -= changed.len();
+            let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+            sl.relive_around(&changed, |k| partners(adj, start, pairs, k));
+        }
+        for &i in &changed {
+            let (_, we) = self.wake_kick(i as usize);
+            self.ledger.external += we;
+        }
+    }
+
+    /// Free automata asleep now (0 without sleeping regions).
+    pub fn asleep_count(&self) -> usize {
+        self.sleep.as_ref().map_or(0, |s| s.asleep)
+    }
+
+    /// Is automaton `i` a free automaton asleep now? (False without sleeping regions.)
+    pub fn is_asleep(&self, i: usize) -> bool {
+        self.sleep
+            .as_ref()
+            .is_some_and(|s| self.kind.get(i) == Some(&FREE) && s.flags[i] & AWAKE == 0)
+    }
+
+    /// Kinetic energy removed by automata falling asleep since the start (J; part of the
+    /// ledger's `numerical` account).
+    pub fn sleep_energy(&self) -> f64 {
+        self.sleep.as_ref().map_or(0.0, |s| s.removed)
     }
 
     /// Advance `n` steps.
@@ -1267,8 +1532,9 @@ impl<D: Dim> Simulation<D> {
     /// `Σ |F|²/m + |T|²/J` over free automata (W/s... in J/s²).
     fn force_norm2(&self) -> f64 {
         let mut s = 0.0;
+        let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
         for i in 0..self.x.len() {
-            if self.kind[i] == FREE {
+            if self.kind[i] == FREE && crate::sleep::awake(asleep, i) {
                 s +=
                     self.f[i].norm2() * self.inv_mass[i] + self.torque[i].norm2() / self.inertia[i];
             }
@@ -1301,12 +1567,13 @@ impl<D: Dim> Simulation<D> {
         let (f, f_ext, f_field, torque) = (&self.f, &self.f_ext, &self.f_field, &self.torque);
         let (kind, mass, inv_mass, inertia) =
             (&self.kind, &self.mass, &self.inv_mass, &self.inertia);
+        let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
         // Per chunk: external work, numerical-damping work, kinetic energy (J).
         let body = |(c, ((vs, ws), mut hd)): Job<'_, D::Vector, D::Angular>| -> [f64; 3] {
             let (mut w_ext, mut w_num, mut ke) = (0.0, 0.0, 0.0);
             for l in 0..vs.len() {
                 let i = c * KICK_CHUNK + l;
-                if kind[i] == FREE {
+                if kind[i] == FREE && crate::sleep::awake(asleep, i) {
                     let mut ft = f[i];
                     let mut fe = D::zero();
                     if has_ext {
@@ -1380,12 +1647,13 @@ impl<D: Dim> Simulation<D> {
     /// Drift positions (and orientations) by `dt`.
     fn drift(&mut self, dt: f64) {
         let (v, w, kind, x_build) = (&self.v, &self.w, &self.kind, &self.x_build);
+        let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
         type Job<'a, X, R> = (usize, (&'a mut [X], &'a mut [R]));
         let body = |(c, (xs, rs)): Job<'_, D::Vector, D::Rotation>| -> f64 {
             let mut maxd2: f64 = 0.0;
             for l in 0..xs.len() {
                 let i = c * KICK_CHUNK + l;
-                if kind[i] == FREE {
+                if kind[i] == FREE && crate::sleep::awake(asleep, i) {
                     xs[l] += v[i] * dt;
                     rs[l] = D::rot_advance(&rs[l], &(w[i] * dt));
                     maxd2 = maxd2.max((xs[l] - x_build[i]).norm2());
@@ -1466,11 +1734,18 @@ impl<D: Dim> Simulation<D> {
         let diam = &self.diameter;
         let par = self.pool.is_some();
         let fused = !par && self.faces.is_none();
+        // Sleeping regions: the pairs and automata the stages visit (`None`: all). Held out of
+        // `self` through the pair law (finite strain, which borrows `self`, never sleeps).
+        let sleep = self.sleep.take();
+        let sl = sleep.as_ref().and_then(SleepState::view);
         // 4a. geometry per pair.
         {
             let pairs = &mut self.pairs;
             let scratch = &mut self.scratch;
             let body = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
+                if !crate::sleep::active(sl, p.i, p.j) {
+                    return;
+                }
                 let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
                 s.d1 = d1;
                 let r1 = d1.norm2().sqrt();
@@ -1506,6 +1781,9 @@ impl<D: Dim> Simulation<D> {
                 let dsm = &mut self.dsm;
                 dsm.fill(0.0);
                 for (p, s) in pairs.iter_mut().zip(scratch.iter_mut()) {
+                    if !crate::sleep::active(sl, p.i, p.j) {
+                        continue;
+                    }
                     body((&mut *p, &mut *s));
                     if p.kind != PairKind::Open {
                         dsm[p.i as usize] += p.q_ij * p.area * (s.r1 - p.r) / p.r;
@@ -1549,6 +1827,10 @@ impl<D: Dim> Simulation<D> {
                 None
             };
             let body = |(i, dsm): (usize, &mut f64)| {
+                if !crate::sleep::live(sl, i) {
+                    *dsm = 0.0;
+                    return;
+                }
                 let mut s = 0.0;
                 let mut a0 = [[0.0f64; 3]; 3];
                 for &e in &adj[start[i] as usize..start[i + 1] as usize] {
@@ -1636,9 +1918,19 @@ impl<D: Dim> Simulation<D> {
                 law: &law,
             };
             let update =
-                |p: &mut Pair<D>, s: &mut PairScratch<D>, m: Option<&mut PairMotion<D>>| match m {
-                    Some(m) => law_step::<D, true>(&ctx, p, s, Some(m)),
-                    None => law_step::<D, false>(&ctx, p, s, None),
+                |p: &mut Pair<D>, s: &mut PairScratch<D>, m: Option<&mut PairMotion<D>>| {
+                    if !crate::sleep::active(sl, p.i, p.j) {
+                        // Both ends at rest: nothing in the pair changes.
+                        s.fd = 0.0;
+                        if let Some(m) = m {
+                            *m = PairMotion::default();
+                        }
+                        return [0.0; 3];
+                    }
+                    match m {
+                        Some(m) => law_step::<D, true>(&ctx, p, s, Some(m)),
+                        None => law_step::<D, false>(&ctx, p, s, None),
+                    }
                 };
             let chunk = |(pc, sc): (&mut [Pair<D>], &mut [PairScratch<D>])| -> [f64; 3] {
                 let mut acc = [0.0; 3];
@@ -1707,6 +1999,7 @@ impl<D: Dim> Simulation<D> {
                 }
             }
         }
+        self.sleep = sleep;
         let t2 = Instant::now();
         self.times.pairs += (t2 - t1).as_secs_f64();
         // 6. gather per automaton; with plasticity, stress first, the radial return, the
@@ -1947,7 +2240,12 @@ impl<D: Dim> Simulation<D> {
         let adj = &self.adj;
         let start = &self.adj_start;
         let vol = &self.volume;
+        let sl = self.sleep.as_ref().and_then(SleepState::view);
         let body = |(i, ((f, t), s)): GatherItem<'_, D>| {
+            if !crate::sleep::gathered(sl, i) {
+                // None of its pairs changed: force, torque and stress stand.
+                return;
+            }
             let mut fi = D::zero();
             let mut ti = D::Angular::default();
             let mut si = Sym3::default();
@@ -2028,7 +2326,11 @@ impl<D: Dim> Simulation<D> {
             &self.adj_start,
             &self.volume,
         );
+        let sl = self.sleep.as_ref().and_then(SleepState::view);
         let body = |(i, st): (usize, &mut Sym3)| {
+            if !crate::sleep::gathered(sl, i) {
+                return;
+            }
             let mut a = [[0.0f64; 3]; 3];
             let mut t = [[0.0f64; 3]; 3];
             for &e in &adj[start[i] as usize..start[i + 1] as usize] {
@@ -2284,6 +2586,7 @@ impl<D: Dim> Simulation<D> {
             dt,
             step: self.steps + 1,
             time: self.time + dt,
+            sleep: self.sleep.as_ref().and_then(SleepState::view),
         };
         let chunk = |(c, pc): (usize, &mut [Pair<D>])| -> BreakChunk {
             let mut out = BreakChunk::default();
@@ -2431,6 +2734,19 @@ impl<D: Dim> Simulation<D> {
         let x_ref = m.iter().map(|&i| self.x[i as usize]).collect();
         for &i in &m {
             self.kind[i as usize] = MOVED;
+        }
+        if let Some(sl) = self.sleep.as_mut() {
+            // Moved from the next step on: awake now, so their pairs are computed in it.
+            let woken: Vec<u32> = m
+                .iter()
+                .copied()
+                .filter(|&i| sl.flags[i as usize] & AWAKE == 0)
+                .collect();
+            for &i in &woken {
+                sl.flags[i as usize] |= AWAKE;
+            }
+            let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+            sl.relive_around(&woken, |k| partners(adj, start, pairs, k));
         }
         self.motions.push(MotionGroup {
             dx: vec![D::zero(); m.len()],
@@ -2983,7 +3299,7 @@ crate::codec_enum!([] Parallelism { 0 => Sequential, 1 => Threads(t) });
 crate::codec_struct!([] Settings {
     dt, step_fraction, skin, friction, rotational_resistance, pair_damping, local_damping,
     parallelism, finite_strain, surface_correction, mass_scaling, allow_supercritical,
-    overlap_limit,
+    overlap_limit, sleep,
 });
 crate::codec_struct!([D: Dim] Motion<D> { velocity, angular_velocity, center });
 crate::codec_struct!([D: Dim] MotionGroup<D> { members, x_ref, dx, motion, t_start });
@@ -3106,6 +3422,7 @@ impl<D: Dim> Simulation<D> {
             reaction_work,
             cell_deformed,
             times: _,
+            sleep,
             pool: _,
         } = self;
         (D::N as u8).put(w);
@@ -3183,6 +3500,7 @@ impl<D: Dim> Simulation<D> {
         ledger.put(w);
         reaction_work.put(w);
         cell_deformed.put(w);
+        sleep.put(w);
         // Wall-clock stage times are not state: equal states give equal checkpoint bytes.
     }
 
@@ -3288,6 +3606,7 @@ impl<D: Dim> Simulation<D> {
             reaction_work: Codec::get(r)?,
             cell_deformed: Codec::get(r)?,
             times: StageTimes::default(),
+            sleep: Codec::get(r)?,
             pool: None,
         }
         .checked(r)?;
@@ -3336,6 +3655,11 @@ impl<D: Dim> Simulation<D> {
             || self.scratch.len() != np
             || !(self.motion.is_empty() || self.motion.len() == np)
             || self.adj_start.len() != n + 1
+            || self
+                .sleep
+                .as_ref()
+                .is_some_and(|s| s.flags.len() != n || s.quiet.len() != n)
+            || self.sleep.is_some() != self.settings.sleep.is_some()
         {
             return Err(r.bad(
                 "inconsistent lengths (automata, pairs, materials): a damaged or foreign file",

@@ -263,6 +263,8 @@ pub struct Sample {
     pub t_max: f64,
     /// Kinetic over stored elastic energy (–): the quasi-static indicator under mass scaling.
     pub kinetic_ratio: f64,
+    /// Automata asleep (sleeping regions, `Settings::sleep`; 0 when off).
+    pub asleep: usize,
 }
 
 /// A welding run (2D or 3D): workpiece, tool, heat, protocol and the records.
@@ -284,6 +286,10 @@ pub struct Weld<D: Dim> {
     /// Turn half of the slip work at the pin surface into heat of the automata (default false:
     /// in study A the only heat source is plastic work).
     pub tool_friction_heat: bool,
+    /// With sleeping regions on (`Settings::sleep`), the automata closer than the pin radius
+    /// plus this margin (m) to the pin axis are held awake every step (default one pin radius;
+    /// docs/accuracy.md, study *Sleeping regions*). Unused without sleeping regions.
+    pub awake_margin: f64,
     stage: Stage,
     stage_end: f64,
     weld_start: f64,
@@ -340,6 +346,7 @@ impl<D: Dim> Weld<D> {
         let mut work = work;
         let n = work.sim.len();
         let heat = Heat::new(&mut work.sim, &[ThermalMaterial::d16()], heat)?;
+        let margin = work.pin.radius();
         let mut w = Weld {
             work,
             tool,
@@ -349,6 +356,7 @@ impl<D: Dim> Weld<D> {
             bonds: BondSeries::new(),
             samples: Vec::new(),
             tool_friction_heat: false,
+            awake_margin: margin,
             stage: Stage::Compression,
             stage_end: protocol.compression_time,
             weld_start: f64::INFINITY,
@@ -413,6 +421,14 @@ impl<D: Dim> Weld<D> {
             return Ok(Stage::Done);
         }
         let sim = &mut self.work.sim;
+        if sim.settings().sleep.is_some() {
+            let c = self.tool.centre(sim.time());
+            let r = self.work.pin.radius() + self.awake_margin;
+            sim.hold_awake(|x| {
+                let p = D::to3(x);
+                (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) < r * r
+            });
+        }
         self.tool.step(sim)?;
         if self.tool_friction_heat {
             self.heat.add_heat(self.tool.friction_heat())?;
@@ -484,6 +500,7 @@ impl<D: Dim> Weld<D> {
             } else {
                 f64::INFINITY
             },
+            asleep: sim.asleep_count(),
         });
         Ok(())
     }
@@ -518,6 +535,8 @@ pub struct WeldMetrics {
     pub mean_loads: ToolLoads,
     /// Largest kinetic to stored energy ratio while welding.
     pub kinetic_ratio: f64,
+    /// Mean share of the automata asleep while welding (sleeping regions; 0 when off).
+    pub asleep_share: f64,
 }
 
 impl Weld<D2> {
@@ -621,6 +640,12 @@ impl Weld<D2> {
             .iter()
             .map(|s| s.kinetic_ratio)
             .fold(0.0, f64::max);
+        let asleep_share = if self.samples.is_empty() {
+            0.0
+        } else {
+            self.samples.iter().map(|s| s.asleep as f64).sum::<f64>()
+                / (self.samples.len() * self.work.sim.len()) as f64
+        };
         Ok(WeldMetrics {
             porosity,
             mass_transfer,
@@ -633,6 +658,7 @@ impl Weld<D2> {
             nl_slope,
             mean_loads,
             kinetic_ratio,
+            asleep_share,
         })
     }
 }
@@ -791,7 +817,7 @@ pub fn two_plates_3d(plates: &Plates3, settings: Settings) -> Result<Workpiece<D
 mca_core::codec_struct!([] Faces { left, right, bottom, top });
 mca_core::codec_struct!([] Protocol { compression, compression_time, hold_time, travel });
 mca_core::codec_enum!([] Stage { 0 => Compression, 1 => Hold, 2 => Welding, 3 => Done });
-mca_core::codec_struct!([] Sample { path, bonded, loads, t_max, kinetic_ratio });
+mca_core::codec_struct!([] Sample { path, bonded, loads, t_max, kinetic_ratio, asleep });
 
 impl<D: Dim> Weld<D> {
     /// The kind recorded in weld checkpoints (`Weld<D2>`, `Weld<D3>`).
@@ -841,6 +867,7 @@ impl<D: Dim> Weld<D> {
             bonds,
             samples,
             tool_friction_heat,
+            awake_margin,
             stage,
             stage_end,
             weld_start,
@@ -873,6 +900,7 @@ impl<D: Dim> Weld<D> {
         bonds.put(w);
         samples.put(w);
         tool_friction_heat.put(w);
+        awake_margin.put(w);
         stage.put(w);
         stage_end.put(w);
         weld_start.put(w);
@@ -903,6 +931,7 @@ impl<D: Dim> Weld<D> {
             bonds: Codec::get(r)?,
             samples: Codec::get(r)?,
             tool_friction_heat: Codec::get(r)?,
+            awake_margin: Codec::get(r)?,
             stage: Codec::get(r)?,
             stage_end: Codec::get(r)?,
             weld_start: Codec::get(r)?,
