@@ -809,7 +809,7 @@ fn pulse_sleep(level: Level) -> R<Study> {
         errors.push(err);
     }
     let orders = observed_order(&thresholds, &errors);
-    if level != Level::Full && orders.iter().any(|o| !(*o > 0.7)) {
+    if level != Level::Full && orders.iter().any(|o| o.is_nan() || *o <= 0.7) {
         return Err(format!(
             "pulse: the error does not fall at first order with the threshold: orders {orders:?}"
         ));
@@ -829,7 +829,7 @@ fn pulse_sleep(level: Level) -> R<Study> {
 fn weld_sleep(level: Level) -> R<Study> {
     // None: sleeping regions off (the reference).
     let thresholds: Vec<Option<f64>> = match level {
-        Level::Full => vec![None, Some(0.1), Some(0.3), Some(1.0), Some(3.0)],
+        Level::Full => vec![None, Some(0.3), Some(1.0), Some(3.0)],
         _ => vec![None, Some(1.0)],
     };
     let mut rows = Vec::new();
@@ -896,7 +896,7 @@ fn weld_sleep(level: Level) -> R<Study> {
     Ok(Study {
         id: "weld_sleep".into(),
         title: "Sleeping regions — the 2D welding scene (d = 0.4 mm, V_trans = 0.4 m/s, mass scaling 100)".into(),
-        what: "Automata under the speed threshold v_s (and whose load would not bring them to it) for 100 steps sleep: they are not integrated and the pairs among sleepers are not computed until something wakes them; the automata within two pin radii of the pin axis are held awake (`Settings::sleep`, `Weld::awake_margin`; docs/theory.md §9). The share asleep while welding, the share of the step spent in the pair stages (geometry, law, gather), the metrics and the wall time against v_s; the Pareto error is the porosity change against the run without sleeping. The pulse test `sleeping::` shows the error is first order in v_s on an elastic bar.".into(),
+        what: "Automata under the speed threshold v_s for 100 steps, with all their partners, sleep: they are not integrated and the pairs among sleepers are not computed until something wakes them (the change of their load, the hold zone, the tool); the automata within two pin radii of the pin axis are held awake (`Settings::sleep`, `Weld::awake_margin`; docs/theory.md §9). The share asleep while welding, the share of the step spent in the pair stages (geometry, law, gather), the metrics and the wall time against v_s; the Pareto error is the porosity change against the run without sleeping. The pulse test `sleeping::` shows the error is first order in v_s on an elastic bar.".into(),
         header: ["v_s (m/s)", "asleep while welding", "pair stages share of the step", "porosity", "intense share", "T peak (K)", "wall (s)", "speed-up"].map(String::from).to_vec(),
         rows,
         pareto,

@@ -287,9 +287,14 @@ pub fn slug(label: &str) -> String {
 /// is not in the core's stages (the tool's forces, heat coupling, records, output) is "other".
 pub fn stage_line(t: mca::core::StageTimes, wall: f64) -> String {
     let p = |x: f64| 100.0 * x / wall.max(1e-12);
+    let sleep = if t.sleep > 0.0 {
+        format!(", sleep pass {:.1} %", p(t.sleep))
+    } else {
+        String::new()
+    };
     format!(
         "time by stage: integrate {:.1} %, neighbour search {:.1} %, pair geometry {:.1} %, pair \
-         law {:.1} %, gather {:.1} %, other (tool, heat, records, output) {:.1} %",
+         law {:.1} %, gather {:.1} %{sleep}, other (tool, heat, records, output) {:.1} %",
         p(t.integrate),
         p(t.neighbours),
         p(t.geometry),

@@ -116,14 +116,18 @@ fn held_automata_stay_awake_and_bad_settings_are_refused() {
     let xmax = 0.5 * LENGTH * D_SIZE;
     sim.hold_awake(|x| D2::to3(x)[0] < xmax);
     sim.run_steps(10).unwrap();
-    let held = (0..sim.len())
-        .filter(|&i| D2::to3(&sim.positions()[i])[0] < xmax)
-        .count();
-    assert_eq!(sim.asleep_count(), sim.len() - held);
-    assert!((0..sim.len()).all(|i| sim.is_asleep(i) == (D2::to3(&sim.positions()[i])[0] >= xmax)));
-    // Releasing the hold lets them sleep too.
+    // The held automata stay awake, and so does the ring that borders them (regions sleep,
+    // not lone automata: an automaton sleeps only when its partners are quiet too); beyond it
+    // everything sleeps.
+    let x = |i: usize| D2::to3(&sim.positions()[i])[0];
+    assert!((0..sim.len()).all(|i| x(i) >= xmax || !sim.is_asleep(i)));
+    assert!((0..sim.len()).all(|i| x(i) < xmax + 1.5 * D_SIZE || sim.is_asleep(i)));
+    let beyond = (0..sim.len()).filter(|&i| x(i) >= xmax).count();
+    assert!(sim.asleep_count() < beyond && sim.asleep_count() > beyond * 9 / 10);
+    // Releasing the hold lets them sleep too (a quiet automaton whose partners were not quiet
+    // looks again every 16 steps).
     sim.hold_awake(|_| false);
-    sim.run_steps(10).unwrap();
+    sim.run_steps(40).unwrap();
     assert_eq!(sim.asleep_count(), sim.len());
     // Off: nothing sleeps.
     let mut off = bar::<D2>(None, Parallelism::Sequential);

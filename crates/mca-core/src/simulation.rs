@@ -223,12 +223,14 @@ pub struct StageTimes {
     pub pairs: f64,
     /// Force, torque and stress gather (s).
     pub gather: f64,
+    /// The sleep pass and the hold zone of sleeping regions (s; 0 when off).
+    pub sleep: f64,
 }
 
 impl StageTimes {
     /// Total (s).
     pub fn total(&self) -> f64 {
-        self.integrate + self.neighbours + self.geometry + self.pairs + self.gather
+        self.integrate + self.neighbours + self.geometry + self.pairs + self.gather + self.sleep
     }
 }
 
@@ -430,6 +432,10 @@ const CHUNK: usize = 2048;
 /// Automata per chunk of the radial return (fixed: its dissipation sums the same for any thread
 /// count).
 const RETURN_CHUNK: usize = 1024;
+
+/// A quiet automaton whose partners are not all quiet yet looks at them again every this many
+/// steps (sleeping regions).
+const SLEEP_CHECK: u32 = 16;
 
 /// Automata per chunk of the kick and the drift.
 const KICK_CHUNK: usize = 2048;
@@ -1129,7 +1135,12 @@ impl<D: Dim> Simulation<D> {
         self.compute_forces(dt);
         let t1 = Instant::now();
         self.finish_motions();
-        let ke = self.kick(0.5 * dt) + self.sleep_update();
+        let ke = self.kick(0.5 * dt);
+        let ts = Instant::now();
+        let ke = ke + self.sleep_update();
+        let t_sleep = ts.elapsed().as_secs_f64();
+        self.times.sleep += t_sleep;
+        self.times.integrate -= t_sleep;
         self.ledger.verlet = -0.125 * dt * dt * self.force_norm2();
         self.time += dt;
         self.steps += 1;
@@ -1191,15 +1202,8 @@ impl<D: Dim> Simulation<D> {
         let vs2 = cfg.speed * cfg.speed;
         let alpha = self.plastic.as_ref().map(|p| &p.alpha[..]);
         let (has_ext, has_field) = (!self.f_ext.is_empty(), !self.f_field.is_empty());
-        let (kind, f, f_ext, f_field, torque) = (
-            &self.kind,
-            &self.f,
-            &self.f_ext,
-            &self.f_field,
-            &self.torque,
-        );
-        let (diameter, mass, inv_mass, inertia) =
-            (&self.diameter, &self.mass, &self.inv_mass, &self.inertia);
+        let (kind, f, f_ext, f_field) = (&self.kind, &self.f, &self.f_ext, &self.f_field);
+        let (diameter, inv_mass) = (&self.diameter, &self.inv_mass);
         let dt = self.dt;
         type Job<'a, V, W> = (
             usize,
@@ -1224,14 +1228,16 @@ impl<D: Dim> Simulation<D> {
             .zip(self.w.chunks_mut(KICK_CHUNK))
             .enumerate()
             .collect();
-        // Per chunk: kinetic energy removed (J), automata asleep, automata that changed state.
+        // Per chunk: automata asleep, automata that woke or stopped being moved, automata
+        // quiet long enough to sleep.
+        type Out = (usize, Vec<u32>, Vec<u32>);
         let body = |(c, (((((flags, quiet), load0), drift), v), w)): Job<
             '_,
             D::Vector,
             D::Angular,
         >|
-         -> (f64, usize, Vec<u32>) {
-            let (mut removed, mut asleep, mut changed) = (0.0, 0, Vec::new());
+         -> Out {
+            let (mut asleep, mut changed, mut ready) = (0, Vec::new(), Vec::new());
             for l in 0..flags.len() {
                 let i = c * KICK_CHUNK + l;
                 let was = flags[l] & AWAKE != 0;
@@ -1253,24 +1259,14 @@ impl<D: Dim> Simulation<D> {
                             let speed = v[l].norm2() + w[l].norm2() * r * r;
                             if !held && speed < vs2 {
                                 quiet[l] += 1;
-                                if quiet[l] >= cfg.quiet_steps {
-                                    // Its leapfrog kinetic energy `½ m v_{n−½}·v_{n+½}`: the
-                                    // kinetic account with its Verlet term, which it leaves.
-                                    removed += 0.5
-                                        * (mass[i] * v[l].norm2() + inertia[i] * w[l].norm2())
-                                        - 0.125
-                                            * dt
-                                            * dt
-                                            * (f[i].norm2() * inv_mass[i]
-                                                + torque[i].norm2() / inertia[i]);
-                                    v[l] = D::zero();
-                                    w[l] = D::Angular::default();
-                                    load0[l] = D::to3(&ft);
-                                    drift[l] = [0.0; 3];
-                                    false
-                                } else {
-                                    true
+                                // Falls asleep below if its partners are quiet too
+                                // (checked every `SLEEP_CHECK` steps once it is ready).
+                                if quiet[l] >= cfg.quiet_steps
+                                    && (quiet[l] - cfg.quiet_steps) % SLEEP_CHECK == 0
+                                {
+                                    ready.push(i as u32);
                                 }
+                                true
                             } else {
                                 quiet[l] = 0;
                                 true
@@ -1293,10 +1289,10 @@ impl<D: Dim> Simulation<D> {
                     asleep += 1;
                 }
             }
-            (removed, asleep, changed)
+            (asleep, changed, ready)
         };
         let par = self.pool.is_some();
-        let outs: Vec<(f64, usize, Vec<u32>)> = Self::run(&self.pool, || {
+        let outs: Vec<Out> = Self::run(&self.pool, || {
             if par {
                 jobs.into_par_iter().map(body).collect()
             } else {
@@ -1304,11 +1300,44 @@ impl<D: Dim> Simulation<D> {
             }
         });
         // Merged chunk by chunk in automaton order (the same for any thread count).
-        let (mut removed, mut asleep, mut changed) = (0.0, 0, Vec::new());
-        for (r, a, c) in outs {
-            removed += r;
+        let (mut asleep, mut changed, mut ready) = (0, Vec::new(), Vec::new());
+        for (a, c, r) in outs {
             asleep += a;
             changed.extend(c);
+            ready.extend(r);
+        }
+        // Regions sleep, not lone automata: one whose partners are all quiet as long (or at
+        // rest already) falls asleep — in automaton order. A lone quiet automaton among moving
+        // ones would save no pair (its pairs stay active) and only freeze its vibration.
+        let mut removed = 0.0;
+        for &iu in &ready {
+            let i = iu as usize;
+            let calm = partners(&self.adj, &self.adj_start, &self.pairs, i)
+                .all(|k| sl.flags[k] & AWAKE == 0 || sl.quiet[k] >= cfg.quiet_steps);
+            if !calm {
+                continue;
+            }
+            // Its leapfrog kinetic energy `½ m v_{n−½}·v_{n+½}`: the kinetic account with its
+            // Verlet term, which it leaves.
+            removed += 0.5
+                * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2())
+                - 0.125
+                    * dt
+                    * dt
+                    * (self.f[i].norm2() * self.inv_mass[i]
+                        + self.torque[i].norm2() / self.inertia[i]);
+            self.v[i] = D::zero();
+            self.w[i] = D::Angular::default();
+            let mut ft = self.f[i];
+            if has_ext {
+                ft += self.f_ext[i];
+            }
+            sl.load0[i] = D::to3(&ft);
+            sl.drift[i] = [0.0; 3];
+            sl.flags[i] &= !AWAKE;
+            sl.quiet[i] = 0;
+            changed.push(iu);
+            asleep += 1;
         }
         sl.asleep = asleep;
         sl.all_pairs = false;
@@ -1334,6 +1363,7 @@ impl<D: Dim> Simulation<D> {
     /// (positions in m), and wake those of them asleep: a zone around a tool that moves, say.
     /// Does nothing without sleeping regions ([`Settings::sleep`]).
     pub fn hold_awake(&mut self, inside: impl Fn(&D::Vector) -> bool) {
+        let t0 = Instant::now();
         let Some(sl) = self.sleep.as_mut() else {
             return;
         };
@@ -1359,6 +1389,7 @@ impl<D: Dim> Simulation<D> {
             let (_, we) = self.wake_kick(i as usize);
             self.ledger.external += we;
         }
+        self.times.sleep += t0.elapsed().as_secs_f64();
     }
 
     /// Free automata asleep now (0 without sleeping regions).
@@ -3303,7 +3334,7 @@ crate::codec_struct!([] Settings {
 });
 crate::codec_struct!([D: Dim] Motion<D> { velocity, angular_velocity, center });
 crate::codec_struct!([D: Dim] MotionGroup<D> { members, x_ref, dx, motion, t_start });
-crate::codec_struct!([] StageTimes { integrate, neighbours, geometry, pairs, gather });
+crate::codec_struct!([] StageTimes { integrate, neighbours, geometry, pairs, gather, sleep });
 crate::codec_struct!([D: Dim] PairScratch<D> { d1, r1, fd });
 crate::codec_struct!([D: Dim] PairMotion<D> { deq, dr, dut, heat });
 crate::codec_enum!([] BreakMode { 0 => Tension, 1 => Shear, 2 => Compression });
