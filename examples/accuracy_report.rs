@@ -4,8 +4,8 @@
 //! against wall time, the machine and the command in the header.
 //!
 //! ```text
-//! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~3 min)
-//! cargo run --release --example accuracy_report               # the full studies (~12 min)
+//! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~11 min)
+//! cargo run --release --example accuracy_report               # the full studies (~41 min)
 //! cargo run --release --example accuracy_report -- --smoke --out target/accuracy   # seconds: finite numbers, orders
 //! ```
 mod common;
@@ -62,6 +62,7 @@ fn go() -> R<()> {
     let mut level = Level::Full;
     let mut out: Option<String> = None;
     let mut resume = false;
+    let mut only: Option<Vec<String>> = None;
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
         match k.as_str() {
@@ -69,12 +70,18 @@ fn go() -> R<()> {
             "--quick" => level = Level::Quick,
             "--full" => level = Level::Full,
             "--out" => out = Some(it.next().ok_or("--out needs a value")?),
+            "--only" => {
+                let v = it
+                    .next()
+                    .ok_or("--only needs a comma-separated list of study ids")?;
+                only = Some(v.split(',').map(String::from).collect());
+            }
             "--resume" => {
                 out = Some(it.next().ok_or("--resume needs a value")?);
                 resume = true;
             }
             "--help" | "-h" => {
-                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~3 min)\n  --full   (default) the full studies (~12 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~41 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
@@ -107,8 +114,22 @@ fn go() -> R<()> {
         ("weld_sleep", weld_sleep),
     ];
     let count = if level == Level::Smoke { 4 } else { all.len() };
+    if let Some(ids) = &only {
+        if let Some(bad) = ids.iter().find(|id| !all.iter().any(|(n, _)| n == id)) {
+            return Err(format!("--only: no study {bad}; try --help"));
+        }
+        if out.is_none() {
+            return Err("--only writes a partial report: give it an --out DIR".into());
+        }
+    }
     let mut studies = Vec::new();
     for (name, study) in &all[..count] {
+        if only
+            .as_ref()
+            .is_some_and(|ids| !ids.iter().any(|id| id == name))
+        {
+            continue;
+        }
         studies.push(done.case(name, || study(level))?);
     }
     write_report(
@@ -147,6 +168,37 @@ fn weld_mass_scaling_advice(studies: &[Study]) -> String {
         at(3, ""),
         at(6, " K"),
         at(7, "")
+    )
+}
+
+/// The sleeping-region advice, from the two studies' own rows (speed-up, error, share asleep).
+fn sleep_advice(studies: &[Study]) -> String {
+    let find = |id: &str| studies.iter().find(|s| s.id == id);
+    let (Some(pulse), Some(weld)) = (find("pulse_sleep"), find("weld_sleep")) else {
+        return "Sleeping regions: off by default (`Settings::sleep`; the studies are not in the smoke report).".into();
+    };
+    let num = |c: &str| c.trim_end_matches(" %").parse::<f64>().unwrap_or(f64::NAN);
+    let pulse_rows: Vec<String> = pulse.rows[1..]
+        .iter()
+        .map(|r| format!("{}× at v_s = {} V₀ (error {})", r[5], r[0], r[2]))
+        .collect();
+    let weld_rows: Vec<String> = weld.rows[1..]
+        .iter()
+        .map(|r| format!("{}× with {} asleep at {} m/s", r[7], r[1], r[0]))
+        .collect();
+    let best_weld = weld.rows[1..]
+        .iter()
+        .map(|r| num(&r[7]))
+        .fold(0.0, f64::max);
+    format!(
+        "Sleeping regions: off by default (`Settings::sleep`). They pay where a region is at rest: {} in the pulse through a bar at rest (study *Sleeping regions — a pulse*), the error first order in v_s. {} in the 2D welding scene, whose plates ring everywhere at tenths of a m/s (study *Sleeping regions — the 2D welding scene*){}.",
+        pulse_rows.join(", "),
+        weld_rows.join(", "),
+        if best_weld < 1.1 {
+            ": there they do not pay, and the quick welding profiles leave them off"
+        } else {
+            ""
+        }
     )
 }
 
@@ -780,7 +832,7 @@ fn pulse_sleep(level: Level) -> R<Study> {
         };
         pulse_through_bar::<D3>(d, length, v0, settings).map_err(|e| e.to_string())
     };
-    let awake = run(None)?;
+    let mut awake = run(None)?;
     let mut rows = vec![vec![
         "off".into(),
         "0 %".into(),
@@ -808,6 +860,12 @@ fn pulse_sleep(level: Level) -> R<Study> {
         pareto.push((r.wall, err));
         errors.push(err);
     }
+    // The reference runs again last: its wall time is the smaller of the two (a shared machine).
+    awake.wall = awake.wall.min(run(None)?.wall);
+    rows[0][4] = fmt(awake.wall);
+    for (row, p) in rows[1..].iter_mut().zip(&pareto) {
+        row[5] = format!("{:.2}", awake.wall / p.0);
+    }
     let orders = observed_order(&thresholds, &errors);
     if level != Level::Full && orders.iter().any(|o| o.is_nan() || *o <= 0.7) {
         return Err(format!(
@@ -817,7 +875,7 @@ fn pulse_sleep(level: Level) -> R<Study> {
     Ok(Study {
         id: "pulse_sleep".into(),
         title: format!("Sleeping regions — a pulse through a 3D bar at rest ({length:.0} × 4 × 4 automata, fcc, D16)"),
-        what: "A bar at rest falls asleep; its end is driven at V₀ = 1 m/s for the time a wave crosses 10 automata, then held; the run ends when the reflected front is back at 3/4 of the bar (`experiments::pulse_through_bar`, the case of the tests `sleeping::`). Error: the largest difference of the probe slab's velocity history (at 3/4 of the bar) from the bar that never slept, over its peak; the share asleep averaged over the run; the ledger's imbalance; wall time. Thresholds v_s in units of V₀, 20 quiet steps.".into(),
+        what: "A bar at rest falls asleep; its end is driven at V₀ = 1 m/s for the time a wave crosses 10 automata, then held; the run ends when the reflected front is back at 3/4 of the bar (`experiments::pulse_through_bar`, the case of the tests `sleeping::`). Error: the largest difference of the probe slab's velocity history (at 3/4 of the bar) from the bar that never slept, over its peak; the share asleep averaged over the run; the ledger's imbalance; wall time. Thresholds v_s in units of V₀, 20 quiet steps; the bar that never slept runs first and last, its wall time is the smaller.".into(),
         header: ["v_s / V₀", "asleep (mean)", "probe error", "ledger imbalance", "wall (s)", "speed-up"].map(String::from).to_vec(),
         rows,
         pareto,
@@ -862,7 +920,6 @@ fn weld_sleep(level: Level) -> R<Study> {
             m.peak.value,
             share,
         ));
-        let reference_wall = runs[0].1;
         rows.push(vec![
             vs.map(fmt).unwrap_or_else(|| "off".into()),
             format!("{:.1} %", 100.0 * share),
@@ -871,8 +928,25 @@ fn weld_sleep(level: Level) -> R<Study> {
             fmt(m.mass_transfer.intense_share),
             fmt(m.peak.value),
             fmt(wall),
-            format!("{:.2}", reference_wall / wall),
+            String::new(),
         ]);
+    }
+    // The reference runs again last (same physics, bitwise): its wall time is the smaller of
+    // the two, so one slow run on a shared machine does not read as a speed-up.
+    let again = weld_run(
+        &Config {
+            spacing: 4e-4,
+            v_trans: 0.4,
+            travel: 5.5e-3,
+            threads: 2,
+            ..Config::default()
+        },
+        "weld sleep off again",
+    )?;
+    runs[0].1 = runs[0].1.min(again.2);
+    rows[0][6] = fmt(runs[0].1);
+    for (row, r) in rows.iter_mut().zip(&runs) {
+        row[7] = format!("{:.2}", runs[0].1 / r.1);
     }
     let reference = runs[0];
     let pareto = runs[1..]
@@ -896,7 +970,7 @@ fn weld_sleep(level: Level) -> R<Study> {
     Ok(Study {
         id: "weld_sleep".into(),
         title: "Sleeping regions — the 2D welding scene (d = 0.4 mm, V_trans = 0.4 m/s, mass scaling 100)".into(),
-        what: "Automata under the speed threshold v_s for 100 steps, with all their partners, sleep: they are not integrated and the pairs among sleepers are not computed until something wakes them (the change of their load, the hold zone, the tool); the automata within two pin radii of the pin axis are held awake (`Settings::sleep`, `Weld::awake_margin`; docs/theory.md §9). The share asleep while welding, the share of the step spent in the pair stages (geometry, law, gather), the metrics and the wall time against v_s; the Pareto error is the porosity change against the run without sleeping. The pulse test `sleeping::` shows the error is first order in v_s on an elastic bar.".into(),
+        what: "Automata under the speed threshold v_s for 100 steps, with all their partners, sleep: they are not integrated and the pairs among sleepers are not computed until something wakes them (the change of their load, the hold zone, the tool); the automata within two pin radii of the pin axis are held awake (`Settings::sleep`, `Weld::awake_margin`; docs/theory.md §10). The share asleep while welding, the share of the step spent in the pair stages (geometry, law, gather), the metrics and the wall time against v_s (the run without sleeping goes first and last; its wall time is the smaller); the Pareto error is the porosity change against the run without sleeping. The pulse test `sleeping::` shows the error is first order in v_s on an elastic bar.".into(),
         header: ["v_s (m/s)", "asleep while welding", "pair stages share of the step", "porosity", "intense share", "T peak (K)", "wall (s)", "speed-up"].map(String::from).to_vec(),
         rows,
         pareto,
@@ -972,6 +1046,7 @@ fn write_report(
     let _ = writeln!(md, "- Heat: explicit with automatic super-cycling at 0.9 of the bound (`Solver::Explicit`), the most accurate and, up to 10⁵ automata here, the cheapest; implicit when a long interval must be covered in few steps (study *Heat*).");
     let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*). {}", weld_mass_scaling_advice(studies));
     let _ = writeln!(md, "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the welding metrics have not converged at the quick resolutions (study *Resolution — the 2D welding metrics*).");
+    let _ = writeln!(md, "- {}", sleep_advice(studies));
     let path = doc_dir.join("accuracy.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;
     println!(

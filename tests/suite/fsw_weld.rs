@@ -156,3 +156,48 @@ fn d3_short_weld_stays_between_the_walls() {
     let l = weld.heat.ledger();
     assert!(l.stored > 0.0 && l.imbalance().abs() <= 1e-9 * l.stored);
 }
+
+/// A short weld (2 mm travel) with sleeping regions at `sleep`: asserts at every 50th step that
+/// no automaton near the pin is asleep; returns the most automata asleep at once and the
+/// mechanical ledger's relative imbalance at the end.
+fn sleeping_weld(sleep: Option<Sleep>) -> (usize, f64) {
+    let (mut weld, _) = common::short_weld_2d_with(1, 2e-3, sleep);
+    let r_hold = weld.work.pin.radius() + weld.awake_margin;
+    let mut most_asleep = 0;
+    loop {
+        let s = weld.step().unwrap();
+        let sim = &weld.work.sim;
+        if sim.steps() % 50 == 0 {
+            let c = weld.tool.centre(sim.time());
+            for i in 0..sim.len() {
+                let p = D2::to3(&sim.positions()[i]);
+                let r = ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt();
+                // Held from the zone at the step's start (the pin moves far less than an
+                // automaton in a step).
+                assert!(
+                    !(sim.is_asleep(i) && r < r_hold - 0.5 * 5e-4),
+                    "automaton {i} asleep {r:.3e} m from the pin axis (zone {r_hold:.3e} m)"
+                );
+            }
+            most_asleep = most_asleep.max(sim.asleep_count());
+        }
+        if s == Stage::Done {
+            break;
+        }
+    }
+    (most_asleep, weld.work.sim.energy().relative_imbalance())
+}
+
+/// Sleeping regions in the weld: the automata near the pin are held awake at every step, part
+/// of the plates sleeps (at a threshold of the plates' vibration speed, 3 m/s), and the
+/// mechanical ledger stays as closed as without sleeping.
+#[test]
+fn d2_sleeping_weld_holds_the_pin_zone_awake() {
+    let (_, awake) = sleeping_weld(None);
+    let (most, asleep) = sleeping_weld(Some(Sleep::new(3.0, 100).unwrap()));
+    println!(
+        "sleeping weld: at most {most} asleep; ledger {asleep:.2e} (without sleeping {awake:.2e})"
+    );
+    assert!(most > 50, "{most}");
+    assert!(asleep <= 2.0 * awake + 1e-6, "{asleep:e} against {awake:e}");
+}

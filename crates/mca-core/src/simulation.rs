@@ -94,8 +94,10 @@ pub struct Settings {
     pub overlap_limit: f64,
     /// Sleeping regions (default `None`): automata at rest stop being integrated and the pairs
     /// between two of them stop being computed until something reaches them
-    /// ([`crate::sleep`]). Not available with `finite_strain`. Its cost in accuracy is measured
-    /// on the welding scene (docs/accuracy.md, study *Sleeping regions*).
+    /// ([`crate::sleep`]). Not available with `finite_strain`. Recommended: off unless a large
+    /// part of the scene is at rest — it pays there (a pulse through a bar at rest runs 1.7–1.8×
+    /// faster, its error first order in the threshold), not in the quick welds, whose plates ring
+    /// everywhere at tenths of a m/s (docs/accuracy.md, studies *Sleeping regions*).
     pub sleep: Option<Sleep>,
 }
 
@@ -1773,10 +1775,7 @@ impl<D: Dim> Simulation<D> {
         {
             let pairs = &mut self.pairs;
             let scratch = &mut self.scratch;
-            let body = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
-                if !crate::sleep::active(sl, p.i, p.j) {
-                    return;
-                }
+            let geometry = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
                 let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
                 s.d1 = d1;
                 let r1 = d1.norm2().sqrt();
@@ -1811,26 +1810,45 @@ impl<D: Dim> Simulation<D> {
                 // gather below: bitwise the same Δσ_m, one pass over the pairs fewer.
                 let dsm = &mut self.dsm;
                 dsm.fill(0.0);
-                for (p, s) in pairs.iter_mut().zip(scratch.iter_mut()) {
-                    if !crate::sleep::active(sl, p.i, p.j) {
-                        continue;
-                    }
-                    body((&mut *p, &mut *s));
+                let mut scatter = |p: &mut Pair<D>, s: &mut PairScratch<D>| {
+                    geometry((&mut *p, &mut *s));
                     if p.kind != PairKind::Open {
                         dsm[p.i as usize] += p.q_ij * p.area * (s.r1 - p.r) / p.r;
                         dsm[p.j as usize] += p.q_ji() * p.area * (s.r1 - p.r) / p.r;
                     }
+                };
+                // (Sleeping regions: inactive pairs are skipped in a loop of their own.)
+                match sl {
+                    None => {
+                        for (p, s) in pairs.iter_mut().zip(scratch.iter_mut()) {
+                            scatter(p, s);
+                        }
+                    }
+                    Some(_) => {
+                        for (p, s) in pairs.iter_mut().zip(scratch.iter_mut()) {
+                            if crate::sleep::active(sl, p.i, p.j) {
+                                scatter(p, s);
+                            }
+                        }
+                    }
                 }
             } else {
-                Self::run(&self.pool, || {
-                    if par {
-                        pairs
-                            .par_iter_mut()
-                            .zip(scratch.par_iter_mut())
-                            .for_each(body)
-                    } else {
-                        pairs.iter_mut().zip(scratch.iter_mut()).for_each(body)
+                let asleep = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
+                    if crate::sleep::active(sl, p.i, p.j) {
+                        geometry((p, s));
                     }
+                };
+                Self::run(&self.pool, || match (par, sl.is_some()) {
+                    (true, false) => pairs
+                        .par_iter_mut()
+                        .zip(scratch.par_iter_mut())
+                        .for_each(geometry),
+                    (true, true) => pairs
+                        .par_iter_mut()
+                        .zip(scratch.par_iter_mut())
+                        .for_each(asleep),
+                    (false, false) => pairs.iter_mut().zip(scratch.iter_mut()).for_each(geometry),
+                    (false, true) => pairs.iter_mut().zip(scratch.iter_mut()).for_each(asleep),
                 });
             }
         }
@@ -1949,37 +1967,61 @@ impl<D: Dim> Simulation<D> {
                 law: &law,
             };
             let update =
-                |p: &mut Pair<D>, s: &mut PairScratch<D>, m: Option<&mut PairMotion<D>>| {
-                    if !crate::sleep::active(sl, p.i, p.j) {
-                        // Both ends at rest: nothing in the pair changes.
-                        s.fd = 0.0;
-                        if let Some(m) = m {
-                            *m = PairMotion::default();
-                        }
-                        return [0.0; 3];
-                    }
-                    match m {
-                        Some(m) => law_step::<D, true>(&ctx, p, s, Some(m)),
-                        None => law_step::<D, false>(&ctx, p, s, None),
-                    }
+                |p: &mut Pair<D>, s: &mut PairScratch<D>, m: Option<&mut PairMotion<D>>| match m {
+                    Some(m) => law_step::<D, true>(&ctx, p, s, Some(m)),
+                    None => law_step::<D, false>(&ctx, p, s, None),
                 };
+            // Sleeping regions: an inactive pair (both ends at rest) does not change. The test
+            // sits in a loop of its own, so a scene without sleeping runs the plain loop.
             let chunk = |(pc, sc): (&mut [Pair<D>], &mut [PairScratch<D>])| -> [f64; 3] {
                 let mut acc = [0.0; 3];
-                for (p, s) in pc.iter_mut().zip(sc.iter_mut()) {
-                    let o = update(p, s, None);
+                let mut add = |o: [f64; 3]| {
                     acc[0] += o[0];
                     acc[1] += o[1];
                     acc[2] += o[2];
+                };
+                match sl {
+                    None => {
+                        for (p, s) in pc.iter_mut().zip(sc.iter_mut()) {
+                            add(update(p, s, None));
+                        }
+                    }
+                    Some(_) => {
+                        for (p, s) in pc.iter_mut().zip(sc.iter_mut()) {
+                            if crate::sleep::active(sl, p.i, p.j) {
+                                add(update(p, s, None));
+                            } else {
+                                s.fd = 0.0;
+                            }
+                        }
+                    }
                 }
                 acc
             };
             let chunk_motion = |((pc, sc), mc): MotionChunk<'_, D>| -> [f64; 3] {
                 let mut acc = [0.0; 3];
-                for ((p, s), m) in pc.iter_mut().zip(sc.iter_mut()).zip(mc.iter_mut()) {
-                    let o = update(p, s, Some(m));
+                let mut add = |o: [f64; 3]| {
                     acc[0] += o[0];
                     acc[1] += o[1];
                     acc[2] += o[2];
+                };
+                let triples = pc.iter_mut().zip(sc.iter_mut()).zip(mc.iter_mut());
+                match sl {
+                    None => {
+                        for ((p, s), m) in triples {
+                            add(update(p, s, Some(m)));
+                        }
+                    }
+                    Some(_) => {
+                        for ((p, s), m) in triples {
+                            if crate::sleep::active(sl, p.i, p.j) {
+                                add(update(p, s, Some(m)));
+                            } else {
+                                s.fd = 0.0;
+                                *m = PairMotion::default();
+                            }
+                        }
+                    }
                 }
                 acc
             };
@@ -3211,6 +3253,11 @@ impl<D: Dim> Simulation<D> {
             + (self.adj.capacity() + self.adj_start.capacity()) * 4
             + self.x_build.capacity() * v
             + self.grid.memory_bytes()
+            + self.sleep.as_ref().map_or(0, |s| {
+                s.flags.capacity()
+                    + s.quiet.capacity() * 4
+                    + (s.load0.capacity() + s.drift.capacity()) * 24
+            })
     }
 
     /// Number of neighbour-list builds so far.

@@ -5,10 +5,12 @@
 //! A free automaton is *quiet* in a step when its speed, with its spin at its surface, is under
 //! the threshold, `|v|² + (|ω| d/2)² < v_s²`, no external field (the tool) pushes it, and the
 //! caller does not hold it awake ([`crate::Simulation::hold_awake`]: the FSW run holds a zone
-//! around the pin). After `n` quiet steps in a row it falls asleep: its velocity and spin are set
-//! to zero (the kinetic energy this removes, under `½ m v_s²` per automaton, goes to the
-//! ledger's `numerical` account), its load `F₀` (pair, applied and field forces) is recorded,
-//! and it is no longer kicked or drifted. An automaton that vibrates under `v_s` at angular
+//! around the pin). After `n` quiet steps in a row, once all its partners are quiet as long (or
+//! asleep; looked at again every 16 steps), it falls asleep — regions sleep, not lone automata,
+//! which would save no pair and only freeze their vibration. Its velocity and spin are set to
+//! zero (the kinetic energy this removes, under `½ m v_s²` per automaton, goes to the ledger's
+//! `numerical` account), its load `F₀` (pair and applied forces) is recorded, and it is no
+//! longer kicked or drifted. An automaton that vibrates under `v_s` at angular
 //! frequency `ω` is frozen within `v_s/ω` of its mean position, with the load `F₀` of that
 //! offset: the error sleeping makes, a frozen share of the vibration. The law reaches two rings in a step: an
 //! automaton that moves changes the length of its pairs, so the mean-stress increment `Δσ_m` of

@@ -278,6 +278,15 @@ pub fn moving<D: Dim>(v: [f64; 3]) -> Motion<D> {
 /// The short 2D weld of the tests: d = 0.5 mm, mass scaling ×100, ω = 1600π rad/s, V = 1 m/s,
 /// 10 μs of compression and of hold, then `travel` (m); on `threads` threads.
 pub fn short_weld_2d(threads: usize, travel: f64) -> (mca::fsw::Weld<D2>, mca::fsw::Plates) {
+    short_weld_2d_with(threads, travel, None)
+}
+
+/// [`short_weld_2d`] with sleeping regions (`Settings::sleep`).
+pub fn short_weld_2d_with(
+    threads: usize,
+    travel: f64,
+    sleep: Option<Sleep>,
+) -> (mca::fsw::Weld<D2>, mca::fsw::Plates) {
     use mca::fsw::{two_plates_2d, ContactLaw, Kinematics, Plates, Protocol, Weld};
     let plates = Plates {
         spacing: 5e-4,
@@ -286,6 +295,7 @@ pub fn short_weld_2d(threads: usize, travel: f64) -> (mca::fsw::Weld<D2>, mca::f
     let settings = Settings {
         mass_scaling: 100.0,
         pair_damping: 0.1,
+        sleep,
         parallelism: if threads > 1 {
             Parallelism::Threads(threads)
         } else {
