@@ -890,17 +890,19 @@ fn weld_sleep(level: Level) -> R<Study> {
         Level::Full => vec![None, Some(0.3), Some(1.0), Some(3.0)],
         _ => vec![None, Some(1.0)],
     };
+    // The scene of the study, at sleep threshold `vs` (m/s; `None`: off).
+    let config = |vs: Option<f64>| Config {
+        spacing: 4e-4,
+        v_trans: 0.4,
+        travel: 5.5e-3,
+        threads: 2,
+        sleep: vs,
+        ..Config::default()
+    };
     let mut rows = Vec::new();
     let mut runs = Vec::new();
     for &vs in &thresholds {
-        let cfg = Config {
-            spacing: 4e-4,
-            v_trans: 0.4,
-            travel: 5.5e-3,
-            threads: 2,
-            sleep: vs,
-            ..Config::default()
-        };
+        let cfg = config(vs);
         let label = match vs {
             Some(v) => format!("weld sleep {v} m/s"),
             None => "weld sleep off".into(),
@@ -933,16 +935,7 @@ fn weld_sleep(level: Level) -> R<Study> {
     }
     // The reference runs again last (same physics, bitwise): its wall time is the smaller of
     // the two, so one slow run on a shared machine does not read as a speed-up.
-    let again = weld_run(
-        &Config {
-            spacing: 4e-4,
-            v_trans: 0.4,
-            travel: 5.5e-3,
-            threads: 2,
-            ..Config::default()
-        },
-        "weld sleep off again",
-    )?;
+    let again = weld_run(&config(None), "weld sleep off again")?;
     runs[0].1 = runs[0].1.min(again.2);
     rows[0][6] = fmt(runs[0].1);
     for (row, r) in rows.iter_mut().zip(&runs) {
