@@ -3,6 +3,7 @@
 //! <module>::` runs one file's tests). One binary instead of one per file: each test binary
 //! compiles its own copy of the generic 2D/3D solver, so this keeps the CI's build short.
 
+mod allocations;
 mod checkpoint;
 mod common;
 mod contact_friction;

@@ -81,7 +81,9 @@ impl CellGrid {
         let ncell = dims[0] * dims[1] * dims[2];
         self.cell_of.clear();
         self.cell_of.reserve(points.len());
-        let mut count = vec![0u32; ncell + 1];
+        let count = &mut self.start;
+        count.clear();
+        count.resize(ncell + 1, 0);
         for p in points {
             let mut c = [0usize; 3];
             for k in 0..dim {
@@ -103,15 +105,19 @@ impl CellGrid {
         for k in 0..ncell {
             count[k + 1] += count[k];
         }
-        self.start = count.clone();
         self.items.clear();
         self.items.resize(points.len(), 0);
-        let mut fill = count;
+        // `start` is the fill cursor (each cell's cursor ends at the next cell's start), then
+        // shifted back by one cell: no buffer, so a rebuild allocates nothing once sized.
         for (i, &c) in self.cell_of.iter().enumerate() {
             let c = c as usize;
-            self.items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
+            self.items[count[c] as usize] = i as u32;
+            count[c] += 1;
         }
+        for k in (1..=ncell).rev() {
+            count[k] = count[k - 1];
+        }
+        count[0] = 0;
     }
 
     /// Bytes held by the grid.
@@ -134,7 +140,8 @@ impl CellGrid {
         let mut noff = [1usize; 3];
         for k in 0..3 {
             if k < dim && d[k] > 1 {
-                let mut list = Vec::with_capacity(3);
+                // The distinct neighbouring cells along k (a periodic axis of 2 cells has 2).
+                let mut m = 0;
                 for o in [-1i64, 0, 1] {
                     let mut x = c[k] as i64 + o;
                     if periodic[k].is_some() {
@@ -142,14 +149,12 @@ impl CellGrid {
                     } else if x < 0 || x >= d[k] as i64 {
                         continue;
                     }
-                    if !list.contains(&x) {
-                        list.push(x);
+                    if !offs[k][..m].contains(&x) {
+                        offs[k][m] = x;
+                        m += 1;
                     }
                 }
-                noff[k] = list.len();
-                for (m, x) in list.into_iter().enumerate() {
-                    offs[k][m] = x;
-                }
+                noff[k] = m;
             } else {
                 offs[k][0] = 0;
             }

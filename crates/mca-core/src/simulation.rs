@@ -442,12 +442,101 @@ const SLEEP_CHECK: u32 = 16;
 /// Automata per chunk of the kick and the drift.
 const KICK_CHUNK: usize = 2048;
 
-/// An optional per-automaton array of `n` values in chunks of `size`, or as many `None`s as
-/// there are chunks: to zip with the other arrays of a chunked loop over the automata.
-fn optional_chunks(v: Option<&mut [f64]>, n: usize, size: usize) -> Vec<Option<&mut [f64]>> {
+/// An optional per-automaton array in chunks of `size`, or `None` for every chunk: to zip with
+/// the other arrays of a chunked loop over the automata (which sets the number of chunks).
+fn opt_chunks(v: Option<&mut [f64]>, size: usize) -> impl Iterator<Item = Option<&mut [f64]>> {
+    v.into_iter()
+        .flat_map(move |v| v.chunks_mut(size))
+        .map(Some)
+        .chain(std::iter::repeat_with(|| None))
+}
+
+/// [`opt_chunks`] for the pool: `n` values (the length of the arrays it is zipped with).
+fn opt_par_chunks(
+    v: Option<&mut [f64]>,
+    n: usize,
+    size: usize,
+) -> impl IndexedParallelIterator<Item = Option<&mut [f64]>> {
     match v {
-        Some(v) => v.chunks_mut(size).map(Some).collect(),
-        None => (0..n.div_ceil(size)).map(|_| None).collect(),
+        Some(v) => rayon::iter::Either::Left(v.par_chunks_mut(size).map(Some)),
+        None => rayon::iter::Either::Right((0..n.div_ceil(size)).into_par_iter().map(|_| None)),
+    }
+}
+
+/// Merge the candidates `fresh` of a neighbour rebuild into the pair list `pairs`, both sorted
+/// by `(i, j)`, in place: bonded pairs stay, old contacts and candidates stay (with their
+/// history) if they are candidates again and go otherwise, new candidates come in. `fresh` is
+/// left with the new ones.
+fn merge_pairs<D: Dim>(pairs: &mut Vec<Pair<D>>, fresh: &mut Vec<Pair<D>>) {
+    let key = |p: &Pair<D>| ((p.i as u64) << 32) | p.j as u64;
+    // Compact both lists forward: drop the old unbonded pairs that are not candidates any
+    // more, and the candidates that are already pairs.
+    let (mut w, mut wf, mut b) = (0, 0, 0);
+    for a in 0..pairs.len() {
+        let ka = key(&pairs[a]);
+        while b < fresh.len() && key(&fresh[b]) < ka {
+            fresh[wf] = fresh[b];
+            wf += 1;
+            b += 1;
+        }
+        let again = b < fresh.len() && key(&fresh[b]) == ka;
+        if again {
+            b += 1;
+        }
+        if again || pairs[a].is_bonded() {
+            pairs[w] = pairs[a];
+            w += 1;
+        }
+    }
+    while b < fresh.len() {
+        fresh[wf] = fresh[b];
+        wf += 1;
+        b += 1;
+    }
+    pairs.truncate(w);
+    fresh.truncate(wf);
+    // Merge from the back (the keys are disjoint now).
+    let Some(&filler) = fresh.first() else {
+        return;
+    };
+    pairs.resize(w + wf, filler);
+    let (mut i, mut j, mut k) = (w, wf, w + wf);
+    while j > 0 {
+        k -= 1;
+        if i > 0 && key(&pairs[i - 1]) > key(&fresh[j - 1]) {
+            pairs[k] = pairs[i - 1];
+            i -= 1;
+        } else {
+            pairs[k] = fresh[j - 1];
+            j -= 1;
+        }
+    }
+}
+
+/// Reusable buffers of the step's chunked loops (one result per chunk, merged in chunk order):
+/// a step allocates nothing once they have their size.
+/// The neighbour rebuild's buffers too.
+struct Workspace<D: Dim> {
+    sums3: Vec<[f64; 3]>,
+    sums1: Vec<f64>,
+    breaks: Vec<BreakChunk>,
+    points: Vec<[f64; 3]>,
+    row: Vec<u32>,
+    fill: Vec<u32>,
+    fresh: Vec<Pair<D>>,
+}
+
+impl<D: Dim> Default for Workspace<D> {
+    fn default() -> Self {
+        Workspace {
+            sums3: Vec::new(),
+            sums1: Vec::new(),
+            breaks: Vec::new(),
+            points: Vec::new(),
+            row: Vec::new(),
+            fill: Vec::new(),
+            fresh: Vec::new(),
+        }
     }
 }
 
@@ -731,6 +820,7 @@ pub struct Simulation<D: Dim> {
     reaction_work: f64,
     cell_deformed: bool,
     times: StageTimes,
+    ws: Workspace<D>,
     /// Sleeping regions ([`Settings::sleep`]); `None` when off.
     sleep: Option<SleepState>,
     pool: Option<rayon::ThreadPool>,
@@ -890,6 +980,7 @@ impl<D: Dim> Simulation<D> {
             reaction_work: 0.0,
             cell_deformed: false,
             times: StageTimes::default(),
+            ws: Workspace::default(),
             sleep: None,
             pool,
         };
@@ -917,6 +1008,8 @@ impl<D: Dim> Simulation<D> {
             // Mark the first build: faces come from the reference bonds.
             f.pairs.clear();
         }
+        // The contact search reads the bonded pairs from the adjacency lists.
+        sim.rebuild_adjacency();
         sim.rebuild_contacts();
         if sim.faces.is_some() {
             sim.init_faces();
@@ -952,15 +1045,26 @@ impl<D: Dim> Simulation<D> {
         let n = self.x.len();
         let skin = self.skin_length();
         let dmax = self.diameter.iter().cloned().fold(0.0, f64::max);
-        let pts: Vec<[f64; 3]> = self.x.iter().map(|p| D::to3(p)).collect();
+        // (Buffers from the workspace: a rebuild allocates nothing once they have their size.)
+        let mut pts = std::mem::take(&mut self.ws.points);
+        pts.clear();
+        pts.extend(self.x.iter().map(|p| D::to3(p)));
         self.grid.build(&pts, dmax + skin, D::N, &self.periodic);
-        // Bonded neighbours of each automaton, for exclusion.
-        let mut bonded: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for p in self.pairs.iter().filter(|p| p.is_bonded()) {
-            bonded[p.i as usize].push(p.j);
-        }
-        let mut fresh: Vec<Pair<D>> = Vec::new();
-        let mut row: Vec<u32> = Vec::new();
+        self.ws.points = pts;
+        // Bonded neighbours are excluded: the bonded partners j > i of i, from the adjacency
+        // lists (the pair list's membership changes only here).
+        let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+        let bonded_to = |i: usize, j: u32| {
+            adj[start[i] as usize..start[i + 1] as usize]
+                .iter()
+                .any(|&e| {
+                    let p = &pairs[(e >> 1) as usize];
+                    e & 1 == 0 && p.j == j && p.is_bonded()
+                })
+        };
+        let mut fresh = std::mem::take(&mut self.ws.fresh);
+        fresh.clear();
+        let mut row = std::mem::take(&mut self.ws.row);
         for i in 0..n {
             row.clear();
             let xi = self.x[i];
@@ -969,7 +1073,7 @@ impl<D: Dim> Simulation<D> {
             let x = &self.x;
             let diam = &self.diameter;
             self.grid.for_each_near(i, D::N, &per, |j| {
-                if j > i && !bonded[i].contains(&(j as u32)) {
+                if j > i && !bonded_to(i, j as u32) {
                     let d = Self::min_image(&per, x[j] - xi);
                     let rc = 0.5 * (di + diam[j]) + skin;
                     if d.norm2() < rc * rc {
@@ -994,56 +1098,61 @@ impl<D: Dim> Simulation<D> {
             }
         }
         // Merge: bonded pairs stay; contacts that persist keep their history.
-        let old = std::mem::take(&mut self.pairs);
-        let key = |p: &Pair<D>| ((p.i as u64) << 32) | p.j as u64;
-        let mut merged = Vec::with_capacity(old.len() + fresh.len());
-        let (mut a, mut b) = (0, 0);
-        let old_kept: Vec<Pair<D>> = old;
-        let old_faces = self.faces.as_mut().map(|f| std::mem::take(&mut f.pairs));
-        let mut faces = Vec::new();
-        let contact_face = |p: &Pair<D>| FacePair::contact(p.n * p.r, p.area);
-        while a < old_kept.len() || b < fresh.len() {
-            let ka = old_kept.get(a).map(key).unwrap_or(u64::MAX);
-            let kb = fresh.get(b).map(key).unwrap_or(u64::MAX);
-            if ka < kb {
-                if old_kept[a].is_bonded() {
+        self.ws.row = row;
+        if self.faces.is_none() {
+            merge_pairs(&mut self.pairs, &mut fresh);
+        } else {
+            let old_kept = std::mem::take(&mut self.pairs);
+            let key = |p: &Pair<D>| ((p.i as u64) << 32) | p.j as u64;
+            let mut merged = Vec::with_capacity(old_kept.len() + fresh.len());
+            let (mut a, mut b) = (0, 0);
+            let old_faces = self.faces.as_mut().map(|f| std::mem::take(&mut f.pairs));
+            let mut faces = Vec::new();
+            let contact_face = |p: &Pair<D>| FacePair::contact(p.n * p.r, p.area);
+            while a < old_kept.len() || b < fresh.len() {
+                let ka = old_kept.get(a).map(key).unwrap_or(u64::MAX);
+                let kb = fresh.get(b).map(key).unwrap_or(u64::MAX);
+                if ka < kb {
+                    if old_kept[a].is_bonded() {
+                        merged.push(old_kept[a]);
+                        if let Some(fp) = old_faces.as_ref().and_then(|o| o.get(a)) {
+                            faces.push(*fp);
+                        }
+                    }
+                    a += 1;
+                } else if kb < ka {
+                    merged.push(fresh[b]);
+                    faces.push(contact_face(&fresh[b]));
+                    b += 1;
+                } else {
                     merged.push(old_kept[a]);
                     if let Some(fp) = old_faces.as_ref().and_then(|o| o.get(a)) {
                         faces.push(*fp);
                     }
+                    a += 1;
+                    b += 1;
                 }
-                a += 1;
-            } else if kb < ka {
-                merged.push(fresh[b]);
-                faces.push(contact_face(&fresh[b]));
-                b += 1;
-            } else {
-                merged.push(old_kept[a]);
-                if let Some(fp) = old_faces.as_ref().and_then(|o| o.get(a)) {
-                    faces.push(*fp);
+            }
+            self.pairs = merged;
+            if let Some(f) = self.faces.as_mut() {
+                if old_faces.as_ref().is_some_and(|o| o.is_empty()) && !old_kept.is_empty() {
+                    // First build: faces of the bonds from their reference geometry.
+                    faces = self
+                        .pairs
+                        .iter()
+                        .map(|p| {
+                            if p.is_bonded() {
+                                FacePair::bonded(p.n * p.r, p.area)
+                            } else {
+                                contact_face(p)
+                            }
+                        })
+                        .collect();
                 }
-                a += 1;
-                b += 1;
+                f.pairs = faces;
             }
         }
-        self.pairs = merged;
-        if let Some(f) = self.faces.as_mut() {
-            if old_faces.as_ref().is_some_and(|o| o.is_empty()) && !old_kept.is_empty() {
-                // First build: faces of the bonds from their reference geometry.
-                faces = self
-                    .pairs
-                    .iter()
-                    .map(|p| {
-                        if p.is_bonded() {
-                            FacePair::bonded(p.n * p.r, p.area)
-                        } else {
-                            contact_face(p)
-                        }
-                    })
-                    .collect();
-            }
-            f.pairs = faces;
-        }
+        self.ws.fresh = fresh;
         self.rebuild_adjacency();
         if let Some(sl) = self.sleep.as_mut() {
             sl.relive_all(self.pairs.iter().map(|p| (p.i, p.j)));
@@ -1057,7 +1166,9 @@ impl<D: Dim> Simulation<D> {
 
     fn rebuild_adjacency(&mut self) {
         let n = self.x.len();
-        let mut count = vec![0u32; n + 1];
+        let count = &mut self.adj_start;
+        count.clear();
+        count.resize(n + 1, 0);
         for p in &self.pairs {
             count[p.i as usize + 1] += 1;
             count[p.j as usize + 1] += 1;
@@ -1065,16 +1176,17 @@ impl<D: Dim> Simulation<D> {
         for k in 0..n {
             count[k + 1] += count[k];
         }
-        let mut fill = count.clone();
-        let mut adj = vec![0u32; 2 * self.pairs.len()];
+        let fill = &mut self.ws.fill;
+        fill.clone_from(count);
+        let adj = &mut self.adj;
+        adj.clear();
+        adj.resize(2 * self.pairs.len(), 0);
         for (k, p) in self.pairs.iter().enumerate() {
             adj[fill[p.i as usize] as usize] = (k as u32) << 1;
             fill[p.i as usize] += 1;
             adj[fill[p.j as usize] as usize] = ((k as u32) << 1) | 1;
             fill[p.j as usize] += 1;
         }
-        self.adj_start = count;
-        self.adj = adj;
         self.scratch
             .resize(self.pairs.len(), PairScratch::default());
         if self.plastic.is_some() || self.fracture || self.heat.is_some() {
@@ -1581,22 +1693,13 @@ impl<D: Dim> Simulation<D> {
         let has_ext = !self.f_ext.is_empty();
         let has_field = !self.f_field.is_empty();
         // The thermal model's dissipation per automaton, written only with local damping.
-        let heat = optional_chunks(
-            self.heat
-                .as_mut()
-                .filter(|_| ld > 0.0)
-                .map(|h| &mut h.dissipated[..]),
-            self.x.len(),
-            KICK_CHUNK,
-        );
+        let n = self.x.len();
+        let heat = self
+            .heat
+            .as_mut()
+            .filter(|_| ld > 0.0)
+            .map(|h| &mut h.dissipated[..]);
         type Job<'a, V, W> = (usize, ((&'a mut [V], &'a mut [W]), Option<&'a mut [f64]>));
-        let jobs: Vec<Job<'_, D::Vector, D::Angular>> = self
-            .v
-            .chunks_mut(KICK_CHUNK)
-            .zip(self.w.chunks_mut(KICK_CHUNK))
-            .zip(heat)
-            .enumerate()
-            .collect();
         let (f, f_ext, f_field, torque) = (&self.f, &self.f_ext, &self.f_field, &self.torque);
         let (kind, mass, inv_mass, inertia) =
             (&self.kind, &self.mass, &self.inv_mass, &self.inertia);
@@ -1660,16 +1763,29 @@ impl<D: Dim> Simulation<D> {
             [w_ext, w_num, ke]
         };
         let par = self.pool.is_some();
-        let sums: Vec<[f64; 3]> = Self::run(&self.pool, || {
+        let (v, w, sums) = (&mut self.v, &mut self.w, &mut self.ws.sums3);
+        Self::run(&self.pool, || {
             if par {
-                jobs.into_par_iter().map(body).collect()
+                v.par_chunks_mut(KICK_CHUNK)
+                    .zip(w.par_chunks_mut(KICK_CHUNK))
+                    .zip(opt_par_chunks(heat, n, KICK_CHUNK))
+                    .enumerate()
+                    .map(body)
+                    .collect_into_vec(sums)
             } else {
-                jobs.into_iter().map(body).collect()
+                sums.clear();
+                sums.extend(
+                    v.chunks_mut(KICK_CHUNK)
+                        .zip(w.chunks_mut(KICK_CHUNK))
+                        .zip(opt_chunks(heat, KICK_CHUNK))
+                        .enumerate()
+                        .map(body),
+                )
             }
         });
         // Summed chunk by chunk in automaton order (the same for any thread count).
         let mut ke = 0.0;
-        for [we, wn, k] in sums {
+        for &[we, wn, k] in &self.ws.sums3 {
             self.ledger.external += we;
             self.ledger.numerical += wn;
             ke += k;
@@ -1695,23 +1811,25 @@ impl<D: Dim> Simulation<D> {
             maxd2
         };
         let par = self.pool.is_some();
-        let (x, rot) = (&mut self.x, &mut self.rot);
-        let most: Vec<f64> = Self::run(&self.pool, || {
+        let (x, rot, most) = (&mut self.x, &mut self.rot, &mut self.ws.sums1);
+        Self::run(&self.pool, || {
             if par {
                 x.par_chunks_mut(KICK_CHUNK)
                     .zip(rot.par_chunks_mut(KICK_CHUNK))
                     .enumerate()
                     .map(body)
-                    .collect()
+                    .collect_into_vec(most)
             } else {
-                x.chunks_mut(KICK_CHUNK)
-                    .zip(rot.chunks_mut(KICK_CHUNK))
-                    .enumerate()
-                    .map(body)
-                    .collect()
+                most.clear();
+                most.extend(
+                    x.chunks_mut(KICK_CHUNK)
+                        .zip(rot.chunks_mut(KICK_CHUNK))
+                        .enumerate()
+                        .map(body),
+                )
             }
         });
-        let mut maxd2 = most.into_iter().fold(self.max_disp2, f64::max);
+        let mut maxd2 = self.ws.sums1.iter().copied().fold(self.max_disp2, f64::max);
         let t1 = self.time + dt;
         let mut react = 0.0;
         for g in &mut self.motions {
@@ -2030,33 +2148,37 @@ impl<D: Dim> Simulation<D> {
             let motion = &mut self.motion;
             let with_motion = !motion.is_empty();
             let skip = self.faces.is_some();
-            let sums: Vec<[f64; 3]> = Self::run(&self.pool, || match (par, with_motion) {
-                _ if skip => Vec::new(),
+            let sums = &mut self.ws.sums3;
+            sums.clear();
+            Self::run(&self.pool, || match (par, with_motion) {
+                _ if skip => {}
                 (true, true) => pairs
                     .par_chunks_mut(CHUNK)
                     .zip(scratch.par_chunks_mut(CHUNK))
                     .zip(motion.par_chunks_mut(CHUNK))
                     .map(chunk_motion)
-                    .collect(),
+                    .collect_into_vec(sums),
                 (true, false) => pairs
                     .par_chunks_mut(CHUNK)
                     .zip(scratch.par_chunks_mut(CHUNK))
                     .map(chunk)
-                    .collect(),
-                (false, true) => pairs
-                    .chunks_mut(CHUNK)
-                    .zip(scratch.chunks_mut(CHUNK))
-                    .zip(motion.chunks_mut(CHUNK))
-                    .map(chunk_motion)
-                    .collect(),
-                (false, false) => pairs
-                    .chunks_mut(CHUNK)
-                    .zip(scratch.chunks_mut(CHUNK))
-                    .map(chunk)
-                    .collect(),
+                    .collect_into_vec(sums),
+                (false, true) => sums.extend(
+                    pairs
+                        .chunks_mut(CHUNK)
+                        .zip(scratch.chunks_mut(CHUNK))
+                        .zip(motion.chunks_mut(CHUNK))
+                        .map(chunk_motion),
+                ),
+                (false, false) => sums.extend(
+                    pairs
+                        .chunks_mut(CHUNK)
+                        .zip(scratch.chunks_mut(CHUNK))
+                        .map(chunk),
+                ),
             });
             // Energy accounts, summed chunk by chunk in pair order (deterministic).
-            for c in sums {
+            for c in &self.ws.sums3 {
                 self.ledger.stored += c[0];
                 self.ledger.damping += c[1];
                 self.ledger.friction += c[2];
@@ -2504,16 +2626,8 @@ impl<D: Dim> Simulation<D> {
         } = pl;
         let temperature = &*temperature;
         // The optional per-automaton outputs, chunked alike (none where absent).
-        let szz = optional_chunks(
-            Some(&mut self.szz[..]).filter(|z| !z.is_empty()),
-            n,
-            RETURN_CHUNK,
-        );
-        let heat = optional_chunks(
-            self.heat.as_mut().map(|h| &mut h.plastic[..]),
-            n,
-            RETURN_CHUNK,
-        );
+        let szz = Some(&mut self.szz[..]).filter(|z| !z.is_empty());
+        let heat = self.heat.as_mut().map(|h| &mut h.plastic[..]);
         type Job<'a> = (
             usize,
             (
@@ -2530,17 +2644,6 @@ impl<D: Dim> Simulation<D> {
                 (Option<&'a mut [f64]>, Option<&'a mut [f64]>),
             ),
         );
-        let jobs: Vec<Job<'_>> = self
-            .stress
-            .chunks_mut(RETURN_CHUNK)
-            .zip(ep.chunks_mut(RETURN_CHUNK))
-            .zip(wp.chunks_mut(RETURN_CHUNK))
-            .zip(dwp.chunks_mut(RETURN_CHUNK))
-            .zip(alpha.chunks_mut(RETURN_CHUNK))
-            .zip(beta.chunks_mut(RETURN_CHUNK))
-            .zip(szz.into_iter().zip(heat))
-            .enumerate()
-            .collect();
         let materials = &self.materials;
         let material = &self.material;
         let volume = &self.volume;
@@ -2619,15 +2722,42 @@ impl<D: Dim> Simulation<D> {
             dissipated
         };
         let par = self.pool.is_some();
-        let sums: Vec<f64> = Self::run(&self.pool, || {
+        let (stress, sums) = (&mut self.stress, &mut self.ws.sums1);
+        Self::run(&self.pool, || {
             if par {
-                jobs.into_par_iter().map(body).collect()
+                stress
+                    .par_chunks_mut(RETURN_CHUNK)
+                    .zip(ep.par_chunks_mut(RETURN_CHUNK))
+                    .zip(wp.par_chunks_mut(RETURN_CHUNK))
+                    .zip(dwp.par_chunks_mut(RETURN_CHUNK))
+                    .zip(alpha.par_chunks_mut(RETURN_CHUNK))
+                    .zip(beta.par_chunks_mut(RETURN_CHUNK))
+                    .zip(opt_par_chunks(szz, n, RETURN_CHUNK).zip(opt_par_chunks(
+                        heat,
+                        n,
+                        RETURN_CHUNK,
+                    )))
+                    .enumerate()
+                    .map(body)
+                    .collect_into_vec(sums)
             } else {
-                jobs.into_iter().map(body).collect()
+                sums.clear();
+                sums.extend(
+                    stress
+                        .chunks_mut(RETURN_CHUNK)
+                        .zip(ep.chunks_mut(RETURN_CHUNK))
+                        .zip(wp.chunks_mut(RETURN_CHUNK))
+                        .zip(dwp.chunks_mut(RETURN_CHUNK))
+                        .zip(alpha.chunks_mut(RETURN_CHUNK))
+                        .zip(beta.chunks_mut(RETURN_CHUNK))
+                        .zip(opt_chunks(szz, RETURN_CHUNK).zip(opt_chunks(heat, RETURN_CHUNK)))
+                        .enumerate()
+                        .map(body),
+                )
             }
         });
         // Summed chunk by chunk in automaton order (the same for any thread count).
-        let dissipated = sums.into_iter().fold(0.0, |a, x| a + x);
+        let dissipated = self.ws.sums1.iter().fold(0.0, |a, x| a + x);
         pl.dissipated += dissipated;
         self.ledger.plastic += dissipated;
         self.ledger.stored -= dissipated;
@@ -2661,27 +2791,40 @@ impl<D: Dim> Simulation<D> {
             time: self.time + dt,
             sleep: self.sleep.as_ref().and_then(SleepState::view),
         };
-        let chunk = |(c, pc): (usize, &mut [Pair<D>])| -> BreakChunk {
-            let mut out = BreakChunk::default();
+        // Each chunk's results go to its own buffer, kept from step to step (its event list
+        // keeps its capacity: breaking allocates nothing once sized either).
+        let chunk = |(c, (pc, out)): (usize, (&mut [Pair<D>], &mut BreakChunk))| {
+            out.back = 0.0;
+            out.broken = 0;
+            out.formed = 0;
+            out.events.clear();
             for (l, p) in pc.iter_mut().enumerate() {
-                ctx.pair(c * CHUNK + l, p, &mut out);
+                ctx.pair(c * CHUNK + l, p, out);
             }
-            out
         };
         let par = self.pool.is_some();
-        let pairs = &mut self.pairs;
-        let outs: Vec<BreakChunk> = Self::run(&self.pool, || {
+        let (pairs, outs) = (&mut self.pairs, &mut self.ws.breaks);
+        outs.resize_with(pairs.len().div_ceil(CHUNK), BreakChunk::default);
+        Self::run(&self.pool, || {
             if par {
-                pairs.par_chunks_mut(CHUNK).enumerate().map(chunk).collect()
+                pairs
+                    .par_chunks_mut(CHUNK)
+                    .zip(outs.par_iter_mut())
+                    .enumerate()
+                    .for_each(chunk)
             } else {
-                pairs.chunks_mut(CHUNK).enumerate().map(chunk).collect()
+                pairs
+                    .chunks_mut(CHUNK)
+                    .zip(outs.iter_mut())
+                    .enumerate()
+                    .for_each(chunk)
             }
         });
-        for o in outs {
+        for o in &mut self.ws.breaks {
             self.ledger.stored -= o.back;
             self.broken += o.broken;
             self.formed += o.formed;
-            self.events.extend(o.events);
+            self.events.extend_from_slice(&o.events);
         }
     }
     /// Apply each automaton's radial-return correction to its side of every pair. The step's
@@ -2721,23 +2864,25 @@ impl<D: Dim> Simulation<D> {
             back
         };
         let par = self.pool.is_some();
-        let pairs = &mut self.pairs;
-        let backs: Vec<f64> = Self::run(&self.pool, || {
+        let (pairs, backs) = (&mut self.pairs, &mut self.ws.sums1);
+        Self::run(&self.pool, || {
             if par {
                 pairs
                     .par_chunks_mut(CHUNK)
                     .zip(scratch.par_chunks(CHUNK))
                     .map(chunk)
-                    .collect()
+                    .collect_into_vec(backs)
             } else {
-                pairs
-                    .chunks_mut(CHUNK)
-                    .zip(scratch.chunks(CHUNK))
-                    .map(chunk)
-                    .collect()
+                backs.clear();
+                backs.extend(
+                    pairs
+                        .chunks_mut(CHUNK)
+                        .zip(scratch.chunks(CHUNK))
+                        .map(chunk),
+                )
             }
         });
-        for b in backs {
+        for &b in &self.ws.sums1 {
             self.ledger.stored -= b;
         }
     }
@@ -3500,6 +3645,7 @@ impl<D: Dim> Simulation<D> {
             reaction_work,
             cell_deformed,
             times: _,
+            ws: _,
             sleep,
             pool: _,
         } = self;
@@ -3684,6 +3830,7 @@ impl<D: Dim> Simulation<D> {
             reaction_work: Codec::get(r)?,
             cell_deformed: Codec::get(r)?,
             times: StageTimes::default(),
+            ws: Workspace::default(),
             sleep: Codec::get(r)?,
             pool: None,
         }
