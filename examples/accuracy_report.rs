@@ -580,7 +580,8 @@ fn weld_run(cfg: &Config, label: &str) -> R<(mca::fsw::Weld<D2>, mca::fsw::WeldM
     Ok((weld, m, wall, por))
 }
 
-fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64)> {
+/// One weld's table row, its wall time (s), its porosity and its intense-transfer share.
+fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64)> {
     let label = format!(
         "weld d = {} mm, s = {}",
         cfg.spacing * 1e3,
@@ -601,6 +602,7 @@ fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64)> {
         ],
         wall,
         por,
+        m.mass_transfer.intense_share,
     ))
 }
 
@@ -621,7 +623,7 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
             threads: 2,
             ..Config::default()
         };
-        let (row, wall, por) = weld_row(&cfg)?;
+        let (row, wall, por, _) = weld_row(&cfg)?;
         rows.push(row);
         runs.push((wall, por));
     }
@@ -644,7 +646,7 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
 
 fn weld_resolution(level: Level) -> R<Study> {
     let ds: Vec<f64> = match level {
-        Level::Full => vec![5e-4, 4e-4, 3e-4, 2.5e-4],
+        Level::Full => vec![5e-4, 4e-4, 3e-4, 2.5e-4, 2e-4, 1.5e-4],
         _ => vec![5e-4, 4e-4],
     };
     // Three replicas per resolution: the pin started 0, d/3 and 2d/3 farther along the joint,
@@ -669,11 +671,9 @@ fn weld_resolution(level: Level) -> R<Study> {
                 pin_shift: shift * d,
                 ..Config::default()
             };
-            let (row, wall, p) = weld_row(&cfg)?;
-            // weld_row's columns: d, s, automata, porosity, intense share, mixing, T, ke, wall.
-            let mut row = row;
+            let (mut row, wall, p, sh) = weld_row(&cfg)?;
             row.insert(1, fmt(shift));
-            share.push(row[5].parse::<f64>().unwrap_or(f64::NAN));
+            share.push(sh);
             rows.push(row);
             por.push(p);
             wall_sum += wall;

@@ -823,7 +823,7 @@ pub struct Simulation<D: Dim> {
     ws: Workspace<D>,
     /// Sleeping regions ([`Settings::sleep`]); `None` when off.
     sleep: Option<SleepState>,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
 }
 
 impl<D: Dim> Simulation<D> {
@@ -1196,7 +1196,10 @@ impl<D: Dim> Simulation<D> {
 
     // ----- the step ----------------------------------------------------------------------
 
-    fn run<R: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    fn run<R: Send>(
+        pool: &Option<std::sync::Arc<rayon::ThreadPool>>,
+        f: impl FnOnce() -> R + Send,
+    ) -> R {
         match pool {
             Some(p) => p.install(f),
             None => f(),
@@ -1220,6 +1223,36 @@ impl<D: Dim> Simulation<D> {
     }
 
     fn step_inner(&mut self, field: Option<&mut ExternalField<'_, D>>) -> Result<()> {
+        // With a pool, each half of the step runs inside it (one hand-over to the pool per
+        // half instead of one per stage; the stages' own `install` then runs in place). The
+        // external field, the caller's closure, runs between them on the caller's thread.
+        let pool = self.pool.clone();
+        match &pool {
+            Some(p) => p.install(|| self.step_motion())?,
+            None => self.step_motion()?,
+        }
+        if let Some(f) = field {
+            let dt = self.dt;
+            self.f_field.fill(D::zero());
+            f(self.time + dt, &self.x, &self.v, &mut self.f_field);
+            if let Some(i) = self.f_field.iter().position(|f| !f.is_finite()) {
+                return Err(McaError::Unstable {
+                    step: self.steps + 1,
+                    automaton: i,
+                    quantity: "external field force (N)",
+                    value: self.f_field[i].norm2().sqrt(),
+                    cause: "the external field (tool) returned a non-finite force".into(),
+                });
+            }
+        }
+        match &pool {
+            Some(p) => p.install(|| self.step_forces()),
+            None => self.step_forces(),
+        }
+    }
+
+    /// The first half of a step: half kick, drift, the contact search when due.
+    fn step_motion(&mut self) -> Result<()> {
         let dt = self.dt;
         let t0 = Instant::now();
         self.kick(0.5 * dt);
@@ -1233,19 +1266,12 @@ impl<D: Dim> Simulation<D> {
         } else if self.steps % 64 == 63 {
             self.check_overlaps()?;
         }
-        if let Some(f) = field {
-            self.f_field.fill(D::zero());
-            f(self.time + dt, &self.x, &self.v, &mut self.f_field);
-            if let Some(i) = self.f_field.iter().position(|f| !f.is_finite()) {
-                return Err(McaError::Unstable {
-                    step: self.steps + 1,
-                    automaton: i,
-                    quantity: "external field force (N)",
-                    value: self.f_field[i].norm2().sqrt(),
-                    cause: "the external field (tool) returned a non-finite force".into(),
-                });
-            }
-        }
+        Ok(())
+    }
+
+    /// The second half of a step: forces, the second half kick, sleeping, the checks.
+    fn step_forces(&mut self) -> Result<()> {
+        let dt = self.dt;
         self.compute_forces(dt);
         let t1 = Instant::now();
         self.finish_motions();
@@ -3504,15 +3530,15 @@ impl<D: Dim> Simulation<D> {
     }
 }
 
-fn make_pool(parallelism: Parallelism) -> Result<Option<rayon::ThreadPool>> {
+fn make_pool(parallelism: Parallelism) -> Result<Option<std::sync::Arc<rayon::ThreadPool>>> {
     Ok(match parallelism {
         Parallelism::Sequential => None,
-        Parallelism::Threads(t) => Some(
+        Parallelism::Threads(t) => Some(std::sync::Arc::new(
             rayon::ThreadPoolBuilder::new()
                 .num_threads(t)
                 .build()
                 .map_err(|e| McaError::Invalid(format!("cannot start {t} threads: {e}")))?,
-        ),
+        )),
     })
 }
 
