@@ -240,10 +240,11 @@ const FREE: u8 = 0;
 const FIXED: u8 = 1;
 const MOVED: u8 = 2;
 
-/// Per-pair values of the current step: the new separation and the damping force.
+/// Per-pair values of the current step: the new distance and the damping force. (The new
+/// separation vector is recomputed where it is needed: 24 B per pair less to store and stream;
+/// finite-strain scenes keep it in `face_d1`.)
 #[derive(Clone, Copy, Debug, Default)]
-struct PairScratch<D: Dim> {
-    d1: D::Vector,
+struct PairScratch {
     r1: f64,
     fd: f64,
 }
@@ -338,9 +339,15 @@ pub struct HeatSources {
 /// The arm of a pair in the homogenization and the torques: the bond direction (the pair normal
 /// unless faces follow the deformation).
 #[inline(always)]
-fn arm<D: Dim>(p: &Pair<D>, s: &PairScratch<D>, faces: bool) -> D::Vector {
+fn arm<D: Dim>(
+    p: &Pair<D>,
+    k: usize,
+    face_d1: &[D::Vector],
+    s: &PairScratch,
+    faces: bool,
+) -> D::Vector {
     if faces {
-        s.d1 * (1.0 / s.r1)
+        face_d1[k] * (1.0 / s.r1)
     } else {
         p.n
     }
@@ -367,12 +374,14 @@ type GatherItem<'a, D> = (
 
 /// A chunk of pairs with their scratch and kinematics.
 type MotionChunk<'a, D> = (
-    (&'a mut [Pair<D>], &'a mut [PairScratch<D>]),
+    (&'a mut [Pair<D>], &'a mut [PairScratch]),
     &'a mut [PairMotion<D>],
 );
 
 /// What the pair law reads of the automata in one step.
 struct LawContext<'a, D: Dim> {
+    x: &'a [D::Vector],
+    periodic: [Option<PeriodicAxis>; 3],
     coeffs: &'a [LawCoefficients],
     mat: &'a [u16],
     dsm: &'a [f64],
@@ -387,7 +396,7 @@ struct LawContext<'a, D: Dim> {
 fn law_step<D: Dim, const MOTION: bool>(
     c: &LawContext<'_, D>,
     p: &mut Pair<D>,
-    s: &mut PairScratch<D>,
+    s: &mut PairScratch,
     m: Option<&mut PairMotion<D>>,
 ) -> [f64; 3] {
     if p.kind == PairKind::Open {
@@ -410,7 +419,9 @@ fn law_step<D: Dim, const MOTION: bool>(
     let (i, j) = (p.i as usize, p.j as usize);
     let mr = || c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
     let r0 = p.r;
-    let o = update_pair(p, s.d1, s.r1, &side(i), &side(j), mr, c.law);
+    // The new separation, as the geometry pass computed it (bitwise: the same expression).
+    let d1 = Simulation::<D>::min_image(&c.periodic, c.x[j] - c.x[i]);
+    let o = update_pair(p, d1, s.r1, &side(i), &side(j), mr, c.law);
     s.fd = o.damping_force;
     if !MOTION {
     } else if let Some(m) = m {
@@ -796,7 +807,9 @@ pub struct Simulation<D: Dim> {
     formed: u64,
     // Pairs.
     pairs: Vec<Pair<D>>,
-    scratch: Vec<PairScratch<D>>,
+    scratch: Vec<PairScratch>,
+    /// The new separation vector of each pair (m), kept only in finite-strain scenes.
+    face_d1: Vec<D::Vector>,
     motion: Vec<PairMotion<D>>,
     adj_start: Vec<u32>,
     adj: Vec<u32>,
@@ -963,6 +976,7 @@ impl<D: Dim> Simulation<D> {
             pairs: Vec::new(),
             heat: None,
             scratch: Vec::new(),
+            face_d1: Vec::new(),
             motion: Vec::new(),
             adj_start: Vec::new(),
             adj: Vec::new(),
@@ -1919,9 +1933,8 @@ impl<D: Dim> Simulation<D> {
         {
             let pairs = &mut self.pairs;
             let scratch = &mut self.scratch;
-            let geometry = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
+            let geometry = |(p, s): (&mut Pair<D>, &mut PairScratch)| {
                 let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
-                s.d1 = d1;
                 let r1 = d1.norm2().sqrt();
                 s.r1 = r1;
                 if p.kind == PairKind::Open {
@@ -1954,7 +1967,7 @@ impl<D: Dim> Simulation<D> {
                 // gather below: bitwise the same Δσ_m, one pass over the pairs fewer.
                 let dsm = &mut self.dsm;
                 dsm.fill(0.0);
-                let mut scatter = |p: &mut Pair<D>, s: &mut PairScratch<D>| {
+                let mut scatter = |p: &mut Pair<D>, s: &mut PairScratch| {
                     geometry((&mut *p, &mut *s));
                     if p.kind != PairKind::Open {
                         dsm[p.i as usize] += p.q_ij * p.area * (s.r1 - p.r) / p.r;
@@ -1977,7 +1990,7 @@ impl<D: Dim> Simulation<D> {
                     }
                 }
             } else {
-                let asleep = |(p, s): (&mut Pair<D>, &mut PairScratch<D>)| {
+                let asleep = |(p, s): (&mut Pair<D>, &mut PairScratch)| {
                     if crate::sleep::active(sl, p.i, p.j) {
                         geometry((p, s));
                     }
@@ -1997,6 +2010,14 @@ impl<D: Dim> Simulation<D> {
             }
         }
         if self.faces.is_some() {
+            // (Finite strain: the separation vectors, as the geometry computed them.)
+            let (pairs, x) = (&self.pairs, &self.x);
+            self.face_d1.clear();
+            self.face_d1.extend(
+                pairs
+                    .iter()
+                    .map(|p| Self::min_image(&per, x[p.j as usize] - x[p.i as usize])),
+            );
             self.faces_prepare(dt);
         }
         // 4b. mean-stress predictor per automaton: Δσ_m = k_m Δθ, Δθ = Σ q S Δr/r / Ω.
@@ -2103,6 +2124,8 @@ impl<D: Dim> Simulation<D> {
             let w = &self.w;
             let mass = &self.mass;
             let ctx = LawContext {
+                x: &self.x,
+                periodic: self.periodic,
                 coeffs,
                 mat,
                 dsm,
@@ -2111,13 +2134,13 @@ impl<D: Dim> Simulation<D> {
                 law: &law,
             };
             let update =
-                |p: &mut Pair<D>, s: &mut PairScratch<D>, m: Option<&mut PairMotion<D>>| match m {
+                |p: &mut Pair<D>, s: &mut PairScratch, m: Option<&mut PairMotion<D>>| match m {
                     Some(m) => law_step::<D, true>(&ctx, p, s, Some(m)),
                     None => law_step::<D, false>(&ctx, p, s, None),
                 };
             // Sleeping regions: an inactive pair (both ends at rest) does not change. The test
             // sits in a loop of its own, so a scene without sleeping runs the plain loop.
-            let chunk = |(pc, sc): (&mut [Pair<D>], &mut [PairScratch<D>])| -> [f64; 3] {
+            let chunk = |(pc, sc): (&mut [Pair<D>], &mut [PairScratch])| -> [f64; 3] {
                 let mut acc = [0.0; 3];
                 let mut add = |o: [f64; 3]| {
                     acc[0] += o[0];
@@ -2288,9 +2311,9 @@ impl<D: Dim> Simulation<D> {
         // Fit over the bonds the automaton has now (broken bonds drop out of the fit).
         let mut b = vec![nalgebra::Matrix3::<f64>::zeros(); n];
         let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
-        for (p, (fp, s)) in self.pairs.iter().zip(fs.pairs.iter().zip(&self.scratch)) {
+        for (p, (fp, d1)) in self.pairs.iter().zip(fs.pairs.iter().zip(&self.face_d1)) {
             if fp.follows() && p.kind == PairKind::Bonded {
-                let o = outer::<D>(&s.d1, &fp.d_ref);
+                let o = outer::<D>(d1, &fp.d_ref);
                 b[p.i as usize] += o;
                 b[p.j as usize] += o;
                 let r = outer::<D>(&fp.d_ref, &fp.d_ref);
@@ -2331,14 +2354,20 @@ impl<D: Dim> Simulation<D> {
             self.volume[i] = fs.omega0[i] * f.determinant();
         }
         self.face_kin.clear();
-        for (p, (fp, s)) in self.pairs.iter().zip(fs.pairs.iter().zip(&self.scratch)) {
+        for (k, (p, (fp, s))) in self
+            .pairs
+            .iter()
+            .zip(fs.pairs.iter().zip(&self.scratch))
+            .enumerate()
+        {
             let (i, j) = (p.i as usize, p.j as usize);
+            let d1 = self.face_d1[k];
             let r1 = s.r1;
-            let b1 = s.d1 * (1.0 / r1);
+            let b1 = d1 * (1.0 / r1);
             let r0 = fp.b_prev.norm2().sqrt();
             let b0 = fp.b_prev * (1.0 / r0);
             let bh = bisector::<D>(&b0, &b1);
-            let du = (s.d1 - fp.b_prev)
+            let du = (d1 - fp.b_prev)
                 - D::cross_wa(
                     &((self.w[i] * p.q_ij + self.w[j] * (r0 - p.q_ij)) * dt),
                     &bh,
@@ -2373,8 +2402,8 @@ impl<D: Dim> Simulation<D> {
     fn faces_finish(&mut self) {
         if let Some(fs) = self.faces.as_mut() {
             std::mem::swap(&mut fs.f_prev, &mut fs.f_now);
-            for (fp, s) in fs.pairs.iter_mut().zip(&self.scratch) {
-                fp.b_prev = s.d1;
+            for (fp, d1) in fs.pairs.iter_mut().zip(&self.face_d1) {
+                fp.b_prev = *d1;
             }
         }
     }
@@ -2458,6 +2487,7 @@ impl<D: Dim> Simulation<D> {
         let par = self.pool.is_some();
         let pairs = &self.pairs;
         let scratch = &self.scratch;
+        let face_d1 = &self.face_d1[..];
         let adj = &self.adj;
         let start = &self.adj_start;
         let vol = &self.volume;
@@ -2478,7 +2508,7 @@ impl<D: Dim> Simulation<D> {
                 }
                 let side_j = e & 1 == 1;
                 let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
-                let b = arm(p, &scratch[k], FACES);
+                let b = arm(p, k, face_d1, &scratch[k], FACES);
                 if want_force {
                     let tau = p.tau_mean() * (wt * p.area);
                     let force = p.n * (wn * p.sigma_mean() * p.area + scratch[k].fd) + tau;
@@ -2540,9 +2570,10 @@ impl<D: Dim> Simulation<D> {
         let n = D::N;
         let faces = self.faces.is_some();
         let fracture = self.fracture;
-        let (pairs, scratch, adj, start, vol) = (
+        let (pairs, scratch, face_d1, adj, start, vol) = (
             &self.pairs,
             &self.scratch,
+            &self.face_d1[..],
             &self.adj,
             &self.adj_start,
             &self.volume,
@@ -2562,7 +2593,7 @@ impl<D: Dim> Simulation<D> {
                 }
                 let side_j = e & 1 == 1;
                 let (wn, wt) = if fracture { p.weights() } else { (1.0, 1.0) };
-                let b = arm(p, &scratch[k], faces);
+                let b = arm(p, k, face_d1, &scratch[k], faces);
                 let (q, tr) = side_traction(p, side_j, wn, wt);
                 let (b3, m3, t3) = (D::to3(&b), D::to3(&p.n), D::to3(&tr));
                 let w = q * p.area;
@@ -3419,7 +3450,8 @@ impl<D: Dim> Simulation<D> {
             + self.packing.capacity()
             + self.f_ext.capacity() * v
             + self.pairs.capacity() * size_of::<Pair<D>>()
-            + self.scratch.capacity() * size_of::<PairScratch<D>>()
+            + self.scratch.capacity() * size_of::<PairScratch>()
+            + self.face_d1.capacity() * v
             + self.motion.capacity() * size_of::<PairMotion<D>>()
             + (self.adj.capacity() + self.adj_start.capacity()) * 4
             + self.x_build.capacity() * v
@@ -3553,7 +3585,7 @@ crate::codec_struct!([] Settings {
 crate::codec_struct!([D: Dim] Motion<D> { velocity, angular_velocity, center });
 crate::codec_struct!([D: Dim] MotionGroup<D> { members, x_ref, dx, motion, t_start });
 crate::codec_struct!([] StageTimes { integrate, neighbours, geometry, pairs, gather, sleep });
-crate::codec_struct!([D: Dim] PairScratch<D> { d1, r1, fd });
+crate::codec_struct!([] PairScratch { r1, fd });
 crate::codec_struct!([D: Dim] PairMotion<D> { deq, dr, dut, heat });
 crate::codec_enum!([] BreakMode { 0 => Tension, 1 => Shear, 2 => Compression });
 crate::codec_enum!([] EventKind { 0 => BreakStarted(m), 1 => Broken(m), 2 => Bonded });
@@ -3653,6 +3685,7 @@ impl<D: Dim> Simulation<D> {
             formed,
             pairs,
             scratch,
+            face_d1: _,
             motion,
             adj_start,
             adj,
@@ -3838,6 +3871,7 @@ impl<D: Dim> Simulation<D> {
             formed: Codec::get(r)?,
             pairs: Codec::get(r)?,
             scratch: Codec::get(r)?,
+            face_d1: Vec::new(),
             motion: Codec::get(r)?,
             adj_start: Codec::get(r)?,
             adj: Codec::get(r)?,
