@@ -529,6 +529,7 @@ fn merge_pairs<D: Dim>(pairs: &mut Vec<Pair<D>>, fresh: &mut Vec<Pair<D>>) {
 /// The neighbour rebuild's buffers too.
 struct Workspace<D: Dim> {
     sums3: Vec<[f64; 3]>,
+    sums4: Vec<[f64; 4]>,
     sums1: Vec<f64>,
     breaks: Vec<BreakChunk>,
     points: Vec<[f64; 3]>,
@@ -541,6 +542,7 @@ impl<D: Dim> Default for Workspace<D> {
     fn default() -> Self {
         Workspace {
             sums3: Vec::new(),
+            sums4: Vec::new(),
             sums1: Vec::new(),
             breaks: Vec::new(),
             points: Vec::new(),
@@ -1289,13 +1291,20 @@ impl<D: Dim> Simulation<D> {
         self.compute_forces(dt);
         let t1 = Instant::now();
         self.finish_motions();
-        let ke = self.kick(0.5 * dt);
+        let (ke, f2) = self.kick(0.5 * dt);
         let ts = Instant::now();
         let ke = ke + self.sleep_update();
         let t_sleep = ts.elapsed().as_secs_f64();
         self.times.sleep += t_sleep;
         self.times.integrate -= t_sleep;
-        self.ledger.verlet = -0.125 * dt * dt * self.force_norm2();
+        // Σ |F|²/m + |T|²/J over the free automata awake: summed by the kick, unless the sleep
+        // pass has just changed who is awake.
+        let f2 = if self.sleep.is_some() {
+            self.force_norm2()
+        } else {
+            f2
+        };
+        self.ledger.verlet = -0.125 * dt * dt * f2;
         self.time += dt;
         self.steps += 1;
         self.ledger.kinetic = ke;
@@ -1727,8 +1736,9 @@ impl<D: Dim> Simulation<D> {
         s
     }
 
-    /// Half kick of the free automata by `h` (s); returns the kinetic energy after it (J).
-    fn kick(&mut self, h: f64) -> f64 {
+    /// Half kick of the free automata by `h` (s); returns the kinetic energy after it (J) and
+    /// `Σ |F|²/m + |T|²/J` over the automata it kicked (W/s, for the ledger's Verlet term).
+    fn kick(&mut self, h: f64) -> (f64, f64) {
         let ld = self.settings.local_damping;
         let has_ext = !self.f_ext.is_empty();
         let has_field = !self.f_field.is_empty();
@@ -1744,9 +1754,9 @@ impl<D: Dim> Simulation<D> {
         let (kind, mass, inv_mass, inertia) =
             (&self.kind, &self.mass, &self.inv_mass, &self.inertia);
         let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
-        // Per chunk: external work, numerical-damping work, kinetic energy (J).
-        let body = |(c, ((vs, ws), mut hd)): Job<'_, D::Vector, D::Angular>| -> [f64; 3] {
-            let (mut w_ext, mut w_num, mut ke) = (0.0, 0.0, 0.0);
+        // Per chunk: external work, numerical-damping work, kinetic energy (J), Σ |F|²/m + |T|²/J.
+        let body = |(c, ((vs, ws), mut hd)): Job<'_, D::Vector, D::Angular>| -> [f64; 4] {
+            let (mut w_ext, mut w_num, mut ke, mut f2) = (0.0, 0.0, 0.0, 0.0);
             for l in 0..vs.len() {
                 let i = c * KICK_CHUNK + l;
                 if kind[i] == FREE && crate::sleep::awake(asleep, i) {
@@ -1767,6 +1777,7 @@ impl<D: Dim> Simulation<D> {
                                 -ld * ft[k].abs() * v0[k].signum() * (v0[k] != 0.0) as u8 as f64;
                         }
                     }
+                    f2 += f[i].norm2() * inv_mass[i] + torque[i].norm2() / inertia[i];
                     let v1 = v0 + (ft + fd) * (inv_mass[i] * h);
                     let va = (v0 + v1) * 0.5;
                     if has_ext || has_field {
@@ -1800,10 +1811,10 @@ impl<D: Dim> Simulation<D> {
                 }
                 ke += 0.5 * (mass[i] * vs[l].norm2() + inertia[i] * ws[l].norm2());
             }
-            [w_ext, w_num, ke]
+            [w_ext, w_num, ke, f2]
         };
         let par = self.pool.is_some();
-        let (v, w, sums) = (&mut self.v, &mut self.w, &mut self.ws.sums3);
+        let (v, w, sums) = (&mut self.v, &mut self.w, &mut self.ws.sums4);
         Self::run(&self.pool, || {
             if par {
                 v.par_chunks_mut(KICK_CHUNK)
@@ -1824,13 +1835,14 @@ impl<D: Dim> Simulation<D> {
             }
         });
         // Summed chunk by chunk in automaton order (the same for any thread count).
-        let mut ke = 0.0;
-        for &[we, wn, k] in &self.ws.sums3 {
+        let (mut ke, mut f2) = (0.0, 0.0);
+        for &[we, wn, k, g] in &self.ws.sums4 {
             self.ledger.external += we;
             self.ledger.numerical += wn;
             ke += k;
+            f2 += g;
         }
-        ke
+        (ke, f2)
     }
 
     /// Drift positions (and orientations) by `dt`.
