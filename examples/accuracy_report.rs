@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~11 min)
-//! cargo run --release --example accuracy_report               # the full studies (~41 min)
+//! cargo run --release --example accuracy_report               # the full studies (~1 h 45 min)
 //! cargo run --release --example accuracy_report -- --smoke --out target/accuracy   # seconds: finite numbers, orders
 //! ```
 mod common;
@@ -81,7 +81,7 @@ fn go() -> R<()> {
                 resume = true;
             }
             "--help" | "-h" => {
-                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~41 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~1 h 45 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
