@@ -527,6 +527,7 @@ fn merge_pairs<D: Dim>(pairs: &mut Vec<Pair<D>>, fresh: &mut Vec<Pair<D>>) {
 /// Reusable buffers of the step's chunked loops (one result per chunk, merged in chunk order):
 /// a step allocates nothing once they have their size.
 /// The neighbour rebuild's buffers too.
+#[derive(Default)]
 struct Workspace<D: Dim> {
     sums3: Vec<[f64; 3]>,
     sums4: Vec<[f64; 4]>,
@@ -536,21 +537,6 @@ struct Workspace<D: Dim> {
     row: Vec<u32>,
     fill: Vec<u32>,
     fresh: Vec<Pair<D>>,
-}
-
-impl<D: Dim> Default for Workspace<D> {
-    fn default() -> Self {
-        Workspace {
-            sums3: Vec::new(),
-            sums4: Vec::new(),
-            sums1: Vec::new(),
-            breaks: Vec::new(),
-            points: Vec::new(),
-            row: Vec::new(),
-            fill: Vec::new(),
-            fresh: Vec::new(),
-        }
-    }
 }
 
 /// The partners of automaton `k` over its pairs, in adjacency order.
