@@ -18,6 +18,7 @@
 mod common;
 
 use mca::prelude::*;
+use mca::Permutation;
 use std::time::Instant;
 
 struct Args {
@@ -28,6 +29,18 @@ struct Args {
     out: String,
     resume: bool,
     plastic: bool,
+    order: Order,
+}
+
+/// The numbering of the automata the block is stepped in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Order {
+    /// As the packing builds it (row by row, plane by plane).
+    Lattice,
+    /// Along a Morton curve ([`Simulation::reorder`]).
+    Morton,
+    /// A random permutation (a scene assembled from scattered points, or long stirred).
+    Shuffled,
 }
 
 fn parse() -> std::result::Result<Args, String> {
@@ -39,6 +52,7 @@ fn parse() -> std::result::Result<Args, String> {
         out: "out/throughput".into(),
         resume: false,
         plastic: false,
+        order: Order::Lattice,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -62,6 +76,18 @@ fn parse() -> std::result::Result<Args, String> {
                     other => return Err(format!("--law must be elastic or plastic, got {other}")),
                 }
             }
+            "--order" => {
+                a.order = match val()?.as_str() {
+                    "lattice" => Order::Lattice,
+                    "morton" => Order::Morton,
+                    "shuffled" => Order::Shuffled,
+                    other => {
+                        return Err(format!(
+                            "--order must be lattice, morton or shuffled, got {other}"
+                        ))
+                    }
+                }
+            }
             "--resume" => {
                 a.out = val()?;
                 a.resume = true;
@@ -69,7 +95,7 @@ fn parse() -> std::result::Result<Args, String> {
             "-h" | "--help" => {
                 println!(
                     "throughput [--dim 2|3] [--n N1,N2,...] [--threads T] [--seconds S per size] \
-                     [--law elastic|plastic] [--out DIR (default out/throughput)] [--resume DIR]"
+                     [--law elastic|plastic] [--order lattice|morton|shuffled] [--out DIR (default out/throughput)] [--resume DIR]"
                 );
                 std::process::exit(0);
             }
@@ -82,7 +108,7 @@ fn parse() -> std::result::Result<Args, String> {
     Ok(a)
 }
 
-fn block<D: Dim>(n: usize, threads: usize, plastic: bool) -> Result<Simulation<D>> {
+fn block<D: Dim>(n: usize, threads: usize, plastic: bool, order: Order) -> Result<Simulation<D>> {
     let d = 1e-4;
     let packing = if D::N == 2 {
         Packing::Hexagonal
@@ -125,13 +151,37 @@ fn block<D: Dim>(n: usize, threads: usize, plastic: bool) -> Result<Simulation<D
         ]);
         sim.set_velocity(i, v * 0.1)?;
     }
+    match order {
+        Order::Lattice => {}
+        Order::Morton => {
+            sim.reorder()?;
+        }
+        Order::Shuffled => {
+            // Fisher–Yates on a 64-bit LCG: the same shuffle every run.
+            let mut o: Vec<u32> = (0..sim.len() as u32).collect();
+            let mut s = 12345u64;
+            for k in (1..o.len()).rev() {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                o.swap(k, ((s >> 33) % (k as u64 + 1)) as usize);
+            }
+            sim.permute(&Permutation::from_order(o)?)?;
+        }
+    }
     Ok(sim)
 }
 
 /// Measure one size; returns its line of figures.
-fn measure<D: Dim>(n: usize, threads: usize, seconds: f64, plastic: bool) -> Result<String> {
+fn measure<D: Dim>(
+    n: usize,
+    threads: usize,
+    seconds: f64,
+    plastic: bool,
+    order: Order,
+) -> Result<String> {
     let t_build = Instant::now();
-    let mut sim = block::<D>(n, threads, plastic)?;
+    let mut sim = block::<D>(n, threads, plastic, order)?;
     let build = t_build.elapsed().as_secs_f64();
     sim.run_steps(5)?;
     let t0 = sim.stage_times();
@@ -145,7 +195,7 @@ fn measure<D: Dim>(n: usize, threads: usize, seconds: f64, plastic: bool) -> Res
     let t1 = sim.stage_times();
     let share = |a: f64, b: f64| 100.0 * (a - b) / (t1.total() - t0.total());
     Ok(format!(
-        "{}D {} {:>8} automata, {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
+        "{}D {} {:>8} automata ({order:?} order), {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
          integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s",
         D::N, if plastic { "elastic-plastic" } else { "elastic" }, sim.len(), threads, steps, wall, sim.len() as f64 * steps as f64 / wall,
         sim.memory_bytes() as f64 / sim.len() as f64,
@@ -178,10 +228,11 @@ fn main() {
 fn sizes(args: &Args) -> std::result::Result<(), String> {
     let out = common::output_dir(&args.out)?;
     let key = format!(
-        "throughput threads {} seconds {} plastic {} (build {})",
+        "throughput threads {} seconds {} plastic {} order {:?} (build {})",
         args.threads,
         args.seconds,
         args.plastic,
+        args.order,
         env!("CARGO_PKG_VERSION")
     );
     let mut done = common::Finished::open(&out, "throughput sizes", &key, args.resume)?;
@@ -190,9 +241,9 @@ fn sizes(args: &Args) -> std::result::Result<(), String> {
         for &n in &args.ns {
             let line = done.case(&format!("{dim}D N {n}"), || {
                 let r = if dim == 2 {
-                    measure::<D2>(n, args.threads, args.seconds, args.plastic)
+                    measure::<D2>(n, args.threads, args.seconds, args.plastic, args.order)
                 } else {
-                    measure::<D3>(n, args.threads, args.seconds, args.plastic)
+                    measure::<D3>(n, args.threads, args.seconds, args.plastic, args.order)
                 };
                 r.map_err(|e| e.to_string())
             })?;

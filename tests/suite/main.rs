@@ -24,6 +24,7 @@ mod input_errors;
 mod isotropy;
 mod kill_resume;
 mod momentum;
+mod ordering;
 mod plastic_tension;
 mod plastic_work;
 mod public_api;

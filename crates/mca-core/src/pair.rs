@@ -150,6 +150,28 @@ impl<D: Dim> Pair<D> {
     pub fn is_active(&self) -> bool {
         self.kind != PairKind::Open
     }
+    /// The same pair seen from the other end: `(i, j) → (j, i)`, `n → −n`, the two sides'
+    /// forces exchanged. The tangential forces are stored in the orientation of `n`, so they
+    /// change sign as they change sides; the moment on the first automaton is the opposite of
+    /// the old one. The force on each automaton is unchanged.
+    pub fn flipped(&self) -> Self {
+        Pair {
+            i: self.j,
+            j: self.i,
+            kind: self.kind,
+            n: -self.n,
+            r: self.r,
+            q_ij: self.q_ji(),
+            area: self.area,
+            sig_i: self.sig_j,
+            sig_j: self.sig_i,
+            tau_i: -self.tau_j,
+            tau_j: -self.tau_i,
+            moment: -self.moment,
+            aux: self.aux,
+            crack: self.crack,
+        }
+    }
     pub(crate) fn reset_stress(&mut self) {
         self.sig_i = 0.0;
         self.sig_j = 0.0;
