@@ -36,6 +36,9 @@ pub struct Config {
     pub sleep_quiet: u32,
     /// Held-awake margin around the pin (m; default: one pin radius).
     pub sleep_margin: Option<f64>,
+    /// Renumber the automata along a Morton curve every this many steps (`Weld::reorder_every`;
+    /// default `None`: never).
+    pub reorder_every: Option<u64>,
     /// Checkpoint folder of the run (`<out>/checkpoints`), set by the example; `None`: none.
     pub checkpoints: Option<std::path::PathBuf>,
     /// Checkpoint every this many steps (default: by time only).
@@ -65,6 +68,7 @@ impl Default for Config {
             sleep: None,
             sleep_quiet: 100,
             sleep_margin: None,
+            reorder_every: None,
             checkpoints: None,
             checkpoint_every: None,
             checkpoint_seconds: 300.0,
@@ -94,7 +98,12 @@ impl Config {
     /// The settings that fix the physics of a run (not threads, output or checkpoints): a
     /// resumed run must have been started with the same ones.
     pub fn physics_key(&self) -> String {
-        format!(
+        let reorder = match self.reorder_every {
+            // (Absent from the keys of runs without it, which stay as they were.)
+            Some(k) => format!(" reorder {k}"),
+            None => String::new(),
+        };
+        let key = format!(
             "v_trans {:e} omega {:e} us {:e} {:e} {} spacing {:e} ms {:e} travel {:e} \
              no_conduction {} all_heat {} pin_shift {:e} skin {:e} sleep {:?} {} {:?}",
             self.v_trans,
@@ -112,7 +121,8 @@ impl Config {
             self.sleep,
             self.sleep_quiet,
             self.sleep_margin
-        )
+        );
+        key + &reorder
     }
 
     /// Parse one shared option (`--v-trans` …); returns false if `k` is not one.
@@ -159,6 +169,15 @@ impl Config {
             "--no-conduction" => self.no_conduction = true,
             "--all-heat" => self.all_heat = true,
             "--pin-shift" => self.pin_shift = num()?,
+            "--reorder-every" => {
+                let v = num()?;
+                if !(v >= 1.0 && v.fract() == 0.0) {
+                    return Err(format!(
+                        "--reorder-every must be a whole number of steps ≥ 1, got {v}"
+                    ));
+                }
+                self.reorder_every = Some(v as u64);
+            }
             "--skin" => {
                 self.skin = num()?;
                 if self.skin <= 0.0 {
@@ -208,6 +227,8 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
   --sleep-quiet N       quiet steps before sleeping (default 100)
   --sleep-margin M      held awake within the pin radius + M (m) of the axis (default: one pin
                         radius)
+  --reorder-every N     renumber the automata along a Morton curve every N steps (default
+                        never; docs/performance.md, Spatial ordering)
   --no-conduction       each automaton keeps its heat (the paper's setting)
   --all-heat            heat also from pin friction, damping and contact friction (default:
                         plastic work only, as in the paper)
@@ -319,6 +340,7 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
             if let Some(m) = cfg.sleep_margin {
                 weld.awake_margin = m;
             }
+            weld.reorder_every = cfg.reorder_every;
             let series = match vtk {
                 Some((dir, _)) => {
                     Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw2d", false).map_err(e)?)

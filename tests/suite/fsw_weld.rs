@@ -201,3 +201,70 @@ fn d2_sleeping_weld_holds_the_pin_zone_awake() {
     assert!(most > 50, "{most}");
     assert!(asleep <= 2.0 * awake + 1e-6, "{asleep:e} against {awake:e}");
 }
+
+/// The weld renumbered mid-run (`Weld::reorder`: the simulation, the plate of origin, the
+/// tool's contact data, the heat model and the integral displacement together) runs the same
+/// weld: 100 steps after the reorder the state, the temperatures, the integral displacements
+/// and the tool loads differ from the run never renumbered by rounding only — before the
+/// stirring's chaos has had time to amplify it. A forgotten array shows at order one.
+#[test]
+fn d2_a_reordered_weld_is_the_same_weld() {
+    let run = |reorder: bool| {
+        let (mut weld, _) = common::short_weld_2d(1, 2e-3);
+        while weld.step().unwrap() != Stage::Welding {}
+        for _ in 0..300 {
+            weld.step().unwrap();
+        }
+        if reorder {
+            let p = weld.reorder().unwrap();
+            assert!(!p.is_identity());
+        }
+        for _ in 0..100 {
+            weld.step().unwrap();
+        }
+        weld
+    };
+    let (a, b) = (run(false), run(true));
+    let order = b.work.sim.scene_indices();
+    assert!(order.iter().enumerate().any(|(k, &s)| k as u32 != s));
+    let worst = |x: &[f64], y: &[f64]| -> f64 {
+        let scale = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        order
+            .iter()
+            .enumerate()
+            .map(|(k, &s)| (x[s as usize] - y[k]).abs())
+            .fold(0.0, f64::max)
+            / scale
+    };
+    let ux = |w: &Weld<D2>| -> Vec<f64> {
+        let s = &w.work.sim;
+        s.positions()
+            .iter()
+            .zip(s.reference_positions())
+            .map(|(x, r)| (x - r).norm())
+            .collect()
+    };
+    let plate = |w: &Weld<D2>| -> Vec<f64> { w.work.plate.iter().map(|&p| p as f64).collect() };
+    let dx = worst(&ux(&a), &ux(&b));
+    let dt = worst(a.heat.temperatures(), b.heat.temperatures());
+    let dp = worst(a.path.distances(), b.path.distances());
+    let dplate = worst(&plate(&a), &plate(&b));
+    let (la, lb) = (a.tool.loads(), b.tool.loads());
+    let dq = ((la.torque - lb.torque) / la.torque).abs();
+    println!(
+        "reordered weld, 100 steps on: relative differences displacement {dx:.1e}, temperature \
+         {dt:.1e}, integral displacement {dp:.1e}, plate {dplate:.0e}, torque {dq:.1e} ({} and {} \
+         contacts with the pin)",
+        la.contacts, lb.contacts
+    );
+    assert_eq!(dplate, 0.0);
+    assert_eq!(la.contacts, lb.contacts);
+    for (what, d) in [
+        ("displacement", dx),
+        ("temperature", dt),
+        ("integral displacement", dp),
+        ("torque", dq),
+    ] {
+        assert!(d < 1e-7, "{what} differs by {d:e} after the reorder");
+    }
+}

@@ -98,12 +98,7 @@ fn same_physics<D: Dim>() {
         D::N,
     );
     let ds = rel_diff(&stress(&plain), &stress(&shuffled), order, 6);
-    let dp = rel_diff(
-        plain.plastic_strain(),
-        shuffled.plastic_strain(),
-        order,
-        1,
-    );
+    let dp = rel_diff(plain.plastic_strain(), shuffled.plastic_strain(), order, 1);
     let (ea, eb) = (plain.energy(), shuffled.energy());
     let de = ((ea.stored - eb.stored) / ea.stored).abs();
     println!(
@@ -113,10 +108,7 @@ fn same_physics<D: Dim>() {
         common::name::<D>(),
         plain.len(),
         contacts(&plain),
-        plain
-            .plastic_strain()
-            .iter()
-            .fold(0.0f64, |m, &v| m.max(v)),
+        plain.plastic_strain().iter().fold(0.0f64, |m, &v| m.max(v)),
     );
     // Rounding of sums taken in another order, grown over 400 steps: far below any physical
     // difference (a wrongly converted pair history shows at 1e-2 and above).
@@ -172,7 +164,12 @@ fn reordered_events_run<D: Dim>(par: Parallelism, restore_at: Option<u64>) -> (V
             }
             sim.run_steps(300).unwrap();
             let p = sim.reorder().unwrap();
-            moved += p.order().iter().enumerate().filter(|(k, &o)| *k as u32 != o).count();
+            moved += p
+                .order()
+                .iter()
+                .enumerate()
+                .filter(|(k, &o)| *k as u32 != o)
+                .count();
         }
     }
     assert!(sim.formed_count() > 0 && sim.broken_count() > 0);
@@ -216,7 +213,11 @@ fn gaps<D: Dim>(sim: &Simulation<D>, window: u32) -> (f64, f64) {
 
 fn morton_locality<D: Dim>() {
     let m = Material::from_e_nu("elastic", 70e9, 0.3, 2700.0).unwrap();
-    let size = if D::N == 2 { [120.0, 100.0, 1.0] } else { [24.0, 20.0, 16.0] };
+    let size = if D::N == 2 {
+        [120.0, 100.0, 1.0]
+    } else {
+        [24.0, 20.0, 16.0]
+    };
     let b = common::block::<D>(m, common::packing::<D>(), 1e-3, size);
     let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
     let w = 64;
@@ -226,7 +227,12 @@ fn morton_locality<D: Dim>() {
     sim.reorder().unwrap();
     let morton = gaps(&sim, w);
     for p in sim.pairs() {
-        assert!(p.i < p.j, "pair ({}, {}) not stored from its lower end", p.i, p.j);
+        assert!(
+            p.i < p.j,
+            "pair ({}, {}) not stored from its lower end",
+            p.i,
+            p.j
+        );
     }
     println!(
         "{}: {} automata, |i − j| over the bonds (median; share within {w}): lattice order \
@@ -244,7 +250,10 @@ fn morton_locality<D: Dim>() {
     // lattice's row-by-row order (whose neighbours across a row or plane are a row or plane
     // apart), and far more than a random order.
     assert!(shuffled.1 < 0.05, "the shuffle left the order local");
-    assert!(morton.1 > lattice.1, "Morton order less local than the lattice's");
+    assert!(
+        morton.1 > lattice.1,
+        "Morton order less local than the lattice's"
+    );
     assert!(morton.1 > 10.0 * shuffled.1, "Morton order not local");
 }
 

@@ -43,6 +43,10 @@ fn case<D: Dim>() {
     let mut series = VtkSeries::new(&dir, "state", true).unwrap();
     series.write(&sim).unwrap();
     sim.run_steps(20).unwrap();
+    // Renumbered backwards before the second frame: each point carries its scene index.
+    let n = sim.len() as u32;
+    sim.permute(&mca::Permutation::from_order((0..n).rev().collect()).unwrap())
+        .unwrap();
     series.write(&sim).unwrap();
     let out = Command::new("python3")
         .arg(concat!(
@@ -91,6 +95,8 @@ fn case<D: Dim>() {
     assert!((get("stress_xx_sum") - sxx).abs() <= 1e-9 * sxx.abs());
     assert_eq!(get("bonds_sum"), 2.0 * sim.bonded_count() as f64);
     assert_eq!(get("body_max"), 1.0);
+    assert_eq!(get("scene_index_first"), n - 1.0);
+    assert_eq!(get("scene_index_sum"), n * (n - 1.0) / 2.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

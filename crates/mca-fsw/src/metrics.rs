@@ -325,6 +325,12 @@ impl PathIntegrator {
         }
     }
 
+    /// Follow a renumbering of the automata (`Simulation::reorder`): each distance moves with
+    /// its automaton.
+    pub fn permute(&mut self, p: &mca_core::Permutation) -> mca_core::Result<()> {
+        p.apply(&mut self.distances)
+    }
+
     /// Adds `|v_i| · dt` (rectangle rule) for velocities in m/s, one per automaton, over a
     /// step `dt` in s (≥ 0). On error nothing is accumulated.
     pub fn add<const N: usize>(

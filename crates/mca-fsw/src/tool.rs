@@ -918,6 +918,17 @@ impl<D: Dim> Tool<D> {
         self.thermal.as_ref()
     }
 
+    /// Follow a renumbering of the automata ([`Simulation::reorder`]): the per-automaton
+    /// contact constants and friction heat move with their automata, the contact list names
+    /// the new indices.
+    pub fn permute(&mut self, p: &mca_core::Permutation) -> Result<()> {
+        p.apply(&mut self.k)?;
+        p.apply(&mut self.m)?;
+        p.apply(&mut self.r)?;
+        p.apply(&mut self.heat)?;
+        p.renumber(&mut self.touching)
+    }
+
     /// Exchange heat over `dt` (s) with the automata touching the pin at the last step, through
     /// `heat` (booked there as boundary heat); explicit, so refused when one contact would move
     /// more than half the temperature difference in one step.

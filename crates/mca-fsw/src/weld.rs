@@ -290,6 +290,10 @@ pub struct Weld<D: Dim> {
     /// plus this margin (m) to the pin axis are held awake every step (default one pin radius;
     /// docs/accuracy.md, study *Sleeping regions*). Unused without sleeping regions.
     pub awake_margin: f64,
+    /// Renumber the automata along a Morton curve every this many steps ([`Weld::reorder`]),
+    /// so that the material the pin stirs stays close in memory to its new neighbours; `None`
+    /// (default) keeps the numbering. docs/performance.md, *Spatial ordering*, measures it.
+    pub reorder_every: Option<u64>,
     stage: Stage,
     stage_end: f64,
     weld_start: f64,
@@ -357,6 +361,7 @@ impl<D: Dim> Weld<D> {
             samples: Vec::new(),
             tool_friction_heat: false,
             awake_margin: margin,
+            reorder_every: None,
             stage: Stage::Compression,
             stage_end: protocol.compression_time,
             weld_start: f64::INFINITY,
@@ -472,7 +477,26 @@ impl<D: Dim> Weld<D> {
                 Stage::Done => {}
             }
         }
+        if let Some(k) = self.reorder_every {
+            if self.stage != Stage::Done && self.work.sim.steps() % k.max(1) == 0 {
+                self.reorder()?;
+            }
+        }
         Ok(self.stage)
+    }
+
+    /// Renumber the automata along a Morton curve of their present positions
+    /// ([`Simulation::reorder`]) and carry the weld's own per-automaton records along: plate of
+    /// origin, the tool's contact data, the heat model, the integral displacement. Returns the
+    /// permutation (for arrays the caller keeps); [`Simulation::scene_indices`] maps back to the
+    /// workpiece's numbering.
+    pub fn reorder(&mut self) -> Result<mca_core::Permutation> {
+        let p = self.work.sim.reorder()?;
+        p.apply(&mut self.work.plate)?;
+        self.tool.permute(&p)?;
+        self.heat.permute(&self.work.sim, &p)?;
+        self.path.permute(&p)?;
+        Ok(p)
     }
 
     /// Record a sample of `N_l(S)`, the loads, the peak temperature and the energy ratio.
@@ -868,6 +892,7 @@ impl<D: Dim> Weld<D> {
             samples,
             tool_friction_heat,
             awake_margin,
+            reorder_every,
             stage,
             stage_end,
             weld_start,
@@ -901,6 +926,7 @@ impl<D: Dim> Weld<D> {
         samples.put(w);
         tool_friction_heat.put(w);
         awake_margin.put(w);
+        reorder_every.put(w);
         stage.put(w);
         stage_end.put(w);
         weld_start.put(w);
@@ -932,6 +958,7 @@ impl<D: Dim> Weld<D> {
             samples: Codec::get(r)?,
             tool_friction_heat: Codec::get(r)?,
             awake_margin: Codec::get(r)?,
+            reorder_every: Codec::get(r)?,
             stage: Codec::get(r)?,
             stage_end: Codec::get(r)?,
             weld_start: Codec::get(r)?,

@@ -246,6 +246,31 @@ impl<D: Dim> Heat<D> {
         }
     }
 
+    /// Follow a renumbering of the automata ([`Simulation::reorder`] or
+    /// [`Simulation::permute`], already applied to `sim`): the per-automaton arrays move with
+    /// their automata and the conducting links are read again from the renumbered pairs (the
+    /// implicit solver's factorization is redone on the next update, its pattern having
+    /// changed).
+    pub fn permute(&mut self, sim: &Simulation<D>, p: &mca_core::Permutation) -> Result<()> {
+        if p.len() != self.t.len() || sim.len() != self.t.len() {
+            return Err(McaError::Invalid(format!(
+                "a permutation of {} automata applied to a heat model of {} (simulation of {})",
+                p.len(),
+                self.t.len(),
+                sim.len()
+            )));
+        }
+        p.apply(&mut self.t)?;
+        p.apply(&mut self.cap)?;
+        p.apply(&mut self.lambda)?;
+        p.apply(&mut self.fixed)?;
+        p.apply(&mut self.conv)?;
+        p.apply(&mut self.t_amb)?;
+        p.apply(&mut self.scratch)?;
+        self.refresh_links(sim);
+        Ok(())
+    }
+
     fn refresh_links(&mut self, sim: &Simulation<D>) {
         conduction::links(
             sim,

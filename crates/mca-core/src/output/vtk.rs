@@ -96,6 +96,14 @@ pub fn vtu_string_with<D: Dim>(
     data_array(&mut s, "mean_stress", 1, (0..n).map(|i| sim.mean_stress(i)));
     data_array(&mut s, "von_mises", 1, (0..n).map(|i| sim.von_mises(i)));
     data_array(&mut s, "body", 1, (0..n).map(|i| sim.body_of(i).0 as f64));
+    // Which automaton of the scene each point is: points keep it when the simulation renumbers
+    // them (Simulation::reorder), so a ParaView filter can follow one automaton through a series.
+    data_array(
+        &mut s,
+        "scene_index",
+        1,
+        sim.scene_indices().iter().map(|&k| k as f64),
+    );
     data_array(
         &mut s,
         "bonds",
