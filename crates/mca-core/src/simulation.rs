@@ -3651,7 +3651,8 @@ impl<D: Dim> Simulation<D> {
     pub fn stage_times(&self) -> StageTimes {
         self.times
     }
-    /// Bytes of memory held by the simulation's arrays (automata, pairs, adjacency, scratch,
+    /// Bytes of memory held by the simulation's arrays (automata with their plastic, heat-source
+    /// and finite-strain state, pairs, adjacency, scratch,
     /// neighbour grid), from their capacities.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
@@ -3666,9 +3667,30 @@ impl<D: Dim> Simulation<D> {
             + (self.szz.capacity() + self.dsm.capacity()) * size_of::<f64>()
             + self.material.capacity() * 2
             + self.body.capacity() * 2
+            + self.scene_index.capacity() * 4
             + self.kind.capacity()
             + self.packing.capacity()
-            + self.f_ext.capacity() * v
+            + (self.f_ext.capacity() + self.f_field.capacity()) * v
+            + self.plastic.as_ref().map_or(0, |p| {
+                (p.ep.capacity()
+                    + p.wp.capacity()
+                    + p.dwp.capacity()
+                    + p.alpha.capacity()
+                    + p.beta.capacity()
+                    + p.temperature.capacity())
+                    * size_of::<f64>()
+            })
+            + self.heat.as_ref().map_or(0, |h| {
+                (h.plastic.capacity() + h.dissipated.capacity()) * size_of::<f64>()
+            })
+            + self.faces.as_ref().map_or(0, |f| {
+                f.pairs.capacity() * size_of::<FacePair<D>>()
+                    + (f.a_inv.capacity() + f.f_prev.capacity() + f.f_now.capacity())
+                        * size_of::<nalgebra::Matrix3<f64>>()
+                    + f.deps.capacity() * size_of::<nalgebra::Matrix3<f64>>()
+                    + f.omega0.capacity() * size_of::<f64>()
+            })
+            + self.face_kin.capacity() * size_of::<(Kinematics<D>, f64, f64)>()
             + self.pairs.capacity() * size_of::<Pair<D>>()
             + self.scratch.capacity() * size_of::<PairScratch>()
             + self.face_d1.capacity() * v
