@@ -39,6 +39,9 @@ pub struct Config {
     /// Renumber the automata along a Morton curve every this many steps (`Weld::reorder_every`;
     /// default `None`: never).
     pub reorder_every: Option<u64>,
+    /// Search for contact candidates around exposed automata only
+    /// (`Settings::search_exposed_only`; default false).
+    pub exposed_search: bool,
     /// Checkpoint folder of the run (`<out>/checkpoints`), set by the example; `None`: none.
     pub checkpoints: Option<std::path::PathBuf>,
     /// Checkpoint every this many steps (default: by time only).
@@ -69,6 +72,7 @@ impl Default for Config {
             sleep_quiet: 100,
             sleep_margin: None,
             reorder_every: None,
+            exposed_search: false,
             checkpoints: None,
             checkpoint_every: None,
             checkpoint_seconds: 300.0,
@@ -169,6 +173,7 @@ impl Config {
             "--no-conduction" => self.no_conduction = true,
             "--all-heat" => self.all_heat = true,
             "--pin-shift" => self.pin_shift = num()?,
+            "--exposed-search" => self.exposed_search = true,
             "--reorder-every" => {
                 let v = num()?;
                 if !(v >= 1.0 && v.fract() == 0.0) {
@@ -229,6 +234,8 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
                         radius)
   --reorder-every N     renumber the automata along a Morton curve every N steps (default
                         never; docs/performance.md, Spatial ordering)
+  --exposed-search      search for contacts only around automata missing bonds (surfaces, the
+                        joint, broken bonds); the same candidates, less search
   --no-conduction       each automaton keeps its heat (the paper's setting)
   --all-heat            heat also from pin friction, damping and contact friction (default:
                         plastic work only, as in the paper)
@@ -288,6 +295,7 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
             None => None,
         },
         pair_damping: 0.1,
+        search_exposed_only: cfg.exposed_search,
         parallelism: if cfg.threads > 1 {
             Parallelism::Threads(cfg.threads)
         } else {

@@ -136,3 +136,52 @@ fn d2_with_fracture_and_rebonding() {
 fn d3_with_fracture_and_rebonding() {
     events_case::<D3>();
 }
+
+/// `Settings::search_exposed_only` in the scene of N3 with fracture and re-bonding (contacts
+/// across the interface, bonds broken and formed): the same positions, stresses and events as
+/// the search around every automaton.
+fn exposed_search_case<D: Dim>() {
+    let run = |exposed: bool| {
+        let m = Material::duralumin_d16()
+            .with_plasticity(
+                Plasticity::new(Hardening::Perfect {
+                    yield_stress: 100e6,
+                })
+                .unwrap(),
+            )
+            .with_fracture(Fracture::new(150e6, 450e6, BreakLaw::Instantaneous).unwrap())
+            .with_bond_energy(1e4);
+        let n = if D::N == 2 { 10.0 } else { 5.0 };
+        let settings = Settings {
+            search_exposed_only: exposed,
+            ..Settings::default()
+        };
+        let (mut sim, _, right) = common::pressed_blocks::<D>(m, n, settings);
+        for v in [-3.0, 3.0] {
+            sim.prescribe(right, common::moving::<D>([v, 0.5, 0.0]))
+                .unwrap();
+            sim.run_steps(1200).unwrap();
+        }
+        sim
+    };
+    let (a, b) = (run(false), run(true));
+    assert!(a.formed_count() > 0 && a.broken_count() > 0 && a.neighbour_builds() > 2);
+    assert!(a.positions() == b.positions(), "positions differ");
+    assert!(a.stresses() == b.stresses(), "stresses differ");
+    assert!(a.events() == b.events(), "events differ");
+    println!(
+        "{}: exposed-only search, {} rebuilds, {} events: bitwise the full search's state",
+        common::name::<D>(),
+        b.neighbour_builds(),
+        b.events().len()
+    );
+}
+
+#[test]
+fn d2_exposed_search_is_the_full_search() {
+    exposed_search_case::<D2>();
+}
+#[test]
+fn d3_exposed_search_is_the_full_search() {
+    exposed_search_case::<D3>();
+}

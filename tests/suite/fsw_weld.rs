@@ -268,3 +268,59 @@ fn d2_a_reordered_weld_is_the_same_weld() {
         assert!(d < 1e-7, "{what} differs by {d:e} after the reorder");
     }
 }
+
+/// `Settings::search_exposed_only`: the search around exposed automata (fewer bonds than the
+/// lattice's coordination: surfaces, the joint, broken bonds) finds the same candidates as the
+/// search around every automaton all through the short weld — the two runs end in bitwise the
+/// same state — while searching around a fraction of the automata.
+#[test]
+fn d2_exposed_search_finds_the_same_contacts() {
+    let run = |exposed: bool| {
+        let (mut weld, plates) =
+            common::short_weld_2d_tuned(1, 3e-3, |s| s.search_exposed_only = exposed);
+        let mut searched = Vec::new();
+        while weld.step().unwrap() != Stage::Done {
+            if weld.work.sim.steps() % 500 == 0 {
+                searched.push(exposed_share(&weld.work.sim));
+            }
+        }
+        let m = weld.metrics(&plates).unwrap();
+        (weld, m, searched)
+    };
+    let (a, ma, _) = run(false);
+    let (b, mb, share) = run(true);
+    let (sa, sb) = (&a.work.sim, &b.work.sim);
+    let mean = share.iter().sum::<f64>() / share.len() as f64;
+    println!(
+        "exposed-only search: {} rebuilds ({} with every automaton searched), {:.1} % of the \
+         automata exposed on average (max {:.1} %); porosity {:?} and {:?}, broken {} and {}",
+        sb.neighbour_builds(),
+        sa.neighbour_builds(),
+        100.0 * mean,
+        100.0 * share.iter().cloned().fold(0.0, f64::max),
+        ma.porosity.map(|p| p.0),
+        mb.porosity.map(|p| p.0),
+        sa.broken_count(),
+        sb.broken_count()
+    );
+    assert!(sa.broken_count() > 0 && sa.formed_count() > 0);
+    assert!(sa.neighbour_builds() > 5);
+    assert!(sa.positions() == sb.positions(), "positions differ");
+    assert!(sa.stresses() == sb.stresses(), "stresses differ");
+    assert_eq!(sa.pairs().len(), sb.pairs().len());
+    // (Compared as printed: a metric undefined in so short a weld is NaN in both.)
+    assert_eq!(format!("{ma:?}"), format!("{mb:?}"), "metrics differ");
+    assert!(mean < 0.5, "most automata searched: {mean}");
+}
+
+/// Share of the automata with fewer bonds than their lattice's coordination.
+fn exposed_share(sim: &Simulation<D2>) -> f64 {
+    let counts = sim.bond_counts();
+    let full = sim.packings();
+    counts
+        .iter()
+        .zip(full)
+        .filter(|(&c, p)| (c as usize) < p.coordination())
+        .count() as f64
+        / counts.len() as f64
+}

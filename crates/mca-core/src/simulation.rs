@@ -100,6 +100,17 @@ pub struct Settings {
     /// faster, its error first order in the threshold), not in the quick welds, whose plates ring
     /// everywhere at tenths of a m/s (docs/accuracy.md, studies *Sleeping regions*).
     pub sleep: Option<Sleep>,
+    /// Search for new contact partners only around *exposed* automata (default false: every
+    /// automaton): those with fewer intact bonds than their lattice's coordination — free
+    /// surfaces, body interfaces, broken bonds. A fully bonded automaton is enclosed by its
+    /// bonded shell; a partner it does not already have would have to come from beyond it (the
+    /// second neighbours, √2 d away in fcc and simple cubic, √3 d in hexagonal packings, against
+    /// a contact reach of d plus the skin), which takes a 15–30 % distortion of the shell
+    /// without one bond breaking. Scenes that deform that much with fracture off should keep the
+    /// default. In the welding scenes the candidates found are the same as the full search's
+    /// (test `fsw_weld::d2_exposed_search_finds_the_same_contacts`; docs/performance.md,
+    /// *The welding scenes by stage*).
+    pub search_exposed_only: bool,
 }
 
 impl Default for Settings {
@@ -119,6 +130,7 @@ impl Default for Settings {
             mass_scaling: 1.0,
             overlap_limit: 0.3,
             sleep: None,
+            search_exposed_only: false,
         }
     }
 }
@@ -538,6 +550,8 @@ struct Workspace<D: Dim> {
     row: Vec<u32>,
     fill: Vec<u32>,
     fresh: Vec<Pair<D>>,
+    /// Per automaton: searched for new contact partners ([`Settings::search_exposed_only`]).
+    exposed: Vec<bool>,
 }
 
 /// The partners of automaton `k` over its pairs, in adjacency order.
@@ -1072,37 +1086,70 @@ impl<D: Dim> Simulation<D> {
         let mut fresh = std::mem::take(&mut self.ws.fresh);
         fresh.clear();
         let mut row = std::mem::take(&mut self.ws.row);
+        // Who is searched around: everyone, or (`search_exposed_only`) the automata with fewer
+        // intact bonds than their lattice's coordination. A pair is a candidate when either end
+        // is searched; it is collected once, from its lower searched end.
+        let mut exposed = std::mem::take(&mut self.ws.exposed);
+        exposed.clear();
+        let selective = self.settings.search_exposed_only;
+        if selective {
+            exposed.extend((0..n).map(|i| {
+                let bonds = adj[start[i] as usize..start[i + 1] as usize]
+                    .iter()
+                    .filter(|&&e| pairs[(e >> 1) as usize].is_bonded())
+                    .count();
+                bonds < self.packing[i].coordination()
+            }));
+        }
+        let mut sorted = true;
         for i in 0..n {
+            if selective && !exposed[i] {
+                continue;
+            }
             row.clear();
             let xi = self.x[i];
             let di = self.diameter[i];
             let per = self.periodic;
             let x = &self.x;
             let diam = &self.diameter;
+            let ex = &exposed;
             self.grid.for_each_near(i, D::N, &per, |j| {
-                if j > i && !bonded_to(i, j as u32) {
-                    let d = Self::min_image(&per, x[j] - xi);
-                    let rc = 0.5 * (di + diam[j]) + skin;
-                    if d.norm2() < rc * rc {
-                        row.push(j as u32);
+                // Above i: found here. Below i: found here only if j is not searched itself.
+                let take = j > i || (selective && j < i && !ex[j]);
+                if take {
+                    let (a, b) = (i.min(j), i.max(j));
+                    if !bonded_to(a, b as u32) {
+                        let d = Self::min_image(&per, x[j] - xi);
+                        let rc = 0.5 * (di + diam[j]) + skin;
+                        if d.norm2() < rc * rc {
+                            row.push(j as u32);
+                        }
                     }
                 }
             });
             row.sort_unstable();
             for &j in &row {
-                let d = self.separation(i, j as usize);
+                let (a, b) = (i.min(j as usize), i.max(j as usize));
+                if a < i {
+                    sorted = false;
+                }
+                let d = self.separation(a, b);
                 let r = d.norm2().sqrt();
                 fresh.push(Pair::new(
-                    i as u32,
-                    j,
+                    a as u32,
+                    b as u32,
                     PairKind::Open,
                     d * (1.0 / r),
                     r,
-                    di,
-                    self.diameter[j as usize],
-                    self.face_area[i].min(self.face_area[j as usize]),
+                    self.diameter[a],
+                    self.diameter[b],
+                    self.face_area[a].min(self.face_area[b]),
                 ));
             }
+        }
+        self.ws.exposed = exposed;
+        if !sorted {
+            fresh.sort_unstable_by_key(|p| ((p.i as u64) << 32) | p.j as u64);
         }
         // Merge: bonded pairs stay; contacts that persist keep their history.
         self.ws.row = row;
@@ -3822,7 +3869,7 @@ crate::codec_enum!([] Parallelism { 0 => Sequential, 1 => Threads(t) });
 crate::codec_struct!([] Settings {
     dt, step_fraction, skin, friction, rotational_resistance, pair_damping, local_damping,
     parallelism, finite_strain, surface_correction, mass_scaling, allow_supercritical,
-    overlap_limit, sleep,
+    overlap_limit, sleep, search_exposed_only,
 });
 crate::codec_struct!([D: Dim] Motion<D> { velocity, angular_velocity, center });
 crate::codec_struct!([D: Dim] MotionGroup<D> { members, x_ref, dx, motion, t_start });

@@ -287,15 +287,23 @@ pub fn short_weld_2d_with(
     travel: f64,
     sleep: Option<Sleep>,
 ) -> (mca::fsw::Weld<D2>, mca::fsw::Plates) {
+    short_weld_2d_tuned(threads, travel, |s| s.sleep = sleep)
+}
+
+/// [`short_weld_2d`] with its settings changed by `tune`.
+pub fn short_weld_2d_tuned(
+    threads: usize,
+    travel: f64,
+    tune: impl FnOnce(&mut Settings),
+) -> (mca::fsw::Weld<D2>, mca::fsw::Plates) {
     use mca::fsw::{two_plates_2d, ContactLaw, Kinematics, Plates, Protocol, Weld};
     let plates = Plates {
         spacing: 5e-4,
         ..Plates::default()
     };
-    let settings = Settings {
+    let mut settings = Settings {
         mass_scaling: 100.0,
         pair_damping: 0.1,
-        sleep,
         parallelism: if threads > 1 {
             Parallelism::Threads(threads)
         } else {
@@ -303,6 +311,7 @@ pub fn short_weld_2d_with(
         },
         ..Settings::default()
     };
+    tune(&mut settings);
     let work = two_plates_2d(&plates, settings).unwrap();
     let kin = Kinematics {
         omega: 1600.0 * std::f64::consts::PI,
