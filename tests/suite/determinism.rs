@@ -83,15 +83,7 @@ fn d3() {
 /// then torn apart; the whole state (checkpoint bytes) and the event list, in order, are the
 /// same for sequential, 1, 2 and 4 threads.
 fn events_run<D: Dim>(par: Parallelism) -> (Vec<u8>, Vec<BondEvent>) {
-    let m = Material::duralumin_d16()
-        .with_plasticity(
-            Plasticity::new(Hardening::Perfect {
-                yield_stress: 100e6,
-            })
-            .unwrap(),
-        )
-        .with_fracture(Fracture::new(150e6, 450e6, BreakLaw::Instantaneous).unwrap())
-        .with_bond_energy(1e4);
+    let m = common::weldable_d16();
     let n = if D::N == 2 { 10.0 } else { 5.0 };
     let (mut sim, _, right) = common::pressed_blocks::<D>(
         m,
@@ -142,15 +134,7 @@ fn d3_with_fracture_and_rebonding() {
 /// the search around every automaton.
 fn exposed_search_case<D: Dim>() {
     let run = |exposed: bool| {
-        let m = Material::duralumin_d16()
-            .with_plasticity(
-                Plasticity::new(Hardening::Perfect {
-                    yield_stress: 100e6,
-                })
-                .unwrap(),
-            )
-            .with_fracture(Fracture::new(150e6, 450e6, BreakLaw::Instantaneous).unwrap())
-            .with_bond_energy(1e4);
+        let m = common::weldable_d16();
         let n = if D::N == 2 { 10.0 } else { 5.0 };
         let settings = Settings {
             search_exposed_only: exposed,

@@ -135,15 +135,7 @@ fn d3_a_shuffle_mid_run_changes_only_rounding() {
 /// The scene of N3 with fracture and re-bonding, reordered every 600 steps; a checkpoint is
 /// taken 300 steps after a reorder.
 fn reordered_events_run<D: Dim>(par: Parallelism, restore_at: Option<u64>) -> (Vec<u8>, usize) {
-    let m = Material::duralumin_d16()
-        .with_plasticity(
-            Plasticity::new(Hardening::Perfect {
-                yield_stress: 100e6,
-            })
-            .unwrap(),
-        )
-        .with_fracture(Fracture::new(150e6, 450e6, BreakLaw::Instantaneous).unwrap())
-        .with_bond_energy(1e4);
+    let m = common::weldable_d16();
     let n = if D::N == 2 { 10.0 } else { 5.0 };
     let settings = Settings {
         parallelism: par,

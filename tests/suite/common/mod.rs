@@ -266,6 +266,20 @@ pub fn pressed_blocks<D: Dim>(
     (sim, left, right)
 }
 
+/// D16 that yields at 100 MPa (perfectly plastic), breaks instantaneously (σ_t 150 MPa, σ_c
+/// 450 MPa) and welds again (W_b = 1e4 J/m³): the scene of N3 with fracture and re-bonding.
+pub fn weldable_d16() -> Material {
+    Material::duralumin_d16()
+        .with_plasticity(
+            Plasticity::new(Hardening::Perfect {
+                yield_stress: 100e6,
+            })
+            .unwrap(),
+        )
+        .with_fracture(Fracture::new(150e6, 450e6, BreakLaw::Instantaneous).unwrap())
+        .with_bond_energy(1e4)
+}
+
 /// A translation at `v` (m/s).
 pub fn moving<D: Dim>(v: [f64; 3]) -> Motion<D> {
     Motion {
