@@ -1,8 +1,9 @@
 //! Criterion benchmarks of the contact kernels, in 2D and 3D: the pair update (normal +
 //! tangential + rotation), and the stages of a full step on a bonded block (geometry and
-//! mean-stress predictor, pair law, force/stress gather), plus the neighbour rebuild.
+//! mean-stress predictor, pair law, force/stress gather) for N = 1e4 and 1e5, elastic and
+//! elastic-plastic, one and two threads, plus the neighbour rebuild.
 //!
-//! `cargo bench --bench kernels`
+//! `cargo bench --bench kernels` (all, ~3 min), `cargo bench --bench kernels -- step_3d` (some)
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use mca::core::pair::{update_pair, LawSettings, Pair, PairKind, Side};
 use mca::prelude::*;
@@ -58,7 +59,9 @@ fn pair_update<D: Dim>(c: &mut Criterion) {
     });
 }
 
-fn block<D: Dim>(n: usize) -> Simulation<D> {
+/// A bonded block of about `n` automata with a smooth velocity field: elastic D16, or
+/// (`plastic`) the full law of a welding run (radial return, Drucker–Prager breaking, contacts).
+fn block<D: Dim>(n: usize, plastic: bool, parallelism: Parallelism) -> Simulation<D> {
     let d = 1e-4;
     let packing = if D::N == 2 {
         Packing::Hexagonal
@@ -67,7 +70,11 @@ fn block<D: Dim>(n: usize) -> Simulation<D> {
     };
     let side = (n as f64 * packing.cell_volume(d, 1.0)).powf(1.0 / D::N as f64);
     let mut b = SceneBuilder::<D>::new();
-    let m = b.material(Material::duralumin_d16());
+    let m = b.material(if plastic {
+        Material::duralumin_d16_plastic().with_fracture(Fracture::d16())
+    } else {
+        Material::duralumin_d16()
+    });
     b.body(
         "block",
         &Region::cuboid([0.0; 3], [side; 3]),
@@ -75,7 +82,11 @@ fn block<D: Dim>(n: usize) -> Simulation<D> {
         m,
     )
     .unwrap();
-    let mut sim = Simulation::new(b.build().unwrap(), Settings::default()).unwrap();
+    let settings = Settings {
+        parallelism,
+        ..Settings::default()
+    };
+    let mut sim = Simulation::new(b.build().unwrap(), settings).unwrap();
     for i in 0..sim.len() {
         let x = D::to3(&sim.positions()[i]);
         sim.set_velocity(
@@ -88,17 +99,39 @@ fn block<D: Dim>(n: usize) -> Simulation<D> {
     sim
 }
 
+/// The full step on blocks of 1e4 and 1e5 automata, elastic and elastic-plastic, on one thread
+/// and on two (the same state either way: the ratio is the parallel speed-up).
 fn full_step<D: Dim>(c: &mut Criterion) {
-    let mut sim = block::<D>(10_000);
-    let n = sim.len();
-    let name = format!("step_{}d_n{}", D::N, n);
-    c.bench_function(&name, |b| b.iter(|| sim.step().unwrap()));
-    let t = sim.stage_times();
-    let tot = t.total();
-    println!(
-        "{name}: share of the step — integrate {:.1} %, neighbours {:.1} %, geometry {:.1} %, pairs {:.1} %, gather {:.1} %",
-        100.0 * t.integrate / tot, 100.0 * t.neighbours / tot, 100.0 * t.geometry / tot, 100.0 * t.pairs / tot, 100.0 * t.gather / tot
-    );
+    for n in [10_000, 100_000] {
+        for plastic in [false, true] {
+            for threads in [1, 2] {
+                let par = if threads == 1 {
+                    Parallelism::Sequential
+                } else {
+                    Parallelism::Threads(threads)
+                };
+                let mut sim = block::<D>(n, plastic, par);
+                let name = format!(
+                    "step_{}d_{}_n{}_t{threads}",
+                    D::N,
+                    if plastic { "plastic" } else { "elastic" },
+                    sim.len()
+                );
+                let t0 = sim.stage_times();
+                c.bench_function(&name, |b| b.iter(|| sim.step().unwrap()));
+                let t = sim.stage_times();
+                let tot = t.total() - t0.total();
+                println!(
+                    "{name}: share of the step — integrate {:.1} %, neighbours {:.1} %, geometry {:.1} %, pairs {:.1} %, gather {:.1} %",
+                    100.0 * (t.integrate - t0.integrate) / tot,
+                    100.0 * (t.neighbours - t0.neighbours) / tot,
+                    100.0 * (t.geometry - t0.geometry) / tot,
+                    100.0 * (t.pairs - t0.pairs) / tot,
+                    100.0 * (t.gather - t0.gather) / tot
+                );
+            }
+        }
+    }
 }
 
 fn neighbour_rebuild<D: Dim>(c: &mut Criterion) {
