@@ -403,6 +403,29 @@ struct LawContext<'a, D: Dim> {
     law: &'a LawSettings,
 }
 
+/// The geometry of a contact candidate (`Open` pair) at the new separation `d1` (length `r1`,
+/// m), for diameters `di`, `dj` (m): it becomes a contact, stress-free where the surfaces met in
+/// this step — at the contact distance if it came from outside it (the overlap of this step is
+/// not lost), at the start-of-step distance if it was already inside (a bond that broke open in
+/// tension, or a contact the many-body term pulled to zero force, while closer than the contact
+/// distance: starting such a pair at the contact distance would hand it the elastic energy of
+/// an overlap no force ever worked through, and weld–break chatter then pumps energy); or it
+/// stays a candidate and keeps its distance at the start of the next step in `r`.
+#[inline(always)]
+fn open_pair_geometry<D: Dim>(p: &mut Pair<D>, d1: D::Vector, r1: f64, di: f64, dj: f64) {
+    let rc = 0.5 * (di + dj);
+    let r_free = rc.min(p.r);
+    if r1 < r_free {
+        p.kind = PairKind::Contact;
+        p.reset_stress();
+        p.n = d1 * (1.0 / r1);
+        p.r = r_free;
+        p.q_ij = r_free * di / (di + dj);
+    } else {
+        p.r = r1;
+    }
+}
+
 /// One pair's step of the law (step 5 of the pipeline); returns its stored, damped and slip
 /// energies (J).
 #[inline(always)]
@@ -552,6 +575,8 @@ struct Workspace<D: Dim> {
     fresh: Vec<Pair<D>>,
     /// Per automaton: searched for new contact partners ([`Settings::search_exposed_only`]).
     exposed: Vec<bool>,
+    /// Per pair: its two terms of the mean-stress predictor (the parallel step).
+    terms: Vec<[f64; 2]>,
 }
 
 /// The partners of automaton `k` over its pairs, in adjacency order.
@@ -2196,8 +2221,44 @@ impl<D: Dim> Simulation<D> {
         // `self` through the pair law (finite strain, which borrows `self`, never sleeps).
         let sleep = self.sleep.take();
         let sl = sleep.as_ref().and_then(SleepState::view);
+        // With a pool (no faces, every pair computed): the geometry pass also leaves each
+        // pair's two terms of the predictor in the workspace, so that the predictor gathers
+        // 16 B per pair instead of reading the pairs themselves through the adjacency (on two
+        // cores that gather cost as much as the whole sequential fused pass).
+        let lean = par && self.faces.is_none() && sl.is_none();
+        if lean {
+            let pairs = &mut self.pairs;
+            let scratch = &mut self.scratch;
+            let terms = &mut self.ws.terms;
+            terms.resize(pairs.len(), [0.0; 2]);
+            let geometry = |((p, s), t): ((&mut Pair<D>, &mut PairScratch), &mut [f64; 2])| {
+                let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
+                let r1 = d1.norm2().sqrt();
+                s.r1 = r1;
+                if p.kind == PairKind::Open {
+                    open_pair_geometry(p, d1, r1, diam[p.i as usize], diam[p.j as usize]);
+                }
+                // (A candidate adds +0 to its ends' sums: a bitwise no-op, the sums starting
+                // at +0 can never be −0.)
+                *t = if p.kind == PairKind::Open {
+                    [0.0; 2]
+                } else {
+                    [
+                        p.q_ij * p.area * (r1 - p.r) / p.r,
+                        p.q_ji() * p.area * (r1 - p.r) / p.r,
+                    ]
+                };
+            };
+            Self::run(&self.pool, || {
+                pairs
+                    .par_iter_mut()
+                    .zip(scratch.par_iter_mut())
+                    .zip(terms.par_iter_mut())
+                    .for_each(geometry)
+            });
+        }
         // 4a. geometry per pair.
-        {
+        if !lean {
             let pairs = &mut self.pairs;
             let scratch = &mut self.scratch;
             let geometry = |(p, s): (&mut Pair<D>, &mut PairScratch)| {
@@ -2205,26 +2266,7 @@ impl<D: Dim> Simulation<D> {
                 let r1 = d1.norm2().sqrt();
                 s.r1 = r1;
                 if p.kind == PairKind::Open {
-                    // A candidate keeps its distance at the start of the step in `r`.
-                    let rc = 0.5 * (diam[p.i as usize] + diam[p.j as usize]);
-                    let r_free = rc.min(p.r);
-                    if r1 < r_free {
-                        // A new contact, stress-free where the surfaces met in this step: at
-                        // the contact distance if the pair came from outside it (the overlap
-                        // of this step is not lost), at the start-of-step distance if it was
-                        // already inside — a bond that broke open in tension, or a contact the
-                        // many-body term pulled to zero force, while closer than `rc`. Starting
-                        // such a pair at `rc` would hand it the elastic energy of an overlap
-                        // no force ever worked through (weld–break chatter then pumps energy).
-                        p.kind = PairKind::Contact;
-                        p.reset_stress();
-                        p.n = d1 * (1.0 / r1);
-                        p.r = r_free;
-                        let di = diam[p.i as usize];
-                        p.q_ij = r_free * di / (di + diam[p.j as usize]);
-                    } else {
-                        p.r = r1;
-                    }
+                    open_pair_geometry(p, d1, r1, diam[p.i as usize], diam[p.j as usize]);
                 }
             };
             if fused {
@@ -2357,12 +2399,23 @@ impl<D: Dim> Simulation<D> {
                 }
                 *dsm = km * s / vol[i];
             };
+            // The lean parallel gather: the terms the geometry pass left in the workspace.
+            let terms = &self.ws.terms;
+            let lean_body = |(i, dsm): (usize, &mut f64)| {
+                let mut s = 0.0;
+                for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                    s += terms[(e >> 1) as usize][(e & 1) as usize];
+                }
+                *dsm = coeffs[mat[i] as usize].k_m * s / vol[i];
+            };
             let dsm = &mut self.dsm;
             Self::run(&self.pool, || {
                 if fused {
                     for (i, d) in dsm.iter_mut().enumerate() {
                         *d = coeffs[mat[i] as usize].k_m * *d / vol[i];
                     }
+                } else if lean {
+                    dsm.par_iter_mut().enumerate().for_each(lean_body)
                 } else if par {
                     dsm.par_iter_mut().enumerate().for_each(body)
                 } else {
@@ -3745,6 +3798,7 @@ impl<D: Dim> Simulation<D> {
             + (self.adj.capacity() + self.adj_start.capacity()) * 4
             + self.x_build.capacity() * v
             + self.grid.memory_bytes()
+            + self.ws.terms.capacity() * 16
             + self.sleep.as_ref().map_or(0, |s| {
                 s.flags.capacity()
                     + s.quiet.capacity() * 4
