@@ -157,16 +157,7 @@ fn block<D: Dim>(n: usize, threads: usize, plastic: bool, order: Order) -> Resul
             sim.reorder()?;
         }
         Order::Shuffled => {
-            // Fisher–Yates on a 64-bit LCG: the same shuffle every run.
-            let mut o: Vec<u32> = (0..sim.len() as u32).collect();
-            let mut s = 12345u64;
-            for k in (1..o.len()).rev() {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                o.swap(k, ((s >> 33) % (k as u64 + 1)) as usize);
-            }
-            sim.permute(&Permutation::from_order(o)?)?;
+            sim.permute(&Permutation::shuffled(sim.len(), 12345)?)?;
         }
     }
     Ok(sim)

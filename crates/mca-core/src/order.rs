@@ -94,6 +94,21 @@ impl Permutation {
         Ok(Permutation { order, rank })
     }
 
+    /// A pseudo-random permutation of `n` automata, the same for the same `seed` on every
+    /// machine (Fisher–Yates on a 64-bit linear congruential generator): a scattered numbering,
+    /// to measure what the ordering is worth or to test that results do not depend on it.
+    pub fn shuffled(n: usize, seed: u64) -> Result<Self> {
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        let mut s = seed;
+        for k in (1..n).rev() {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            order.swap(k, ((s >> 33) % (k as u64 + 1)) as usize);
+        }
+        Self::from_order(order)
+    }
+
     /// The Morton (Z-order) permutation of `points` (m; unused coordinates 0) on cells of size
     /// `cell` (m) in `dims` (2 or 3) dimensions: automata sorted by the key of the cell they are
     /// in, ties kept in their present order (the result depends on the points only, never on

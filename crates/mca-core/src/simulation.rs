@@ -426,6 +426,21 @@ fn open_pair_geometry<D: Dim>(p: &mut Pair<D>, d1: D::Vector, r1: f64, di: f64, 
     }
 }
 
+/// A pair's terms `q S Δr/r` (m³) of the mean-stress predictor of its first and second
+/// automaton at the new distance `r1` (m); a contact candidate adds +0 (a bitwise no-op to the
+/// sums, which start at +0 and so can never be −0).
+#[inline(always)]
+fn predictor_terms<D: Dim>(p: &Pair<D>, r1: f64) -> [f64; 2] {
+    if p.kind == PairKind::Open {
+        [0.0; 2]
+    } else {
+        [
+            p.q_ij * p.area * (r1 - p.r) / p.r,
+            p.q_ji() * p.area * (r1 - p.r) / p.r,
+        ]
+    }
+}
+
 /// One pair's step of the law (step 5 of the pipeline); returns its stored, damped and slip
 /// energies (J).
 #[inline(always)]
@@ -1419,9 +1434,8 @@ impl<D: Dim> Simulation<D> {
                 m.dut = -m.dut;
             }
         }
-        let faces_pairs = faces.as_mut().map(|fs| &mut fs.pairs);
-        if let Some(fp) = faces_pairs {
-            for (q, &fl) in fp.iter_mut().zip(&flipped) {
+        if let Some(fs) = faces.as_mut() {
+            for (q, &fl) in fs.pairs.iter_mut().zip(&flipped) {
                 if fl {
                     q.d_ref = -q.d_ref;
                     q.b_prev = -q.b_prev;
@@ -2226,41 +2240,14 @@ impl<D: Dim> Simulation<D> {
         // 16 B per pair instead of reading the pairs themselves through the adjacency (on two
         // cores that gather cost as much as the whole sequential fused pass).
         let lean = par && self.faces.is_none() && sl.is_none();
-        if lean {
+        // 4a. geometry per pair.
+        {
             let pairs = &mut self.pairs;
             let scratch = &mut self.scratch;
             let terms = &mut self.ws.terms;
-            terms.resize(pairs.len(), [0.0; 2]);
-            let geometry = |((p, s), t): ((&mut Pair<D>, &mut PairScratch), &mut [f64; 2])| {
-                let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
-                let r1 = d1.norm2().sqrt();
-                s.r1 = r1;
-                if p.kind == PairKind::Open {
-                    open_pair_geometry(p, d1, r1, diam[p.i as usize], diam[p.j as usize]);
-                }
-                // (A candidate adds +0 to its ends' sums: a bitwise no-op, the sums starting
-                // at +0 can never be −0.)
-                *t = if p.kind == PairKind::Open {
-                    [0.0; 2]
-                } else {
-                    [
-                        p.q_ij * p.area * (r1 - p.r) / p.r,
-                        p.q_ji() * p.area * (r1 - p.r) / p.r,
-                    ]
-                };
-            };
-            Self::run(&self.pool, || {
-                pairs
-                    .par_iter_mut()
-                    .zip(scratch.par_iter_mut())
-                    .zip(terms.par_iter_mut())
-                    .for_each(geometry)
-            });
-        }
-        // 4a. geometry per pair.
-        if !lean {
-            let pairs = &mut self.pairs;
-            let scratch = &mut self.scratch;
+            if lean {
+                terms.resize(pairs.len(), [0.0; 2]);
+            }
             let geometry = |(p, s): (&mut Pair<D>, &mut PairScratch)| {
                 let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
                 let r1 = d1.norm2().sqrt();
@@ -2279,8 +2266,9 @@ impl<D: Dim> Simulation<D> {
                 let mut scatter = |p: &mut Pair<D>, s: &mut PairScratch| {
                     geometry((&mut *p, &mut *s));
                     if p.kind != PairKind::Open {
-                        dsm[p.i as usize] += p.q_ij * p.area * (s.r1 - p.r) / p.r;
-                        dsm[p.j as usize] += p.q_ji() * p.area * (s.r1 - p.r) / p.r;
+                        let t = predictor_terms(p, s.r1);
+                        dsm[p.i as usize] += t[0];
+                        dsm[p.j as usize] += t[1];
                     }
                 };
                 // (Sleeping regions: inactive pairs are skipped in a loop of their own.)
@@ -2305,6 +2293,14 @@ impl<D: Dim> Simulation<D> {
                     }
                 };
                 Self::run(&self.pool, || match (par, sl.is_some()) {
+                    _ if lean => pairs
+                        .par_iter_mut()
+                        .zip(scratch.par_iter_mut())
+                        .zip(terms.par_iter_mut())
+                        .for_each(|((p, s), t)| {
+                            geometry((&mut *p, &mut *s));
+                            *t = predictor_terms(p, s.r1);
+                        }),
                     (true, false) => pairs
                         .par_iter_mut()
                         .zip(scratch.par_iter_mut())
