@@ -83,16 +83,10 @@ fn d3() {
 /// then torn apart; the whole state (checkpoint bytes) and the event list, in order, are the
 /// same for sequential, 1, 2 and 4 threads.
 fn events_run<D: Dim>(par: Parallelism) -> (Vec<u8>, Vec<BondEvent>) {
-    let m = common::weldable_d16();
-    let n = if D::N == 2 { 10.0 } else { 5.0 };
-    let (mut sim, _, right) = common::pressed_blocks::<D>(
-        m,
-        n,
-        Settings {
-            parallelism: par,
-            ..Settings::default()
-        },
-    );
+    let (mut sim, right) = common::weldable_blocks::<D>(Settings {
+        parallelism: par,
+        ..Settings::default()
+    });
     for v in [-3.0, 3.0] {
         sim.prescribe(right, common::moving::<D>([v, 0.5, 0.0]))
             .unwrap();
@@ -134,13 +128,10 @@ fn d3_with_fracture_and_rebonding() {
 /// the search around every automaton.
 fn exposed_search_case<D: Dim>() {
     let run = |exposed: bool| {
-        let m = common::weldable_d16();
-        let n = if D::N == 2 { 10.0 } else { 5.0 };
-        let settings = Settings {
+        let (mut sim, right) = common::weldable_blocks::<D>(Settings {
             search_exposed_only: exposed,
             ..Settings::default()
-        };
-        let (mut sim, _, right) = common::pressed_blocks::<D>(m, n, settings);
+        });
         for v in [-3.0, 3.0] {
             sim.prescribe(right, common::moving::<D>([v, 0.5, 0.0]))
                 .unwrap();

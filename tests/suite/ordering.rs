@@ -6,18 +6,9 @@ use crate::common;
 use mca::prelude::*;
 use mca::Permutation;
 
-/// A reproducible shuffle of `n` indices (Fisher–Yates on a 64-bit LCG).
+/// A reproducible shuffle of `n` indices.
 fn shuffle(n: usize, seed: u64) -> Permutation {
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    let mut s = seed;
-    for k in (1..n).rev() {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let j = ((s >> 33) % (k as u64 + 1)) as usize;
-        order.swap(k, j);
-    }
-    Permutation::from_order(order).unwrap()
+    Permutation::shuffled(n, seed).unwrap()
 }
 
 /// Two plastic blocks pushed into each other then sheared: contacts form and slide, the
@@ -135,13 +126,10 @@ fn d3_a_shuffle_mid_run_changes_only_rounding() {
 /// The scene of N3 with fracture and re-bonding, reordered every 600 steps; a checkpoint is
 /// taken 300 steps after a reorder.
 fn reordered_events_run<D: Dim>(par: Parallelism, restore_at: Option<u64>) -> (Vec<u8>, usize) {
-    let m = common::weldable_d16();
-    let n = if D::N == 2 { 10.0 } else { 5.0 };
-    let settings = Settings {
+    let (mut sim, right) = common::weldable_blocks::<D>(Settings {
         parallelism: par,
         ..Settings::default()
-    };
-    let (mut sim, _, right) = common::pressed_blocks::<D>(m, n, settings);
+    });
     // Shuffled at the start, so that the reorders have something to do.
     sim.permute(&shuffle(sim.len(), 11)).unwrap();
     let mut moved = 0;

@@ -280,6 +280,14 @@ pub fn weldable_d16() -> Material {
         .with_bond_energy(1e4)
 }
 
+/// [`pressed_blocks`] of [`weldable_d16`], 10 automata across in 2D and 5 in 3D: the scene of
+/// N3 with fracture and re-bonding; returns the simulation and the moving group.
+pub fn weldable_blocks<D: Dim>(settings: Settings) -> (Simulation<D>, GroupId) {
+    let n = if D::N == 2 { 10.0 } else { 5.0 };
+    let (sim, _, right) = pressed_blocks::<D>(weldable_d16(), n, settings);
+    (sim, right)
+}
+
 /// A translation at `v` (m/s).
 pub fn moving<D: Dim>(v: [f64; 3]) -> Motion<D> {
     Motion {
