@@ -581,7 +581,9 @@ fn weld_run(cfg: &Config, label: &str) -> R<(mca::fsw::Weld<D2>, mca::fsw::WeldM
 }
 
 /// One weld's table row, its wall time (s), its porosity and its intense-transfer share.
-fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64)> {
+/// A welding run's table row, wall time (s), porosity, intense share and the intense share of
+/// the sampled paths.
+fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64, f64)> {
     let label = format!(
         "weld d = {} mm, s = {}",
         cfg.spacing * 1e3,
@@ -595,6 +597,7 @@ fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64)> {
             weld.work.sim.len().to_string(),
             fmt(por),
             fmt(m.mass_transfer.intense_share),
+            fmt(m.sampled_transfer.intense_share),
             fmt(m.mixing_index),
             fmt(m.peak.value),
             fmt(m.kinetic_ratio),
@@ -603,6 +606,7 @@ fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64)> {
         wall,
         por,
         m.mass_transfer.intense_share,
+        m.sampled_transfer.intense_share,
     ))
 }
 
@@ -623,7 +627,7 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
             threads: 2,
             ..Config::default()
         };
-        let (row, wall, por, _) = weld_row(&cfg)?;
+        let (row, wall, por, _, _) = weld_row(&cfg)?;
         rows.push(row);
         runs.push((wall, por));
     }
@@ -636,7 +640,7 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
         id: "weld_mass_scaling".into(),
         title: "Mass scaling — the 2D welding scene (d = 0.5 mm, V_trans = 1 m/s, 6 mm travel)".into(),
         what: format!("Porosity, intense-transfer share, mixing, peak temperature and the kinetic/stored energy ratio against the mass scaling factor; the Pareto error is the porosity change against s = {}.", scales[0]),
-        header: ["d (mm)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
+        header: ["d (mm)", "mass scaling", "automata", "porosity", "intense share", "sampled share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
         error_label: "|porosity − porosity(smallest s)|".into(),
@@ -661,6 +665,7 @@ fn weld_resolution(level: Level) -> R<Study> {
     for &d in &ds {
         let mut por = Vec::new();
         let mut share = Vec::new();
+        let mut sampled = Vec::new();
         let mut wall_sum = 0.0;
         for &shift in replicas {
             let cfg = Config {
@@ -671,9 +676,10 @@ fn weld_resolution(level: Level) -> R<Study> {
                 pin_shift: shift * d,
                 ..Config::default()
             };
-            let (mut row, wall, p, sh) = weld_row(&cfg)?;
+            let (mut row, wall, p, sh, ss) = weld_row(&cfg)?;
             row.insert(1, fmt(shift));
             share.push(sh);
+            sampled.push(ss);
             rows.push(row);
             por.push(p);
             wall_sum += wall;
@@ -684,7 +690,8 @@ fn weld_resolution(level: Level) -> R<Study> {
             (x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (x.len() as f64 - 1.0)).sqrt()
         };
         let (pm, ps, sm, ss) = (mean(&por), sd(&por), mean(&share), sd(&share));
-        if !(pm.is_finite() && ps.is_finite() && sm.is_finite()) {
+        let (qm, qs) = (mean(&sampled), sd(&sampled));
+        if !(pm.is_finite() && ps.is_finite() && sm.is_finite() && qm.is_finite()) {
             return Err(format!("weld resolution d = {d}: non-finite metrics"));
         }
         rows.push(vec![
@@ -694,18 +701,19 @@ fn weld_resolution(level: Level) -> R<Study> {
             "".into(),
             format!("{} ± {}", fmt(pm), fmt(ps)),
             format!("{} ± {}", fmt(sm), fmt(ss)),
+            format!("{} ± {}", fmt(qm), fmt(qs)),
             "".into(),
             "".into(),
             "".into(),
             fmt(wall_sum),
         ]);
-        stats.push((d, pm, ps, sm, ss, wall_sum / replicas.len() as f64));
+        stats.push((d, pm, ps, sm, ss, wall_sum / replicas.len() as f64, qm, qs));
     }
     // The finest mean is the reference; each coarser one's error is its distance to it.
-    let (_, fp, _, _, _, _) = stats[stats.len() - 1];
+    let fp = stats[stats.len() - 1].1;
     let pareto = stats[..stats.len() - 1]
         .iter()
-        .map(|&(_, p, _, _, _, w)| (w, (p - fp).abs().max(1e-4)))
+        .map(|s| (s.5, (s.1 - fp).abs().max(1e-4)))
         .collect();
     let mut verdict = String::new();
     for w in stats.windows(2) {
@@ -716,9 +724,11 @@ fn weld_resolution(level: Level) -> R<Study> {
         let se = ((a.2 * a.2 + b.2 * b.2) / n).sqrt();
         let ds = b.3 - a.3;
         let se_s = ((a.4 * a.4 + b.4 * b.4) / n).sqrt();
+        let dq = b.6 - a.6;
+        let se_q = ((a.7 * a.7 + b.7 * b.7) / n).sqrt();
         let _ = write!(
             verdict,
-            "d {} → {} mm: porosity mean moves {:+.4} (standard error of the difference {:.4}, {:.1} σ), intense share {:+.4} ({:.4}, {:.1} σ). ",
+            "d {} → {} mm: porosity mean moves {:+.4} (standard error of the difference {:.4}, {:.1} σ), intense share {:+.4} ({:.4}, {:.1} σ), sampled share {:+.4} ({:.4}, {:.1} σ). ",
             fmt(a.0 * 1e3),
             fmt(b.0 * 1e3),
             dp,
@@ -726,7 +736,10 @@ fn weld_resolution(level: Level) -> R<Study> {
             dp.abs() / se.max(1e-12),
             ds,
             se_s,
-            ds.abs() / se_s.max(1e-12)
+            ds.abs() / se_s.max(1e-12),
+            dq,
+            se_q,
+            dq.abs() / se_q.max(1e-12)
         );
     }
     let scatter: Vec<String> = stats
@@ -742,8 +755,8 @@ fn weld_resolution(level: Level) -> R<Study> {
     Ok(Study {
         id: "weld_resolution".into(),
         title: "Resolution — the 2D welding metrics (V_trans = 0.4 m/s, mass scaling 100, 5.5 mm travel)".into(),
-        what: format!("At what resolution do porosity and mass transfer stop changing? {} replicas per resolution (the pin started 0…{:.2} d farther along the joint: the same weld placed differently against the lattice) give each metric's scatter; the Pareto error is the distance of each resolution's mean porosity to the finest one's.", replicas.len(), replicas[replicas.len() - 1]),
-        header: ["d (mm)", "pin shift (d)", "mass scaling", "automata", "porosity", "intense share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
+        what: format!("At what resolution do porosity and mass transfer stop changing? {} replicas per resolution (the pin started 0…{:.2} d farther along the joint: the same weld placed differently against the lattice) give each metric's scatter; the Pareto error is the distance of each resolution's mean porosity to the finest one's. The *sampled share* is the intense share of the trajectories sampled every 1/16 revolution of the pin instead of ∫|v| dt (the plates' ringing filtered out; `mca_fsw::metrics::SampledPath`) — not the published definition, reported beside it.", replicas.len(), replicas[replicas.len() - 1]),
+        header: ["d (mm)", "pin shift (d)", "mass scaling", "automata", "porosity", "intense share", "sampled share", "mixing index", "T peak (K)", "max kinetic/stored", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
         error_label: "|mean porosity − mean porosity(finest)|".into(),

@@ -66,7 +66,7 @@ fn go() -> R<()> {
     cfg.checkpoints = Some(dir.join("checkpoints"));
     let r_pin = 0.5 * cfg.plates().pin_diameter;
     let mut table = String::from(
-        "v_trans_m_s,v_rot_over_v_trans,porosity,intense_share,transferred,vibration_floor,mixing_index,width_advancing_m,width_retreating_m,t_peak_K,peak_along,peak_across,t_zone_mean_K,t_zone_std_K,nl_slope_per_m,torque_Nm,power_W,kinetic_ratio,wall_s\n",
+        "v_trans_m_s,v_rot_over_v_trans,porosity,intense_share,transferred,vibration_floor,sampled_intense_share,sampled_floor,mixing_index,width_advancing_m,width_retreating_m,t_peak_K,peak_along,peak_across,t_zone_mean_K,t_zone_std_K,nl_slope_per_m,torque_Nm,power_W,kinetic_ratio,wall_s\n",
     );
     let mut rows = Vec::new();
     let mut hist = Vec::new();
@@ -87,12 +87,14 @@ fn go() -> R<()> {
         let por = m.porosity.map(|p| p.0).unwrap_or(f64::NAN);
         let _ = writeln!(
             table,
-            "{v},{:.3},{:.5},{:.5},{},{:.4},{:.4},{:.4e},{:.4e},{:.2},{},{},{:.2},{:.2},{:.4e},{:.4e},{:.4e},{:.3e},{:.1}",
+            "{v},{:.3},{:.5},{:.5},{},{:.4},{:.5},{:.4},{:.4},{:.4e},{:.4e},{:.2},{},{},{:.2},{:.2},{:.4e},{:.4e},{:.4e},{:.3e},{:.1}",
             c.omega * r_pin / v,
             por,
             m.mass_transfer.intense_share,
             m.mass_transfer.counted,
             m.vibration_floor,
+            m.sampled_transfer.intense_share,
+            m.sampled_floor,
             m.mixing_index,
             m.stirred.advancing,
             m.stirred.retreating,

@@ -390,12 +390,15 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
             if k % frame_every == 0 || stage == Stage::Done {
                 let t = weld.heat.temperatures().to_vec();
                 let plate: Vec<f64> = weld.work.plate.iter().map(|&p| p as f64).collect();
+                let mut sampled = weld.sampled.lengths().to_vec();
+                sampled.resize(plate.len(), 0.0);
                 s.write_with(
                     &weld.work.sim,
                     &[
                         ("temperature", &t),
                         ("plate", &plate),
                         ("integral_displacement", weld.path.distances()),
+                        ("sampled_path", &sampled),
                     ],
                 )
                 .map_err(e)?;
@@ -497,6 +500,13 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
         mt.intense_share,
         sim.len(),
         m.vibration_floor
+    );
+    let st = &m.sampled_transfer;
+    let _ = writeln!(
+        t,
+        "mass transfer of the paths sampled every 1/16 revolution (the ringing filtered out; not \
+         the published definition): d/L_tool > 0.15 {}, intense {} = {:.4}; floor {:.3}",
+        st.counted, st.intense, st.intense_share, m.sampled_floor
     );
     let _ = writeln!(
         t,

@@ -76,6 +76,21 @@ fn d2_short_weld_end_to_end() {
         m.mean_loads.power
     );
     assert!(p.is_finite() && p > -0.2 && p < 1.0);
+    // The sampled path: a chord per 1/16 revolution is no longer than the path under it, and
+    // far from the joint (ringing only) it is a fraction of ∫|v| dt.
+    let total = |x: &[f64]| x.iter().sum::<f64>();
+    let (ls, lp) = (total(weld.sampled.lengths()), total(weld.path.distances()));
+    println!(
+        "sampled path {ls:.4e} m against ∫|v| dt {lp:.4e} m in all; intense share {:.4} against \
+         {:.4}, floor {:.4} against {:.4}",
+        m.sampled_transfer.intense_share,
+        m.mass_transfer.intense_share,
+        m.sampled_floor,
+        m.vibration_floor
+    );
+    assert!(ls > 0.0 && ls <= lp, "{ls} against {lp}");
+    assert!(m.sampled_floor < 0.5 * m.vibration_floor);
+    assert!(m.sampled_transfer.intense_share <= m.mass_transfer.intense_share);
     assert!(m.mixing_index > 0.0 && m.mixing_index <= 1.0);
     assert!(m.peak.value > 293.15);
     // The machine puts power in: the material resists the rotation.
@@ -222,6 +237,16 @@ fn d2_a_reordered_weld_is_the_same_weld() {
         for _ in 0..100 {
             weld.step().unwrap();
         }
+        // A sample now, due or not: the sampled path since the last one (whose positions the
+        // reorder carried) shows in the lengths.
+        let x: Vec<[f64; 2]> = weld
+            .work
+            .sim
+            .positions()
+            .iter()
+            .map(|p| [p.x, p.y])
+            .collect();
+        weld.sampled.sample(&x).unwrap();
         weld
     };
     let (a, b) = (run(false), run(true));
@@ -248,13 +273,14 @@ fn d2_a_reordered_weld_is_the_same_weld() {
     let dx = worst(&ux(&a), &ux(&b));
     let dt = worst(a.heat.temperatures(), b.heat.temperatures());
     let dp = worst(a.path.distances(), b.path.distances());
+    let ds = worst(a.sampled.lengths(), b.sampled.lengths());
     let dplate = worst(&plate(&a), &plate(&b));
     let (la, lb) = (a.tool.loads(), b.tool.loads());
     let dq = ((la.torque - lb.torque) / la.torque).abs();
     println!(
         "reordered weld, 100 steps on: relative differences displacement {dx:.1e}, temperature \
-         {dt:.1e}, integral displacement {dp:.1e}, plate {dplate:.0e}, torque {dq:.1e} ({} and {} \
-         contacts with the pin)",
+         {dt:.1e}, integral displacement {dp:.1e}, sampled path {ds:.1e}, plate {dplate:.0e}, \
+         torque {dq:.1e} ({} and {} contacts with the pin)",
         la.contacts, lb.contacts
     );
     assert_eq!(dplate, 0.0);
@@ -263,6 +289,7 @@ fn d2_a_reordered_weld_is_the_same_weld() {
         ("displacement", dx),
         ("temperature", dt),
         ("integral displacement", dp),
+        ("sampled path", ds),
         ("torque", dq),
     ] {
         assert!(d < 1e-7, "{what} differs by {d:e} after the reorder");

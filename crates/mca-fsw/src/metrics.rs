@@ -380,6 +380,131 @@ impl PathIntegrator {
     }
 }
 
+/// The path length of every automaton's trajectory sampled at a fixed physical interval Δτ (s):
+/// `Σ_k |x_i(t_k) − x_i(t_{k−1})|` (m), `t_k = t_0 + k Δτ` (the first step at or after each).
+///
+/// The mass-transfer metric's `∫|v| dt` ([`PathIntegrator`]) also adds up every oscillation of
+/// an automaton about its place — the plates' elastic ringing, which in an explicit particle
+/// model grows with resolution (more, faster modes). Sampled at an interval much longer than
+/// the ringing and much shorter than the stirring, a vibration of amplitude `a` adds at most
+/// `2a` per sample instead of `4a` per period, while a transported automaton's path is kept: an
+/// automaton carried round the pin at most at the pin's angular velocity ω, sampled every 1/16
+/// revolution, has its arc underestimated by at most `1 − sin(π/16)/(π/16)` = 0.64 %
+/// ([`SampledPath::revolution_interval`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SampledPath {
+    /// Sampling interval Δτ (s).
+    interval: f64,
+    /// Time of the next sample (s).
+    next: f64,
+    /// Positions at the last sample (m).
+    last: Vec<[f64; 3]>,
+    /// Sampled path so far (m).
+    lengths: Vec<f64>,
+}
+
+impl SampledPath {
+    /// Samples per revolution of the pin chosen by [`SampledPath::revolution_interval`].
+    pub const PER_REVOLUTION: f64 = 16.0;
+
+    /// The interval (s) in which the pin's surface moves 1/16 of its circumference, `πD /
+    /// (16 max(ωD/2, V))`, for a pin of diameter `diameter` (m) rotating at `omega` (rad/s) and
+    /// travelling at `v_trans` (m/s): no automaton stirred by the pin turns faster.
+    pub fn revolution_interval(
+        diameter: f64,
+        omega: f64,
+        v_trans: f64,
+    ) -> Result<f64, MetricError> {
+        pos("pin diameter", diameter, "m")?;
+        nonneg("pin angular velocity |ω|", omega.abs(), "rad/s")?;
+        nonneg("welding speed |V_trans|", v_trans.abs(), "m/s")?;
+        let v = (0.5 * omega.abs() * diameter).max(v_trans.abs());
+        pos("pin surface speed max(|ω|D/2, |V_trans|)", v, "m/s")?;
+        Ok(std::f64::consts::PI * diameter / (Self::PER_REVOLUTION * v))
+    }
+
+    /// Start sampling at time `t` (s) from `positions` (m, one per automaton; 2D positions
+    /// have z = 0), every `interval` (s, > 0).
+    pub fn start<const N: usize>(
+        t: f64,
+        positions: &[[f64; N]],
+        interval: f64,
+    ) -> Result<Self, MetricError> {
+        pos("sampling interval", interval, "s")?;
+        if !t.is_finite() {
+            return Err(invalid("start time", t, "s", "finite"));
+        }
+        check_points("positions", positions, "m")?;
+        Ok(Self {
+            interval,
+            next: t + interval,
+            last: positions.iter().map(pad).collect(),
+            lengths: vec![0.0; positions.len()],
+        })
+    }
+
+    /// Sampling interval Δτ (s); 0 before [`SampledPath::start`].
+    pub fn interval(&self) -> f64 {
+        self.interval
+    }
+
+    /// Whether a sample is due at time `t` (s).
+    pub fn due(&self, t: f64) -> bool {
+        self.interval > 0.0 && t >= self.next
+    }
+
+    /// Take a sample at time `t` (s) if one is due: each automaton's path grows by the distance
+    /// from its last sampled position to `positions` (m). Returns whether a sample was taken.
+    /// On error nothing changes.
+    pub fn observe<const N: usize>(
+        &mut self,
+        t: f64,
+        positions: &[[f64; N]],
+    ) -> Result<bool, MetricError> {
+        if !self.due(t) {
+            return Ok(false);
+        }
+        self.sample(positions)?;
+        self.next += self.interval;
+        if self.next <= t {
+            // A step longer than the interval: the samples follow the steps.
+            self.next = t + self.interval;
+        }
+        Ok(true)
+    }
+
+    /// Take a sample now, whether one is due or not (at the end of the welding stage, so that
+    /// the last part interval is not lost). On error nothing changes.
+    pub fn sample<const N: usize>(&mut self, positions: &[[f64; N]]) -> Result<(), MetricError> {
+        check_len("positions", positions.len(), self.last.len())?;
+        check_points("positions", positions, "m")?;
+        for ((l, last), p) in self.lengths.iter_mut().zip(&mut self.last).zip(positions) {
+            let p = pad(p);
+            *l += ((p[0] - last[0]).powi(2) + (p[1] - last[1]).powi(2) + (p[2] - last[2]).powi(2))
+                .sqrt();
+            *last = p;
+        }
+        Ok(())
+    }
+
+    /// Follow a renumbering of the automata (`Simulation::reorder`).
+    pub fn permute(&mut self, p: &mca_core::Permutation) -> mca_core::Result<()> {
+        p.apply(&mut self.last)?;
+        p.apply(&mut self.lengths)
+    }
+
+    /// Sampled path of every automaton up to its last sample, m.
+    pub fn lengths(&self) -> &[f64] {
+        &self.lengths
+    }
+}
+
+fn pad<const N: usize>(p: &[f64; N]) -> [f64; 3] {
+    let mut q = [0.0; 3];
+    q[..N].copy_from_slice(p);
+    q
+}
+
 /// Histogram of mass transfer, in units of d/L_tool (dimensionless).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MassTransfer {
@@ -829,6 +954,65 @@ mod tests {
     }
 
     #[test]
+    fn sampled_path_keeps_the_stirring_and_drops_the_ringing() {
+        // An automaton carried round a circle of radius R at ω for one revolution, ringing
+        // radially with amplitude a at 50.3 times the sampling frequency, stepped at dt (ten
+        // steps past the revolution, so that the 16th sample is not left to rounding).
+        let (r, w, a) = (1e-3, 5000.0, 2e-6);
+        let period = 2.0 * std::f64::consts::PI / w;
+        let tau = SampledPath::revolution_interval(2.0 * r, w, 0.4).unwrap();
+        close(tau, period / 16.0, 1e-15, "1/16 revolution");
+        let f_ring = 50.3 / tau;
+        let dt = tau / 4000.0;
+        let at = |t: f64| {
+            let rr = r + a * (2.0 * std::f64::consts::PI * f_ring * t).sin();
+            [rr * (w * t).cos(), rr * (w * t).sin()]
+        };
+        let mut s = SampledPath::start(0.0, &[at(0.0), [0.0, 0.0]], tau).unwrap();
+        let mut p = PathIntegrator::new(1);
+        let steps = (period / dt).round() as usize + 10;
+        let mut taken = 0;
+        let mut prev = at(0.0);
+        for k in 1..=steps {
+            let x = at(k as f64 * dt);
+            p.add(&[[(x[0] - prev[0]) / dt, (x[1] - prev[1]) / dt]], dt)
+                .unwrap();
+            prev = x;
+            taken += usize::from(s.observe(k as f64 * dt, &[x, [0.0, 0.0]]).unwrap());
+        }
+        s.sample(&[prev, [0.0, 0.0]]).unwrap();
+        assert_eq!(taken, 16, "one sample per 1/16 revolution");
+        let arc = 2.0 * std::f64::consts::PI * r;
+        // The ringing path: 4a per ring period, 50.3 periods per sample, 16 samples.
+        let ringing = 4.0 * a * 50.3 * 16.0;
+        println!(
+            "one revolution, arc {arc:.4e} m: ∫|v|dt {:.4e} m, sampled {:.4e} m, ringing alone {ringing:.4e} m",
+            p.distances()[0],
+            s.lengths()[0]
+        );
+        // (The radial ringing speed, 2πf a = 8 m/s, adds to the 5 m/s of the stirring in
+        // quadrature: ∫|v| dt is half as long again as the arc.)
+        assert!(p.distances()[0] > 1.4 * arc, "∫|v| dt adds the ringing");
+        let chord = 32.0 * r * (std::f64::consts::PI / 16.0).sin();
+        // Each chord's ends are off the circle by at most a: at most 2a per chord.
+        close(
+            s.lengths()[0],
+            chord,
+            16.0 * 2.0 * a,
+            "sampled: the 16 chords",
+        );
+        close(s.lengths()[1], 0.0, 0.0, "at rest");
+        assert!(SampledPath::start(0.0, &[[0.0; 2]], 0.0).is_err());
+        assert!(s.observe(10.0, &[[0.0; 2]]).is_err(), "wrong length");
+        assert!(
+            s.observe(10.0, &[[f64::NAN, 0.0], [0.0; 2]]).is_err(),
+            "NaN"
+        );
+        assert!(SampledPath::revolution_interval(0.0, 1.0, 1.0).is_err());
+        assert!(SampledPath::revolution_interval(1e-3, 0.0, 0.0).is_err());
+    }
+
+    #[test]
     fn path_integrator_sums_speed_times_dt() {
         let mut p = PathIntegrator::new(2);
         for _ in 0..2 {
@@ -1017,4 +1201,5 @@ mod tests {
 }
 
 mca_core::codec_struct!([] PathIntegrator { distances });
+mca_core::codec_struct!([] SampledPath { interval, next, last, lengths });
 mca_core::codec_struct!([] BondSeries { s, n });

@@ -2,7 +2,7 @@
 //! a rotating pin in a hole at the joint, the three-stage loading protocol, and the run loop
 //! that records the metrics.
 
-use crate::metrics::{BondSeries, PathIntegrator};
+use crate::metrics::{BondSeries, PathIntegrator, SampledPath};
 use crate::tool::{ContactLaw, Kinematics, PinShape, Tool, ToolLoads};
 use mca_core::prelude::*;
 use mca_thermal::{Heat, HeatSettings, ThermalMaterial};
@@ -279,6 +279,9 @@ pub struct Weld<D: Dim> {
     pub protocol: Protocol,
     /// Integral displacement over the welding stage (m).
     pub path: PathIntegrator,
+    /// The welding stage's trajectories sampled every 1/16 revolution of the pin (m): the
+    /// transport without the plates' ringing ([`SampledPath`]).
+    pub sampled: SampledPath,
     /// `N_l(S)`.
     pub bonds: BondSeries,
     /// Samples over the welding stage.
@@ -357,6 +360,7 @@ impl<D: Dim> Weld<D> {
             heat,
             protocol,
             path: PathIntegrator::new(n),
+            sampled: SampledPath::default(),
             bonds: BondSeries::new(),
             samples: Vec::new(),
             tool_friction_heat: false,
@@ -451,6 +455,12 @@ impl<D: Dim> Weld<D> {
             self.path
                 .add_speeds(sim.velocities().iter().map(speed), sim.dt())
                 .map_err(|e| McaError::Invalid(e.to_string()))?;
+            if self.sampled.due(t) {
+                let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
+                self.sampled
+                    .observe(t, &x)
+                    .map_err(|e| McaError::Invalid(e.to_string()))?;
+            }
         }
         if t >= self.stage_end {
             match self.stage {
@@ -468,10 +478,23 @@ impl<D: Dim> Weld<D> {
                     self.tool.set_kinematics(t, kin)?;
                     self.stage = Stage::Welding;
                     self.weld_start = t;
+                    let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
+                    let tau = SampledPath::revolution_interval(
+                        2.0 * self.work.pin.radius(),
+                        kin.omega,
+                        self.v_trans,
+                    )
+                    .and_then(|tau| SampledPath::start(t, &x, tau))
+                    .map_err(|e| McaError::Invalid(e.to_string()))?;
+                    self.sampled = tau;
                     self.stage_end = t + self.protocol.travel / self.v_trans;
                 }
                 Stage::Welding => {
                     self.heat.flush(sim)?;
+                    let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
+                    self.sampled
+                        .sample(&x)
+                        .map_err(|e| McaError::Invalid(e.to_string()))?;
                     self.stage = Stage::Done;
                 }
                 Stage::Done => {}
@@ -496,6 +519,7 @@ impl<D: Dim> Weld<D> {
         self.tool.permute(&p)?;
         self.heat.permute(&self.work.sim, &p)?;
         self.path.permute(&p)?;
+        self.sampled.permute(&p)?;
         Ok(p)
     }
 
@@ -541,6 +565,12 @@ pub struct WeldMetrics {
     /// Median d/L_tool of automata farther than one pin diameter from the joint: the part of the
     /// integral displacement that is vibration, not transport.
     pub vibration_floor: f64,
+    /// Mass transfer of the trajectories sampled every 1/16 revolution ([`Weld::sampled`],
+    /// [`SampledPath`]) instead of `∫|v| dt`: the same histogram and thresholds without the
+    /// plates' ringing (not the published definition; reported beside it).
+    pub sampled_transfer: crate::metrics::MassTransfer,
+    /// The sampled path's median d/L_tool far from the joint, as `vibration_floor`.
+    pub sampled_floor: f64,
     /// Mixing profile across the weld in the porosity band (y, fraction of plate 1, count).
     pub mixing_profile: Vec<(f64, f64, usize)>,
     /// Mixing index (0 unmixed, 1 fully mixed).
@@ -600,14 +630,27 @@ impl Weld<D2> {
         let l_tool = std::f64::consts::PI * plates.pin_diameter;
         let dist = self.path.distances();
         let mass_transfer = mt::mass_transfer(dist, l_tool, 0.05).map_err(me)?;
-        let mut far: Vec<f64> = reference
-            .iter()
-            .zip(dist)
-            .filter(|(p, _)| p[1].abs() > 2.0 * r_pin + 2.0 * d)
-            .map(|(_, &x)| x / l_tool)
-            .collect();
-        far.sort_by(f64::total_cmp);
-        let vibration_floor = far.get(far.len() / 2).copied().unwrap_or(0.0);
+        let floor = |dist: &[f64]| {
+            let mut far: Vec<f64> = reference
+                .iter()
+                .zip(dist)
+                .filter(|(p, _)| p[1].abs() > 2.0 * r_pin + 2.0 * d)
+                .map(|(_, &x)| x / l_tool)
+                .collect();
+            far.sort_by(f64::total_cmp);
+            far.get(far.len() / 2).copied().unwrap_or(0.0)
+        };
+        let vibration_floor = floor(dist);
+        // (Before the welding stage the sampled path is empty: all zero.)
+        let zeros;
+        let sampled = if self.sampled.lengths().is_empty() {
+            zeros = vec![0.0; dist.len()];
+            &zeros[..]
+        } else {
+            self.sampled.lengths()
+        };
+        let sampled_transfer = mt::mass_transfer(sampled, l_tool, 0.05).map_err(me)?;
+        let sampled_floor = floor(sampled);
         let (mx_lo, mx_hi) = match porosity {
             Some((_, lo, hi)) => (lo, hi),
             None => (plates.pin_start, pin[0]),
@@ -674,6 +717,8 @@ impl Weld<D2> {
             porosity,
             mass_transfer,
             vibration_floor,
+            sampled_transfer,
+            sampled_floor,
             mixing_profile,
             mixing_index,
             stirred,
@@ -888,6 +933,7 @@ impl<D: Dim> Weld<D> {
             heat,
             protocol,
             path,
+            sampled,
             bonds,
             samples,
             tool_friction_heat,
@@ -922,6 +968,7 @@ impl<D: Dim> Weld<D> {
         tool.put(w);
         protocol.put(w);
         path.put(w);
+        sampled.put(w);
         bonds.put(w);
         samples.put(w);
         tool_friction_heat.put(w);
@@ -954,6 +1001,7 @@ impl<D: Dim> Weld<D> {
             heat,
             protocol: Codec::get(r)?,
             path: Codec::get(r)?,
+            sampled: Codec::get(r)?,
             bonds: Codec::get(r)?,
             samples: Codec::get(r)?,
             tool_friction_heat: Codec::get(r)?,
@@ -965,7 +1013,11 @@ impl<D: Dim> Weld<D> {
             v_trans: Codec::get(r)?,
         };
         let n = weld.work.sim.len();
-        if weld.work.plate.len() != n || weld.path.distances().len() != n {
+        let sampled = weld.sampled.lengths().len();
+        if weld.work.plate.len() != n
+            || weld.path.distances().len() != n
+            || ![0, n].contains(&sampled)
+        {
             return Err(r.bad("the weld records do not fit the simulation stored with them"));
         }
         Ok(weld)
