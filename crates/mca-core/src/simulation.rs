@@ -441,6 +441,37 @@ fn predictor_terms<D: Dim>(p: &Pair<D>, r1: f64) -> [f64; 2] {
     }
 }
 
+/// A pair's terms of the gather (step 6), scattered to its two automata right after its law
+/// step: the force on `i` (N, with the damping force `fd` along `n`) and its opposite on `j`,
+/// the torques (N·m), and both sides' `q S n ⊗ t` (N·m, the stress before the division by the
+/// volume). The operations are the gather's, and a sequential loop over the pairs adds each
+/// automaton's terms in its adjacency order (pair order), so the sums are bitwise the gather's.
+/// `FORCE`: the forces and torques too (elastic scenes); `PARTIAL`: weigh a partly broken bond.
+#[inline(always)]
+fn scatter_pair<D: Dim, const FORCE: bool, const PARTIAL: bool>(
+    p: &Pair<D>,
+    fd: f64,
+    f: &mut [D::Vector],
+    torque: &mut [D::Angular],
+    stress: &mut [Sym3],
+) {
+    let (i, j) = (p.i as usize, p.j as usize);
+    let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
+    if FORCE {
+        let tau = p.tau_mean() * (wt * p.area);
+        let force = p.n * (wn * p.sigma_mean() * p.area + fd) + tau;
+        let arm = D::cross_ab(&p.n, &tau);
+        f[i] += force;
+        torque[i] += arm * p.q_ij + p.moment;
+        f[j] -= force;
+        torque[j] += arm * p.q_ji() - p.moment;
+    }
+    for (k, side_j) in [(i, false), (j, true)] {
+        let (q, tr) = side_traction(p, side_j, wn, wt);
+        D::add_sym_outer(&mut stress[k], q * p.area, &p.n, &tr);
+    }
+}
+
 /// One pair's step of the law (step 5 of the pipeline); returns its stored, damped and slip
 /// energies (J).
 #[inline(always)]
@@ -2240,6 +2271,8 @@ impl<D: Dim> Simulation<D> {
         // 16 B per pair instead of reading the pairs themselves through the adjacency (on two
         // cores that gather cost as much as the whole sequential fused pass).
         let lean = par && self.faces.is_none() && sl.is_none();
+        // Sequential with every pair computed and no faces: the law scatters the gather's terms.
+        let scatter = fused && sl.is_none();
         // 4a. geometry per pair.
         {
             let pairs = &mut self.pairs;
@@ -2515,8 +2548,46 @@ impl<D: Dim> Simulation<D> {
             let skip = self.faces.is_some();
             let sums = &mut self.ws.sums3;
             sums.clear();
+            // Sequential, every pair computed, no faces: each pair scatters its terms of the
+            // gather to its two automata right after its update, while it is in cache
+            // (`scatter_pair`: bitwise the gather's sums) — elastic scenes their forces and
+            // stresses, scenes with plasticity or fracture their stresses (the forces follow
+            // the radial return and bond breaking, and are gathered after them).
+            let (fo, to, so) = (&mut self.f, &mut self.torque, &mut self.stress);
+            let elastic = self.plastic.is_none() && !self.fracture;
             Self::run(&self.pool, || match (par, with_motion) {
                 _ if skip => {}
+                _ if scatter => {
+                    if elastic {
+                        fo.fill(D::zero());
+                        to.fill(D::Angular::default());
+                    }
+                    so.fill(Sym3::default());
+                    let mut motion_chunks = motion.chunks_mut(CHUNK);
+                    for (pc, sc) in pairs.chunks_mut(CHUNK).zip(scratch.chunks_mut(CHUNK)) {
+                        let mut mc = if with_motion {
+                            motion_chunks.next()
+                        } else {
+                            None
+                        };
+                        let mut acc = [0.0; 3];
+                        for (k, (p, s)) in pc.iter_mut().zip(sc.iter_mut()).enumerate() {
+                            let o = update(p, s, mc.as_deref_mut().map(|m| &mut m[k]));
+                            acc[0] += o[0];
+                            acc[1] += o[1];
+                            acc[2] += o[2];
+                            if p.kind == PairKind::Open {
+                                continue;
+                            }
+                            if elastic {
+                                scatter_pair::<D, true, false>(p, s.fd, fo, to, so);
+                            } else {
+                                scatter_pair::<D, false, true>(p, s.fd, fo, to, so);
+                            }
+                        }
+                        sums.push(acc);
+                    }
+                }
                 (true, true) => pairs
                     .par_chunks_mut(CHUNK)
                     .zip(scratch.par_chunks_mut(CHUNK))
@@ -2564,12 +2635,21 @@ impl<D: Dim> Simulation<D> {
         self.times.pairs += (t2 - t1).as_secs_f64();
         // 6. gather per automaton; with plasticity, stress first, the radial return, the
         // correction of the pair forces, then forces.
+        if scatter {
+            // The law scattered the stress sums (and, elastic, the forces): divide by Ω.
+            for (s, v) in self.stress.iter_mut().zip(&self.volume) {
+                *s = s.scale(1.0 / v);
+            }
+        }
         if self.plastic.is_none() && !self.fracture {
-            self.gather::<true, true, false, false>();
+            if !scatter {
+                self.gather::<true, true, false, false>();
+            }
             self.surface_correct();
             self.plane_strain_zz();
         } else {
-            if self.faces.is_some() {
+            if scatter {
+            } else if self.faces.is_some() {
                 self.gather::<false, true, true, true>();
             } else {
                 self.gather::<false, true, true, false>();
