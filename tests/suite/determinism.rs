@@ -160,3 +160,50 @@ fn d2_exposed_search_is_the_full_search() {
 fn d3_exposed_search_is_the_full_search() {
     exposed_search_case::<D3>();
 }
+
+/// Plasticity without fracture (two plastic blocks pressed and sheared: contacts slide, the
+/// material yields): the sequential step, whose pair law scatters the stresses and whose pair
+/// correction scatters the forces, against the pool's gathers — bitwise the same state.
+fn plastic_case<D: Dim>() {
+    let run = |par: Parallelism| {
+        let m = Material::duralumin_d16().with_plasticity(
+            Plasticity::new(Hardening::Perfect {
+                yield_stress: 100e6,
+            })
+            .unwrap(),
+        );
+        let n = if D::N == 2 { 10.0 } else { 5.0 };
+        let settings = Settings {
+            parallelism: par,
+            ..Settings::default()
+        };
+        let (mut sim, _, right) = common::pressed_blocks::<D>(m, n, settings);
+        for v in [[-3.0, 0.5, 0.2], [-1.0, 2.0, -0.5]] {
+            sim.prescribe(right, common::moving::<D>(v)).unwrap();
+            sim.run_steps(300).unwrap();
+        }
+        let yielded = sim.plastic_strain().iter().filter(|&&e| e > 0.0).count();
+        sim.set_parallelism(Parallelism::Sequential).unwrap();
+        (sim.checkpoint(), yielded)
+    };
+    let (a, yielded) = run(Parallelism::Sequential);
+    assert!(yielded > 0, "the blocks must yield");
+    for t in [1, 2] {
+        let (b, _) = run(Parallelism::Threads(t));
+        assert!(a == b, "plastic state differs with {t} threads");
+    }
+    println!(
+        "{} plastic blocks pressed and sheared ({yielded} automata yielded): state bitwise \
+         identical for sequential, 1 and 2 threads",
+        common::name::<D>()
+    );
+}
+
+#[test]
+fn d2_plastic_scatter_is_the_gather() {
+    plastic_case::<D2>();
+}
+#[test]
+fn d3_plastic_scatter_is_the_gather() {
+    plastic_case::<D3>();
+}

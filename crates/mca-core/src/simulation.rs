@@ -446,9 +446,10 @@ fn predictor_terms<D: Dim>(p: &Pair<D>, r1: f64) -> [f64; 2] {
 /// the torques (N·m), and both sides' `q S n ⊗ t` (N·m, the stress before the division by the
 /// volume). The operations are the gather's, and a sequential loop over the pairs adds each
 /// automaton's terms in its adjacency order (pair order), so the sums are bitwise the gather's.
-/// `FORCE`: the forces and torques too (elastic scenes); `PARTIAL`: weigh a partly broken bond.
+/// `FORCE`: the forces and torques; `STRESS`: the stresses; `PARTIAL`: weigh a partly broken
+/// bond.
 #[inline(always)]
-fn scatter_pair<D: Dim, const FORCE: bool, const PARTIAL: bool>(
+fn scatter_pair<D: Dim, const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(
     p: &Pair<D>,
     fd: f64,
     f: &mut [D::Vector],
@@ -466,9 +467,11 @@ fn scatter_pair<D: Dim, const FORCE: bool, const PARTIAL: bool>(
         f[j] -= force;
         torque[j] += arm * p.q_ji() - p.moment;
     }
-    for (k, side_j) in [(i, false), (j, true)] {
-        let (q, tr) = side_traction(p, side_j, wn, wt);
-        D::add_sym_outer(&mut stress[k], q * p.area, &p.n, &tr);
+    if STRESS {
+        for (k, side_j) in [(i, false), (j, true)] {
+            let (q, tr) = side_traction(p, side_j, wn, wt);
+            D::add_sym_outer(&mut stress[k], q * p.area, &p.n, &tr);
+        }
     }
 }
 
@@ -2580,9 +2583,9 @@ impl<D: Dim> Simulation<D> {
                                 continue;
                             }
                             if elastic {
-                                scatter_pair::<D, true, false>(p, s.fd, fo, to, so);
+                                scatter_pair::<D, true, true, false>(p, s.fd, fo, to, so);
                             } else {
-                                scatter_pair::<D, false, true>(p, s.fd, fo, to, so);
+                                scatter_pair::<D, false, true, true>(p, s.fd, fo, to, so);
                             }
                         }
                         sums.push(acc);
@@ -2657,11 +2660,14 @@ impl<D: Dim> Simulation<D> {
             self.surface_correct();
             self.plane_strain_zz();
             self.radial_return();
-            self.correct_pairs();
+            // (Plasticity without fracture: the correction of the pairs scatters the forces.)
+            let scatter_forces = scatter && self.plastic.is_some() && !self.fracture;
+            self.correct_pairs(scatter_forces);
             if self.fracture {
                 self.break_bonds(dt);
             }
-            if self.faces.is_some() {
+            if scatter_forces {
+            } else if self.faces.is_some() {
                 self.gather::<true, false, true, true>();
             } else {
                 self.gather::<true, false, true, false>();
@@ -3284,12 +3290,22 @@ impl<D: Dim> Simulation<D> {
     /// stored work was booked with the trial forces at its end; the return happens at fixed
     /// geometry after it, so half the drop of the end force times the step's displacement is
     /// taken back (the trapezoid then uses the forces the automata actually felt).
-    fn correct_pairs(&mut self) {
+    ///
+    /// `scatter` (sequential, every pair computed, no faces): each pair then also scatters its
+    /// force and torques to its two automata (`scatter_pair`, bitwise the force gather's sums),
+    /// which replaces the force gather.
+    fn correct_pairs(&mut self, scatter: bool) {
         let Some(pl) = self.plastic.as_ref() else {
             return;
         };
         let (alpha, beta) = (&pl.alpha, &pl.beta);
         let scratch = &self.motion;
+        let (f, torque) = (&mut self.f, &mut self.torque);
+        let fd = &self.scratch;
+        if scatter {
+            f.fill(D::zero());
+            torque.fill(D::Angular::default());
+        }
         let chunk = |(pc, sc): (&mut [Pair<D>], &[PairMotion<D>])| -> f64 {
             let mut back = 0.0;
             for (p, s) in pc.iter_mut().zip(sc) {
@@ -3319,7 +3335,20 @@ impl<D: Dim> Simulation<D> {
         let par = self.pool.is_some();
         let (pairs, backs) = (&mut self.pairs, &mut self.ws.sums1);
         Self::run(&self.pool, || {
-            if par {
+            if scatter {
+                backs.clear();
+                let chunks = pairs.chunks_mut(CHUNK).zip(scratch.chunks(CHUNK));
+                for (k0, (pc, sc)) in chunks.enumerate() {
+                    // Correct the chunk, then scatter its forces (each pair as it stands).
+                    backs.push(chunk((&mut *pc, sc)));
+                    for (k, p) in pc.iter().enumerate() {
+                        if p.kind != PairKind::Open {
+                            let fd = fd[k0 * CHUNK + k].fd;
+                            scatter_pair::<D, true, false, true>(p, fd, f, torque, &mut []);
+                        }
+                    }
+                }
+            } else if par {
                 pairs
                     .par_chunks_mut(CHUNK)
                     .zip(scratch.par_chunks(CHUNK))
