@@ -445,7 +445,20 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
          bitwise-equal runs)",
         fingerprint(weld)
     );
-    let _ = writeln!(t, "{}", common::stage_line(sim.stage_times(), wall));
+    if cfg.resume.is_some() {
+        // The stage timers restart with the process: against the whole run's wall time they
+        // would make "other" look large. Shares of this process's timed stages instead.
+        let st = sim.stage_times();
+        let _ = writeln!(
+            t,
+            "(resumed: the stage timers cover this process only, {:.1} s of timed stages; shares \
+             of those, the tool, heat, records and output not included)",
+            st.total()
+        );
+        let _ = writeln!(t, "{}", common::stage_line(st, st.total()));
+    } else {
+        let _ = writeln!(t, "{}", common::stage_line(sim.stage_times(), wall));
+    }
     if let Some(v) = cfg.sleep {
         let _ = writeln!(
             t,
