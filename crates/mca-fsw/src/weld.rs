@@ -267,6 +267,11 @@ pub struct Sample {
     pub asleep: usize,
 }
 
+/// The automata's positions (m) as 3-vectors (z = 0 in 2D).
+fn positions3<D: Dim>(sim: &Simulation<D>) -> Vec<[f64; 3]> {
+    sim.positions().iter().map(D::to3).collect()
+}
+
 /// A welding run (2D or 3D): workpiece, tool, heat, protocol and the records.
 pub struct Weld<D: Dim> {
     /// The workpiece.
@@ -379,7 +384,7 @@ impl<D: Dim> Weld<D> {
         let sim = &mut self.work.sim;
         let f = self.work.faces;
         let t = self.protocol.compression_time.max(sim.dt());
-        let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
+        let x = positions3(sim);
         let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
         for p in &x {
             for k in 0..2 {
@@ -456,7 +461,7 @@ impl<D: Dim> Weld<D> {
                 .add_speeds(sim.velocities().iter().map(speed), sim.dt())
                 .map_err(|e| McaError::Invalid(e.to_string()))?;
             if self.sampled.due(t) {
-                let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
+                let x = positions3(sim);
                 self.sampled
                     .observe(t, &x)
                     .map_err(|e| McaError::Invalid(e.to_string()))?;
@@ -478,20 +483,19 @@ impl<D: Dim> Weld<D> {
                     self.tool.set_kinematics(t, kin)?;
                     self.stage = Stage::Welding;
                     self.weld_start = t;
-                    let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
-                    let tau = SampledPath::revolution_interval(
+                    let x = positions3(sim);
+                    self.sampled = SampledPath::revolution_interval(
                         2.0 * self.work.pin.radius(),
                         kin.omega,
                         self.v_trans,
                     )
                     .and_then(|tau| SampledPath::start(t, &x, tau))
                     .map_err(|e| McaError::Invalid(e.to_string()))?;
-                    self.sampled = tau;
                     self.stage_end = t + self.protocol.travel / self.v_trans;
                 }
                 Stage::Welding => {
                     self.heat.flush(sim)?;
-                    let x: Vec<[f64; 3]> = sim.positions().iter().map(D::to3).collect();
+                    let x = positions3(sim);
                     self.sampled
                         .sample(&x)
                         .map_err(|e| McaError::Invalid(e.to_string()))?;
