@@ -82,9 +82,10 @@ fn d3() {
 /// N3 with fracture and re-bonding on: two plastic, breakable, weldable blocks pressed together
 /// then torn apart; the whole state (checkpoint bytes) and the event list, in order, are the
 /// same for sequential, 1, 2 and 4 threads.
-fn events_run<D: Dim>(par: Parallelism) -> (Vec<u8>, Vec<BondEvent>) {
+fn events_run<D: Dim>(par: Parallelism, finite_strain: bool) -> (Vec<u8>, Vec<BondEvent>) {
     let (mut sim, right) = common::weldable_blocks::<D>(Settings {
         parallelism: par,
+        finite_strain,
         ..Settings::default()
     });
     for v in [-3.0, 3.0] {
@@ -98,29 +99,44 @@ fn events_run<D: Dim>(par: Parallelism) -> (Vec<u8>, Vec<BondEvent>) {
     (sim.checkpoint(), events)
 }
 
-fn events_case<D: Dim>() {
-    let (a, ea) = events_run::<D>(Parallelism::Sequential);
+fn events_case<D: Dim>(finite_strain: bool) {
+    let (a, ea) = events_run::<D>(Parallelism::Sequential, finite_strain);
     for t in [1, 2, 4] {
-        let (b, eb) = events_run::<D>(Parallelism::Threads(t));
+        let (b, eb) = events_run::<D>(Parallelism::Threads(t), finite_strain);
         assert!(ea == eb, "events differ with {t} threads");
         assert!(a == b, "state differs with {t} threads");
     }
     let formed = ea.iter().filter(|e| e.kind == EventKind::Bonded).count();
     println!(
-        "N3 {} with fracture and re-bonding: {} events ({formed} welds), state and events bitwise \
-         identical for sequential, 1, 2 and 4 threads",
+        "N3 {}{} with fracture and re-bonding: {} events ({formed} welds), state and events \
+         bitwise identical for sequential, 1, 2 and 4 threads",
         common::name::<D>(),
+        if finite_strain {
+            " (faces following the deformation)"
+        } else {
+            ""
+        },
         ea.len()
     );
 }
 
 #[test]
 fn d2_with_fracture_and_rebonding() {
-    events_case::<D2>();
+    events_case::<D2>(false);
 }
 #[test]
 fn d3_with_fracture_and_rebonding() {
-    events_case::<D3>();
+    events_case::<D3>(false);
+}
+/// The same with finite-strain faces: the sequential face law scatters the stresses and the
+/// pass after the radial return the forces, with the face arm; the pool gathers them.
+#[test]
+fn d2_finite_strain_with_fracture_and_rebonding() {
+    events_case::<D2>(true);
+}
+#[test]
+fn d3_finite_strain_with_fracture_and_rebonding() {
+    events_case::<D3>(true);
 }
 
 /// `Settings::search_exposed_only` in the scene of N3 with fracture and re-bonding (contacts
@@ -164,7 +180,7 @@ fn d3_exposed_search_is_the_full_search() {
 /// Plasticity without fracture (two plastic blocks pressed and sheared: contacts slide, the
 /// material yields): the sequential step, whose pair law scatters the stresses and whose pair
 /// correction scatters the forces, against the pool's gathers — bitwise the same state.
-fn plastic_case<D: Dim>() {
+fn plastic_case<D: Dim>(finite_strain: bool) {
     let run = |par: Parallelism| {
         let m = Material::duralumin_d16().with_plasticity(
             Plasticity::new(Hardening::Perfect {
@@ -175,6 +191,7 @@ fn plastic_case<D: Dim>() {
         let n = if D::N == 2 { 10.0 } else { 5.0 };
         let settings = Settings {
             parallelism: par,
+            finite_strain,
             ..Settings::default()
         };
         let (mut sim, _, right) = common::pressed_blocks::<D>(m, n, settings);
@@ -193,17 +210,30 @@ fn plastic_case<D: Dim>() {
         assert!(a == b, "plastic state differs with {t} threads");
     }
     println!(
-        "{} plastic blocks pressed and sheared ({yielded} automata yielded): state bitwise \
+        "{} plastic blocks pressed and sheared{} ({yielded} automata yielded): state bitwise \
          identical for sequential, 1 and 2 threads",
-        common::name::<D>()
+        common::name::<D>(),
+        if finite_strain {
+            ", faces following the deformation"
+        } else {
+            ""
+        }
     );
 }
 
 #[test]
 fn d2_plastic_scatter_is_the_gather() {
-    plastic_case::<D2>();
+    plastic_case::<D2>(false);
 }
 #[test]
 fn d3_plastic_scatter_is_the_gather() {
-    plastic_case::<D3>();
+    plastic_case::<D3>(false);
+}
+#[test]
+fn d2_finite_strain_plastic_scatter_is_the_gather() {
+    plastic_case::<D2>(true);
+}
+#[test]
+fn d3_finite_strain_plastic_scatter_is_the_gather() {
+    plastic_case::<D3>(true);
 }

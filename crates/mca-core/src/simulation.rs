@@ -447,21 +447,34 @@ fn predictor_terms<D: Dim>(p: &Pair<D>, r1: f64) -> [f64; 2] {
 /// volume). The operations are the gather's, and a sequential loop over the pairs adds each
 /// automaton's terms in its adjacency order (pair order), so the sums are bitwise the gather's.
 /// `FORCE`: the forces and torques; `STRESS`: the stresses; `PARTIAL`: weigh a partly broken
-/// bond.
+/// bond; `FACES`: finite-strain faces, whose arm `b` (the unit bond vector, [`arm`]) differs from
+/// the face normal `n` (without faces `b` is not read).
 #[inline(always)]
-fn scatter_pair<D: Dim, const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(
+fn scatter_pair<
+    D: Dim,
+    const FORCE: bool,
+    const STRESS: bool,
+    const PARTIAL: bool,
+    const FACES: bool,
+>(
     p: &Pair<D>,
     fd: f64,
+    b: &D::Vector,
     f: &mut [D::Vector],
     torque: &mut [D::Angular],
     stress: &mut [Sym3],
 ) {
     let (i, j) = (p.i as usize, p.j as usize);
     let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
+    let b = if FACES { b } else { &p.n };
     if FORCE {
         let tau = p.tau_mean() * (wt * p.area);
         let force = p.n * (wn * p.sigma_mean() * p.area + fd) + tau;
-        let arm = D::cross_ab(&p.n, &tau);
+        let arm = if FACES {
+            D::cross_ab(b, &force)
+        } else {
+            D::cross_ab(&p.n, &tau)
+        };
         f[i] += force;
         torque[i] += arm * p.q_ij + p.moment;
         f[j] -= force;
@@ -470,7 +483,7 @@ fn scatter_pair<D: Dim, const FORCE: bool, const STRESS: bool, const PARTIAL: bo
     if STRESS {
         for (k, side_j) in [(i, false), (j, true)] {
             let (q, tr) = side_traction(p, side_j, wn, wt);
-            D::add_sym_outer(&mut stress[k], q * p.area, &p.n, &tr);
+            D::add_sym_outer(&mut stress[k], q * p.area, b, &tr);
         }
     }
 }
@@ -626,6 +639,8 @@ struct Workspace<D: Dim> {
     exposed: Vec<bool>,
     /// Per pair: its two terms of the mean-stress predictor (the parallel step).
     terms: Vec<[f64; 2]>,
+    /// Per material: the Drucker–Prager coefficients of bond breaking ([`BreakContext`]).
+    criterion: Vec<[f64; 2]>,
 }
 
 /// The partners of automaton `k` over its pairs, in adjacency order.
@@ -643,6 +658,22 @@ fn partners<'a, D: Dim>(
         })
 }
 
+/// Whether the contact stress `c` (Pa) reaches the Drucker–Prager criterion
+/// `σ_eq = ½(a+1) σ_int + (3/2)(a−1) σ_m ≥ σ_c`, with `k = [½(a+1), (3/2)(a−1)]` and σ_c (Pa).
+///
+/// `σ_int = √J`, `J = (3/2) s:s`. Most bonds are far below the criterion: when `½(a+1)√J` stays
+/// below `σ_c − (3/2)(a−1)σ_m` by a relative margin (1e-8) far above the rounding of either side
+/// (squared, without the square root), the root could not reach it — so the decision is bitwise
+/// that of `k₀ σ_int + k₁ σ_m ≥ σ_c` evaluated in full, which is what is computed otherwise.
+#[inline(always)]
+fn drucker_prager_reached(c: &Sym3, k: [f64; 2], sigma_c: f64) -> bool {
+    let y = k[1] * c.mean();
+    let jv = 1.5 * c.deviator().ddot_self();
+    let room = sigma_c - y;
+    let below = room > 1e-6 * y.abs() && k[0] * k[0] * jv < room * room * (1.0 - 1e-8);
+    !below && k[0] * jv.sqrt() + y >= sigma_c
+}
+
 /// What bond breaking and bond formation read of the automata in one step.
 struct BreakContext<'a, D: Dim> {
     stress: &'a [Sym3],
@@ -658,6 +689,9 @@ struct BreakContext<'a, D: Dim> {
     time: f64,
     /// Sleep flags of the step ([`SleepState::view`]).
     sleep: Option<&'a [u8]>,
+    /// Per material, the Drucker–Prager coefficients `[½(a+1), (3/2)(a−1)]`, `a = σ_c/σ_t`
+    /// (0 for a material without fracture).
+    criterion: &'a [[f64; 2]],
 }
 
 /// One chunk's share of bond breaking and formation.
@@ -684,47 +718,47 @@ impl<D: Dim> BreakContext<'_, D> {
     /// Breaking of bond `k` (or formation, for a contact).
     #[inline]
     fn pair(&self, k: usize, pk: &mut Pair<D>, out: &mut BreakChunk) {
-        let p = *pk;
-        if !p.crack && !crate::sleep::active(self.sleep, p.i, p.j) {
+        if !pk.crack && !crate::sleep::active(self.sleep, pk.i, pk.j) {
             // Both ends asleep: no stress or plastic work changed (a running crack still grows).
             return;
         }
-        if p.kind == PairKind::Contact {
+        if pk.kind == PairKind::Contact {
             self.weld(pk, out);
             return;
         }
-        if p.kind != PairKind::Bonded {
+        if pk.kind != PairKind::Bonded {
             return;
         }
-        let (i, j) = (p.i as usize, p.j as usize);
-        let (mi, mj) = (
-            &self.materials[self.material[i] as usize],
-            &self.materials[self.material[j] as usize],
-        );
-        let fr = match (&mi.fracture, &mj.fracture) {
+        let (i, j) = (pk.i as usize, pk.j as usize);
+        let (ki, kj) = (self.material[i] as usize, self.material[j] as usize);
+        let (fr, kf) = match (&self.materials[ki].fracture, &self.materials[kj].fracture) {
             (Some(a), Some(b)) => {
                 if a.tensile <= b.tensile {
-                    a
+                    (a, self.criterion[ki])
                 } else {
-                    b
+                    (b, self.criterion[kj])
                 }
             }
-            (Some(a), None) | (None, Some(a)) => a,
+            (Some(a), None) => (a, self.criterion[ki]),
+            (None, Some(b)) => (b, self.criterion[kj]),
             (None, None) => return,
         };
-        let r = p.r;
+        let r = pk.r;
         let sc = self.stress[i]
-            .scale(p.q_ji() / r)
-            .add(&self.stress[j].scale(p.q_ij / r));
+            .scale(pk.q_ji() / r)
+            .add(&self.stress[j].scale(pk.q_ij / r));
         // The face carries the bonded part's own specific forces (the bridge that breaks).
-        let tp = p.n * p.sigma_mean() + p.tau_mean();
-        let diff = tp - D::tensor_dot(&sc, &p.n);
+        let tp = pk.n * pk.sigma_mean() + pk.tau_mean();
+        let diff = tp - D::tensor_dot(&sc, &pk.n);
         let mut c = sc;
-        D::add_sym_outer(&mut c, 2.0, &diff, &p.n);
-        D::add_sym_outer(&mut c, -diff.dot(&p.n), &p.n, &p.n);
-        let a = fr.compressive / fr.tensile;
-        let sig_eq = 0.5 * (a + 1.0) * c.von_mises() + 1.5 * (a - 1.0) * c.mean();
-        let over = sig_eq >= fr.compressive;
+        D::add_sym_outer(&mut c, 2.0, &diff, &pk.n);
+        D::add_sym_outer(&mut c, -diff.dot(&pk.n), &pk.n, &pk.n);
+        let over = drucker_prager_reached(&c, kf, fr.compressive);
+        if !over && !pk.crack && pk.aux != 0.0 {
+            // Nothing changes (no breaking step, no running crack, not fully broken).
+            return;
+        }
+        let p = *pk;
         let mut q = p;
         let before = q.aux;
         match fr.law {
@@ -2275,7 +2309,12 @@ impl<D: Dim> Simulation<D> {
         // cores that gather cost as much as the whole sequential fused pass).
         let lean = par && self.faces.is_none() && sl.is_none();
         // Sequential with every pair computed and no faces: the law scatters the gather's terms.
-        let scatter = fused && sl.is_none();
+        let all = sl.is_none();
+        let scatter = fused && all;
+        // Finite-strain faces (whose law is sequential), sequential, with plasticity or
+        // fracture: the face law scatters the stresses (the elastic face path gathers).
+        let elastic = self.plastic.is_none() && !self.fracture;
+        let face_scatter = self.faces.is_some() && !par && all && !elastic;
         // 4a. geometry per pair.
         {
             let pairs = &mut self.pairs;
@@ -2468,7 +2507,7 @@ impl<D: Dim> Simulation<D> {
                 damping: self.settings.pair_damping,
             };
             if self.faces.is_some() {
-                self.faces_law(&law);
+                self.faces_law(&law, face_scatter);
             }
             let coeffs = &self.coeffs;
             let mat = &self.material;
@@ -2557,7 +2596,6 @@ impl<D: Dim> Simulation<D> {
             // stresses, scenes with plasticity or fracture their stresses (the forces follow
             // the radial return and bond breaking, and are gathered after them).
             let (fo, to, so) = (&mut self.f, &mut self.torque, &mut self.stress);
-            let elastic = self.plastic.is_none() && !self.fracture;
             Self::run(&self.pool, || match (par, with_motion) {
                 _ if skip => {}
                 _ if scatter => {
@@ -2583,9 +2621,13 @@ impl<D: Dim> Simulation<D> {
                                 continue;
                             }
                             if elastic {
-                                scatter_pair::<D, true, true, false>(p, s.fd, fo, to, so);
+                                scatter_pair::<D, true, true, false, false>(
+                                    p, s.fd, &p.n, fo, to, so,
+                                );
                             } else {
-                                scatter_pair::<D, false, true, true>(p, s.fd, fo, to, so);
+                                scatter_pair::<D, false, true, true, false>(
+                                    p, s.fd, &p.n, fo, to, so,
+                                );
                             }
                         }
                         sums.push(acc);
@@ -2638,20 +2680,20 @@ impl<D: Dim> Simulation<D> {
         self.times.pairs += (t2 - t1).as_secs_f64();
         // 6. gather per automaton; with plasticity, stress first, the radial return, the
         // correction of the pair forces, then forces.
-        if scatter {
+        if scatter || face_scatter {
             // The law scattered the stress sums (and, elastic, the forces): divide by Ω.
             for (s, v) in self.stress.iter_mut().zip(&self.volume) {
                 *s = s.scale(1.0 / v);
             }
         }
-        if self.plastic.is_none() && !self.fracture {
+        if elastic {
             if !scatter {
                 self.gather::<true, true, false, false>();
             }
             self.surface_correct();
             self.plane_strain_zz();
         } else {
-            if scatter {
+            if scatter || face_scatter {
             } else if self.faces.is_some() {
                 self.gather::<false, true, true, true>();
             } else {
@@ -2660,13 +2702,11 @@ impl<D: Dim> Simulation<D> {
             self.surface_correct();
             self.plane_strain_zz();
             self.radial_return();
-            // (Plasticity without fracture: the correction of the pairs scatters the forces.)
-            let scatter_forces = scatter && self.plastic.is_some() && !self.fracture;
-            self.correct_pairs(scatter_forces);
-            if self.fracture {
-                self.break_bonds(dt);
-            }
-            if scatter_forces {
+            // Sequential with every pair computed: the pass that corrects the pairs and breaks
+            // bonds also scatters the forces.
+            let fuse = !par && all;
+            self.finish_pairs(dt, fuse);
+            if fuse {
             } else if self.faces.is_some() {
                 self.gather::<true, false, true, true>();
             } else {
@@ -2811,9 +2851,14 @@ impl<D: Dim> Simulation<D> {
     }
 
     /// The pair law in finite-strain scenes (sequential): the face kinematics of
-    /// [`Self::faces_prepare`] drive [`update_pair_with`].
-    fn faces_law(&mut self, law: &LawSettings) {
+    /// [`Self::faces_prepare`] drive [`update_pair_with`]. `scatter`: each pair adds its terms
+    /// of the stress homogenization (before the division by the volume) to its two automata
+    /// (bitwise the stress gather's sums, which it replaces).
+    fn faces_law(&mut self, law: &LawSettings, scatter: bool) {
         let (mut st, mut dm, mut sl) = (0.0, 0.0, 0.0);
+        if scatter {
+            self.stress.fill(Sym3::default());
+        }
         for k in 0..self.pairs.len() {
             let p = &mut self.pairs[k];
             if p.kind == PairKind::Open {
@@ -2857,6 +2902,16 @@ impl<D: Dim> Simulation<D> {
             }
             if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
                 p.kind = PairKind::Open;
+            } else if scatter {
+                let b = arm(p, k, &self.face_d1, &self.scratch[k], true);
+                scatter_pair::<D, false, true, true, true>(
+                    p,
+                    0.0,
+                    &b,
+                    &mut [],
+                    &mut [],
+                    &mut self.stress,
+                );
             }
             st += o.stored;
             dm += o.damped;
@@ -3222,91 +3277,67 @@ impl<D: Dim> Simulation<D> {
         self.ledger.stored -= dissipated;
     }
 
-    /// Drucker–Prager bond breaking (formulation §5): the contact stress (the two automata's
-    /// tensors interpolated to the contact point, with the pair's own traction on the face) is
-    /// checked against `σ_eq = ½(a+1)σ_int + (3/2)(a−1)σ_m ≥ σ_c`, `a = σ_c/σ_t`; the bonded
-    /// fraction φ then falls by the material's breaking law. Events are recorded in pair order.
+    /// The passes over the pairs after the radial return (step 6 of the pipeline):
     ///
-    /// The step's stored work was booked with the pair's end force before the break; the break
-    /// happens at fixed geometry after it, so, as in [`Self::correct_pairs`], half the drop of
-    /// the end force times the step's displacement is taken back: the trapezoid then uses the
-    /// force the automata actually felt. (Without it a bond that opens within one step — a fast
-    /// tear moves a pair farther in a step than its elastic stretch at the break — leaves half
-    /// its last force's work booked and the ledger open by several per cent.)
-    /// The pairs are visited in fixed chunks (in parallel when the simulation has a pool); each
-    /// chunk's events, counts and ledger correction are merged in chunk order, so the events come
-    /// in pair order and every sum is the same for any thread count.
-    fn break_bonds(&mut self, dt: f64) {
+    /// 1. **Plastic correction** (scenes with plasticity): each automaton's radial return applied
+    ///    to its side of every pair. The step's stored work was booked with the trial forces at
+    ///    its end; the return happens at fixed geometry after it, so half the drop of the end
+    ///    force times the step's displacement is taken back (the trapezoid then uses the forces
+    ///    the automata actually felt).
+    /// 2. **Drucker–Prager bond breaking** (scenes with fracture, formulation §5): the contact
+    ///    stress (the two automata's tensors interpolated to the contact point, with the pair's
+    ///    own traction on the face) is checked against `σ_eq = ½(a+1)σ_int + (3/2)(a−1)σ_m ≥ σ_c`,
+    ///    `a = σ_c/σ_t`; the bonded fraction φ then falls by the material's breaking law, and
+    ///    contacts compressed to yield accumulate plastic work toward a bond (§6). Events are
+    ///    recorded in pair order. The break happens at fixed geometry after the step's work was
+    ///    booked with the pair's end force, so, as in 1, half the drop of the end force times
+    ///    the step's displacement is taken back. (Without it a bond that opens within one step —
+    ///    a fast tear moves a pair farther in a step than its elastic stretch at the break —
+    ///    leaves half its last force's work booked and the ledger open by several per cent.)
+    /// 3. `fuse` (sequential, every pair computed): each pair, once corrected and checked, also
+    ///    scatters its force and torques to its two automata in the same pass (`scatter_pair`,
+    ///    with the face arm in finite-strain scenes): bitwise the force gather's sums, which it
+    ///    replaces — one pass over the pairs instead of three. Otherwise the caller gathers.
+    ///
+    /// The pairs are visited in fixed chunks (in parallel when the simulation has a pool and
+    /// `fuse` is off); each chunk's ledger corrections, events and counts are merged in chunk
+    /// order — all of the corrections' first, then the breaks' — so the events come in pair
+    /// order and every sum is the same for any thread count, fused or not.
+    fn finish_pairs(&mut self, dt: f64, fuse: bool) {
+        let plastic = self.plastic.as_ref();
+        let fracture = self.fracture;
+        if plastic.is_none() && !fracture {
+            return;
+        }
+        self.ws.criterion.clear();
+        self.ws
+            .criterion
+            .extend(self.materials.iter().map(|m| match &m.fracture {
+                Some(fr) => {
+                    let a = fr.compressive / fr.tensile;
+                    [0.5 * (a + 1.0), 1.5 * (a - 1.0)]
+                }
+                None => [0.0; 2],
+            }));
         let ctx = BreakContext::<D> {
+            criterion: &self.ws.criterion,
             stress: &self.stress,
             materials: &self.materials,
             material: &self.material,
             motion: &self.motion,
             w: &self.w,
-            plastic: self.plastic.as_ref(),
+            plastic,
             thickness: self.thickness,
             dt,
             step: self.steps + 1,
             time: self.time + dt,
             sleep: self.sleep.as_ref().and_then(SleepState::view),
         };
-        // Each chunk's results go to its own buffer, kept from step to step (its event list
-        // keeps its capacity: breaking allocates nothing once sized either).
-        let chunk = |(c, (pc, out)): (usize, (&mut [Pair<D>], &mut BreakChunk))| {
-            out.back = 0.0;
-            out.broken = 0;
-            out.formed = 0;
-            out.events.clear();
-            for (l, p) in pc.iter_mut().enumerate() {
-                ctx.pair(c * CHUNK + l, p, out);
-            }
-        };
-        let par = self.pool.is_some();
-        let (pairs, outs) = (&mut self.pairs, &mut self.ws.breaks);
-        outs.resize_with(pairs.len().div_ceil(CHUNK), BreakChunk::default);
-        Self::run(&self.pool, || {
-            if par {
-                pairs
-                    .par_chunks_mut(CHUNK)
-                    .zip(outs.par_iter_mut())
-                    .enumerate()
-                    .for_each(chunk)
-            } else {
-                pairs
-                    .chunks_mut(CHUNK)
-                    .zip(outs.iter_mut())
-                    .enumerate()
-                    .for_each(chunk)
-            }
-        });
-        for o in &mut self.ws.breaks {
-            self.ledger.stored -= o.back;
-            self.broken += o.broken;
-            self.formed += o.formed;
-            self.events.extend_from_slice(&o.events);
-        }
-    }
-    /// Apply each automaton's radial-return correction to its side of every pair. The step's
-    /// stored work was booked with the trial forces at its end; the return happens at fixed
-    /// geometry after it, so half the drop of the end force times the step's displacement is
-    /// taken back (the trapezoid then uses the forces the automata actually felt).
-    ///
-    /// `scatter` (sequential, every pair computed, no faces): each pair then also scatters its
-    /// force and torques to its two automata (`scatter_pair`, bitwise the force gather's sums),
-    /// which replaces the force gather.
-    fn correct_pairs(&mut self, scatter: bool) {
-        let Some(pl) = self.plastic.as_ref() else {
-            return;
-        };
-        let (alpha, beta) = (&pl.alpha, &pl.beta);
-        let scratch = &self.motion;
-        let (f, torque) = (&mut self.f, &mut self.torque);
-        let fd = &self.scratch;
-        if scatter {
-            f.fill(D::zero());
-            torque.fill(D::Angular::default());
-        }
-        let chunk = |(pc, sc): (&mut [Pair<D>], &[PairMotion<D>])| -> f64 {
+        let ab = plastic.map(|pl| (&pl.alpha[..], &pl.beta[..]));
+        let correct = |(pc, sc): (&mut [Pair<D>], &[PairMotion<D>])| -> f64 {
+            let Some((alpha, beta)) = ab else {
+                return 0.0;
+            };
             let mut back = 0.0;
             for (p, s) in pc.iter_mut().zip(sc) {
                 if p.kind == PairKind::Open {
@@ -3332,40 +3363,116 @@ impl<D: Dim> Simulation<D> {
             }
             back
         };
+        // Each chunk's results go to its own buffer, kept from step to step (its event list
+        // keeps its capacity: breaking allocates nothing once sized either).
+        let brk = |(c, (pc, out)): (usize, (&mut [Pair<D>], &mut BreakChunk))| {
+            out.back = 0.0;
+            out.broken = 0;
+            out.formed = 0;
+            out.events.clear();
+            for (l, p) in pc.iter_mut().enumerate() {
+                ctx.pair(c * CHUNK + l, p, out);
+            }
+        };
         let par = self.pool.is_some();
-        let (pairs, backs) = (&mut self.pairs, &mut self.ws.sums1);
-        Self::run(&self.pool, || {
-            if scatter {
-                backs.clear();
-                let chunks = pairs.chunks_mut(CHUNK).zip(scratch.chunks(CHUNK));
-                for (k0, (pc, sc)) in chunks.enumerate() {
-                    // Correct the chunk, then scatter its forces (each pair as it stands).
-                    backs.push(chunk((&mut *pc, sc)));
-                    for (k, p) in pc.iter().enumerate() {
-                        if p.kind != PairKind::Open {
-                            let fd = fd[k0 * CHUNK + k].fd;
-                            scatter_pair::<D, true, false, true>(p, fd, f, torque, &mut []);
-                        }
+        let faces = self.faces.is_some();
+        let motion = &self.motion;
+        let (pairs, backs, outs) = (&mut self.pairs, &mut self.ws.sums1, &mut self.ws.breaks);
+        if fracture {
+            outs.resize_with(pairs.len().div_ceil(CHUNK), BreakChunk::default);
+        }
+        if fuse {
+            let (f, torque) = (&mut self.f, &mut self.torque);
+            let (fd, face_d1) = (&self.scratch, &self.face_d1[..]);
+            f.fill(D::zero());
+            torque.fill(D::Angular::default());
+            backs.clear();
+            for (c, (pc, sc)) in pairs
+                .chunks_mut(CHUNK)
+                .zip(motion.chunks(CHUNK))
+                .enumerate()
+            {
+                if plastic.is_some() {
+                    backs.push(correct((&mut *pc, sc)));
+                }
+                if fracture {
+                    brk((c, (&mut *pc, &mut outs[c])));
+                }
+                for (l, p) in pc.iter().enumerate() {
+                    if p.kind == PairKind::Open {
+                        continue;
+                    }
+                    let k = c * CHUNK + l;
+                    if faces {
+                        let b = arm(p, k, face_d1, &fd[k], true);
+                        scatter_pair::<D, true, false, true, true>(
+                            p,
+                            fd[k].fd,
+                            &b,
+                            f,
+                            torque,
+                            &mut [],
+                        );
+                    } else {
+                        scatter_pair::<D, true, false, true, false>(
+                            p,
+                            fd[k].fd,
+                            &p.n,
+                            f,
+                            torque,
+                            &mut [],
+                        );
                     }
                 }
-            } else if par {
-                pairs
-                    .par_chunks_mut(CHUNK)
-                    .zip(scratch.par_chunks(CHUNK))
-                    .map(chunk)
-                    .collect_into_vec(backs)
-            } else {
-                backs.clear();
-                backs.extend(
-                    pairs
-                        .chunks_mut(CHUNK)
-                        .zip(scratch.chunks(CHUNK))
-                        .map(chunk),
-                )
             }
-        });
-        for &b in &self.ws.sums1 {
-            self.ledger.stored -= b;
+        } else {
+            Self::run(&self.pool, || {
+                if plastic.is_some() {
+                    if par {
+                        pairs
+                            .par_chunks_mut(CHUNK)
+                            .zip(motion.par_chunks(CHUNK))
+                            .map(correct)
+                            .collect_into_vec(backs)
+                    } else {
+                        backs.clear();
+                        backs.extend(
+                            pairs
+                                .chunks_mut(CHUNK)
+                                .zip(motion.chunks(CHUNK))
+                                .map(correct),
+                        )
+                    }
+                }
+                if fracture {
+                    if par {
+                        pairs
+                            .par_chunks_mut(CHUNK)
+                            .zip(outs.par_iter_mut())
+                            .enumerate()
+                            .for_each(brk)
+                    } else {
+                        pairs
+                            .chunks_mut(CHUNK)
+                            .zip(outs.iter_mut())
+                            .enumerate()
+                            .for_each(brk)
+                    }
+                }
+            });
+        }
+        if plastic.is_some() {
+            for &b in &self.ws.sums1 {
+                self.ledger.stored -= b;
+            }
+        }
+        if fracture {
+            for o in &mut self.ws.breaks {
+                self.ledger.stored -= o.back;
+                self.broken += o.broken;
+                self.formed += o.formed;
+                self.events.extend_from_slice(&o.events);
+            }
         }
     }
 
@@ -4417,5 +4524,73 @@ impl<D: Dim> Simulation<D> {
         self.pool = make_pool(parallelism)?;
         self.settings.parallelism = parallelism;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Drucker–Prager decision with the square root skipped where it cannot matter is the
+    /// decision of the full expression `½(a+1) σ_int + (3/2)(a−1) σ_m ≥ σ_c` — on random
+    /// stresses of every sign and size, and on stresses scaled to within a few ulps of σ_c.
+    #[test]
+    fn drucker_prager_screen_is_the_full_criterion() {
+        let full = |c: &Sym3, k: [f64; 2], sc: f64| k[0] * c.von_mises() + k[1] * c.mean() >= sc;
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut near_over, mut near_below, mut checked) = (0, 0, 0);
+        for (sc, st) in [(700e6, 800e6), (300e6, 300e6), (900e6, 300e6), (2e9, 100e6)] {
+            let a: f64 = sc / st;
+            let k = [0.5 * (a + 1.0), 1.5 * (a - 1.0)];
+            for n in 0..20_000 {
+                let scale = [1e6, 1e8, 1e9, 5e9][n % 4];
+                let mut c = Sym3 {
+                    xx: uniform() * scale,
+                    yy: uniform() * scale,
+                    zz: uniform() * scale,
+                    xy: uniform() * scale,
+                    yz: uniform() * scale,
+                    xz: uniform() * scale,
+                };
+                if n % 7 == 0 {
+                    // Nearly hydrostatic: σ_int small against σ_m.
+                    let m = c.xx;
+                    c = Sym3 {
+                        xx: m,
+                        yy: m * (1.0 + 1e-9),
+                        zz: m,
+                        xy: 1e-6 * m,
+                        yz: 0.0,
+                        xz: 0.0,
+                    };
+                }
+                assert_eq!(drucker_prager_reached(&c, k, sc), full(&c, k, sc), "{c:?}");
+                checked += 1;
+                // Along the ray through c, σ_eq is linear in the scale: put it on σ_c.
+                let eq = k[0] * c.von_mises() + k[1] * c.mean();
+                if eq > 0.0 {
+                    let t = sc / eq;
+                    for m in -6..=6 {
+                        let cm = c.scale(t * (1.0 + m as f64 * f64::EPSILON));
+                        let f = full(&cm, k, sc);
+                        assert_eq!(drucker_prager_reached(&cm, k, sc), f, "{cm:?}");
+                        checked += 1;
+                        if f {
+                            near_over += 1;
+                        } else {
+                            near_below += 1;
+                        }
+                    }
+                }
+            }
+        }
+        println!("{checked} stresses, {near_over} reaching and {near_below} missing σ_c by ulps");
+        assert!(near_over > 1000 && near_below > 1000);
     }
 }
