@@ -397,7 +397,6 @@ struct LawContext<'a, D: Dim> {
     periodic: [Option<PeriodicAxis>; 3],
     coeffs: &'a [LawCoefficients],
     mat: &'a [u16],
-    dsm: &'a [f64],
     w: &'a [D::Angular],
     mass: &'a [f64],
     law: &'a LawSettings,
@@ -496,6 +495,7 @@ fn law_step<D: Dim, const MOTION: bool>(
     p: &mut Pair<D>,
     s: &mut PairScratch,
     m: Option<&mut PairMotion<D>>,
+    dsm: [f64; 2],
 ) -> [f64; 3] {
     if p.kind == PairKind::Open {
         s.fd = 0.0;
@@ -504,12 +504,12 @@ fn law_step<D: Dim, const MOTION: bool>(
         }
         return [0.0; 3];
     }
-    let side = |i: usize| {
+    let side = |i: usize, dsm: f64| {
         let k = &c.coeffs[c.mat[i] as usize];
         Side::<D> {
             g: k.g,
             d: k.d,
-            dsm: c.dsm[i],
+            dsm,
             pm: k.pm,
             w: c.w[i],
         }
@@ -519,7 +519,7 @@ fn law_step<D: Dim, const MOTION: bool>(
     let r0 = p.r;
     // The new separation, as the geometry pass computed it (bitwise: the same expression).
     let d1 = Simulation::<D>::min_image(&c.periodic, c.x[j] - c.x[i]);
-    let o = update_pair(p, d1, s.r1, &side(i), &side(j), mr, c.law);
+    let o = update_pair(p, d1, s.r1, &side(i, dsm[0]), &side(j, dsm[1]), mr, c.law);
     s.fd = o.damping_force;
     if !MOTION {
     } else if let Some(m) = m {
@@ -641,6 +641,30 @@ struct Workspace<D: Dim> {
     terms: Vec<[f64; 2]>,
     /// Per material: the Drucker–Prager coefficients of bond breaking ([`BreakContext`]).
     criterion: Vec<[f64; 2]>,
+    /// Per automaton `x`: the number of pairs whose first automaton is ≤ `x` ([`pair_blocks`];
+    /// empty when the pairs are not sorted by (i, j)).
+    block_end: Vec<u32>,
+}
+
+/// For pairs sorted by (i, j) with `i < j`, `out[x]` = the number of pairs whose first automaton
+/// is ≤ `x`, for `n` automata: every pair that touches `x` lies below it. Left empty when the
+/// pairs are not so sorted (the sequential step then runs its passes one after the other).
+fn pair_blocks<D: Dim>(pairs: &[Pair<D>], n: usize, out: &mut Vec<u32>) {
+    out.clear();
+    let sorted = pairs
+        .windows(2)
+        .all(|w| (w[0].i, w[0].j) < (w[1].i, w[1].j))
+        && pairs.iter().all(|p| p.i < p.j && (p.j as usize) < n);
+    if !sorted {
+        return;
+    }
+    out.resize(n, 0);
+    for p in pairs {
+        out[p.i as usize] += 1;
+    }
+    for x in 1..n {
+        out[x] += out[x - 1];
+    }
 }
 
 /// The partners of automaton `k` over its pairs, in adjacency order.
@@ -1565,6 +1589,7 @@ impl<D: Dim> Simulation<D> {
             adj[fill[p.j as usize] as usize] = ((k as u32) << 1) | 1;
             fill[p.j as usize] += 1;
         }
+        pair_blocks(&self.pairs, n, &mut self.ws.block_end);
         self.scratch
             .resize(self.pairs.len(), PairScratch::default());
         if self.plastic.is_some() || self.fracture || self.heat.is_some() {
@@ -2311,6 +2336,9 @@ impl<D: Dim> Simulation<D> {
         // Sequential with every pair computed and no faces: the law scatters the gather's terms.
         let all = sl.is_none();
         let scatter = fused && all;
+        // ... and with the pairs sorted by (i, j) (always, unless a caller broke it): the
+        // geometry and the predictor run inside the law's sweep, just ahead of it (`wave_law`).
+        let wave = scatter && self.ws.block_end.len() == self.x.len();
         // Finite-strain faces (whose law is sequential), sequential, with plasticity or
         // fracture: the face law scatters the stresses (the elastic face path gathers).
         let elastic = self.plastic.is_none() && !self.fracture;
@@ -2331,7 +2359,9 @@ impl<D: Dim> Simulation<D> {
                     open_pair_geometry(p, d1, r1, diam[p.i as usize], diam[p.j as usize]);
                 }
             };
-            if fused {
+            if wave {
+                // (Sequential, every pair: the law's sweep computes the geometry.)
+            } else if fused {
                 // Sequential: each pair scatters its share of the predictor (4b) to its two
                 // automata while its geometry is in cache. The adjacency lists are in pair
                 // order, so every automaton sums the same terms in the same order as the
@@ -2481,7 +2511,8 @@ impl<D: Dim> Simulation<D> {
             };
             let dsm = &mut self.dsm;
             Self::run(&self.pool, || {
-                if fused {
+                if wave {
+                } else if fused {
                     for (i, d) in dsm.iter_mut().enumerate() {
                         *d = coeffs[mat[i] as usize].k_m * *d / vol[i];
                     }
@@ -2519,15 +2550,26 @@ impl<D: Dim> Simulation<D> {
                 periodic: self.periodic,
                 coeffs,
                 mat,
-                dsm,
                 w,
                 mass,
                 law: &law,
             };
             let update =
                 |p: &mut Pair<D>, s: &mut PairScratch, m: Option<&mut PairMotion<D>>| match m {
-                    Some(m) => law_step::<D, true>(&ctx, p, s, Some(m)),
-                    None => law_step::<D, false>(&ctx, p, s, None),
+                    Some(m) => law_step::<D, true>(
+                        &ctx,
+                        p,
+                        s,
+                        Some(m),
+                        [dsm[p.i as usize], dsm[p.j as usize]],
+                    ),
+                    None => law_step::<D, false>(
+                        &ctx,
+                        p,
+                        s,
+                        None,
+                        [dsm[p.i as usize], dsm[p.j as usize]],
+                    ),
                 };
             // Sleeping regions: an inactive pair (both ends at rest) does not change. The test
             // sits in a loop of its own, so a scene without sleeping runs the plain loop.
@@ -2597,7 +2639,7 @@ impl<D: Dim> Simulation<D> {
             // the radial return and bond breaking, and are gathered after them).
             let (fo, to, so) = (&mut self.f, &mut self.torque, &mut self.stress);
             Self::run(&self.pool, || match (par, with_motion) {
-                _ if skip => {}
+                _ if skip || wave => {}
                 _ if scatter => {
                     if elastic {
                         fo.fill(D::zero());
@@ -2658,6 +2700,9 @@ impl<D: Dim> Simulation<D> {
                         .map(chunk),
                 ),
             });
+            if wave {
+                self.wave_law(&law);
+            }
             // Energy accounts, summed chunk by chunk in pair order (deterministic).
             for c in &self.ws.sums3 {
                 self.ledger.stored += c[0];
@@ -2717,6 +2762,103 @@ impl<D: Dim> Simulation<D> {
             self.faces_finish();
         }
         self.times.gather += t2.elapsed().as_secs_f64();
+    }
+
+    /// Steps 4–5 of the sequential step in one sweep over the pairs: their geometry and
+    /// mean-stress predictor (4) run just ahead of the pair law (5), far enough that both
+    /// automata of the pair being updated have every predictor term summed. The pairs are sorted
+    /// by (i, j), so automaton `x` is complete once every pair whose first automaton is ≤ `x`
+    /// has had its geometry (`block_end[x]` pairs: one lattice layer ahead in a spatially
+    /// ordered scene). The law then scatters its terms of the gather (`scatter_pair`). Every sum
+    /// is taken in the order of the separate passes, by the same operations — bitwise the same
+    /// state — but each pair is read once per step, while in cache, instead of twice.
+    fn wave_law(&mut self, law: &LawSettings) {
+        let per = self.periodic;
+        let elastic = self.plastic.is_none() && !self.fracture;
+        let (x, diam, coeffs, mat, vol) = (
+            &self.x,
+            &self.diameter,
+            &self.coeffs,
+            &self.material,
+            &self.volume,
+        );
+        let ctx = LawContext {
+            x,
+            periodic: per,
+            coeffs,
+            mat,
+            w: &self.w,
+            mass: &self.mass,
+            law,
+        };
+        let (block_end, sums) = (&self.ws.block_end, &mut self.ws.sums3);
+        let (pairs, scratch, motion, dsm) = (
+            &mut self.pairs,
+            &mut self.scratch,
+            &mut self.motion,
+            &mut self.dsm,
+        );
+        let (f, torque, stress) = (&mut self.f, &mut self.torque, &mut self.stress);
+        sums.clear();
+        if elastic {
+            f.fill(D::zero());
+            torque.fill(D::Angular::default());
+        }
+        stress.fill(Sym3::default());
+        dsm.fill(0.0);
+        let with_motion = !motion.is_empty();
+        let (np, n) = (pairs.len(), x.len());
+        // Next pair for the geometry, next automaton whose predictor is finished.
+        let (mut g, mut fin) = (0usize, 0usize);
+        for k0 in (0..np).step_by(CHUNK) {
+            let mut acc = [0.0; 3];
+            for k in k0..(k0 + CHUNK).min(np) {
+                let need = (block_end[pairs[k].j as usize] as usize).max(k + 1);
+                while g < need {
+                    let (p, s) = (&mut pairs[g], &mut scratch[g]);
+                    let (i, j) = (p.i as usize, p.j as usize);
+                    let d1 = Self::min_image(&per, x[j] - x[i]);
+                    let r1 = d1.norm2().sqrt();
+                    s.r1 = r1;
+                    if p.kind == PairKind::Open {
+                        open_pair_geometry(p, d1, r1, diam[i], diam[j]);
+                    }
+                    if p.kind != PairKind::Open {
+                        let t = predictor_terms(p, r1);
+                        dsm[i] += t[0];
+                        dsm[j] += t[1];
+                    }
+                    g += 1;
+                }
+                while fin < n && block_end[fin] as usize <= g {
+                    dsm[fin] = coeffs[mat[fin] as usize].k_m * dsm[fin] / vol[fin];
+                    fin += 1;
+                }
+                let (p, s) = (&mut pairs[k], &mut scratch[k]);
+                let ds = [dsm[p.i as usize], dsm[p.j as usize]];
+                let o = if with_motion {
+                    law_step::<D, true>(&ctx, p, s, Some(&mut motion[k]), ds)
+                } else {
+                    law_step::<D, false>(&ctx, p, s, None, ds)
+                };
+                acc[0] += o[0];
+                acc[1] += o[1];
+                acc[2] += o[2];
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                if elastic {
+                    scatter_pair::<D, true, true, false, false>(p, s.fd, &p.n, f, torque, stress);
+                } else {
+                    scatter_pair::<D, false, true, true, false>(p, s.fd, &p.n, f, torque, stress);
+                }
+            }
+            sums.push(acc);
+        }
+        while fin < n {
+            dsm[fin] = coeffs[mat[fin] as usize].k_m * dsm[fin] / vol[fin];
+            fin += 1;
+        }
     }
 
     /// Per-automaton reference data of the finite-strain faces.
@@ -4453,6 +4595,7 @@ impl<D: Dim> Simulation<D> {
             pool: None,
         }
         .checked(r)?;
+        pair_blocks(&sim.pairs, sim.x.len(), &mut sim.ws.block_end);
         sim.set_parallelism(sim.settings.parallelism)?;
         Ok(sim)
     }
@@ -4530,6 +4673,44 @@ impl<D: Dim> Simulation<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dim::D2;
+
+    /// `pair_blocks` counts the pairs at or below each first automaton, and refuses (empty) a
+    /// list not sorted by (i, j) — the sequential step then keeps its separate passes.
+    #[test]
+    fn pair_blocks_count_pairs_by_first_automaton() {
+        let pair = |i, j| {
+            Pair::<D2>::new(
+                i,
+                j,
+                PairKind::Bonded,
+                nalgebra::Vector2::new(1.0, 0.0),
+                1.0,
+                1.0,
+                1.0,
+                1.0,
+            )
+        };
+        let mut out = Vec::new();
+        let sorted = [pair(0, 1), pair(0, 3), pair(2, 3), pair(2, 4), pair(3, 4)];
+        pair_blocks(&sorted, 6, &mut out);
+        assert_eq!(out, vec![2, 2, 4, 5, 5, 5]);
+        for bad in [
+            vec![pair(0, 3), pair(0, 1)],
+            vec![pair(1, 0)],
+            vec![pair(0, 1), pair(0, 1)],
+            vec![pair(0, 7)],
+        ] {
+            pair_blocks(&bad, 6, &mut out);
+            assert!(
+                out.is_empty(),
+                "{:?}",
+                bad.iter().map(|p| (p.i, p.j)).collect::<Vec<_>>()
+            );
+        }
+        pair_blocks::<D2>(&[], 3, &mut out);
+        assert_eq!(out, vec![0, 0, 0]);
+    }
 
     /// The Drucker–Prager decision with the square root skipped where it cannot matter is the
     /// decision of the full expression `½(a+1) σ_int + (3/2)(a−1) σ_m ≥ σ_c` — on random
