@@ -13,7 +13,11 @@
 //! 7. **kick** again.
 //!
 //! Steps 4–6 are loops over independent elements (pairs, then automata gathering over their own
-//! pairs in a fixed order): the result is bitwise the same for any thread count.
+//! pairs in a fixed order): the result is bitwise the same for any thread count. On one thread
+//! the same sums are taken by fused sweeps instead — the geometry inside the law's sweep
+//! (`wave_law`), each pair's gather terms scattered right after its update (`scatter_pair`),
+//! the plastic correction, bond breaking and the force scatter in one sweep (`finish_pairs`) —
+//! in the same order, by the same operations.
 
 use crate::dim::{Dim, Linear, Sym3};
 use crate::energy::EnergyLedger;
@@ -1658,7 +1662,7 @@ impl<D: Dim> Simulation<D> {
     fn step_motion(&mut self) -> Result<()> {
         let dt = self.dt;
         let t0 = Instant::now();
-        self.kick(0.5 * dt);
+        self.kick::<false>(0.5 * dt);
         self.drift(dt);
         self.times.integrate += t0.elapsed().as_secs_f64();
         let skin = self.skin_length();
@@ -1678,7 +1682,7 @@ impl<D: Dim> Simulation<D> {
         self.compute_forces(dt);
         let t1 = Instant::now();
         self.finish_motions();
-        let (ke, f2) = self.kick(0.5 * dt);
+        let (ke, f2) = self.kick::<true>(0.5 * dt);
         let ts = Instant::now();
         let ke = ke + self.sleep_update();
         let t_sleep = ts.elapsed().as_secs_f64();
@@ -2124,8 +2128,9 @@ impl<D: Dim> Simulation<D> {
     }
 
     /// Half kick of the free automata by `h` (s); returns the kinetic energy after it (J) and
-    /// `Σ |F|²/m + |T|²/J` over the automata it kicked (W/s, for the ledger's Verlet term).
-    fn kick(&mut self, h: f64) -> (f64, f64) {
+    /// `Σ |F|²/m + |T|²/J` over the automata it kicked (W/s, for the ledger's Verlet term) —
+    /// both 0 unless `SUMS` (the step's first half kick needs neither).
+    fn kick<const SUMS: bool>(&mut self, h: f64) -> (f64, f64) {
         let ld = self.settings.local_damping;
         let has_ext = !self.f_ext.is_empty();
         let has_field = !self.f_field.is_empty();
@@ -2164,7 +2169,9 @@ impl<D: Dim> Simulation<D> {
                                 -ld * ft[k].abs() * v0[k].signum() * (v0[k] != 0.0) as u8 as f64;
                         }
                     }
-                    f2 += f[i].norm2() * inv_mass[i] + torque[i].norm2() / inertia[i];
+                    if SUMS {
+                        f2 += f[i].norm2() * inv_mass[i] + torque[i].norm2() / inertia[i];
+                    }
                     let v1 = v0 + (ft + fd) * (inv_mass[i] * h);
                     let va = (v0 + v1) * 0.5;
                     if has_ext || has_field {
@@ -2196,7 +2203,9 @@ impl<D: Dim> Simulation<D> {
                     }
                     ws[l] = w1;
                 }
-                ke += 0.5 * (mass[i] * vs[l].norm2() + inertia[i] * ws[l].norm2());
+                if SUMS {
+                    ke += 0.5 * (mass[i] * vs[l].norm2() + inertia[i] * ws[l].norm2());
+                }
             }
             [w_ext, w_num, ke, f2]
         };
@@ -2725,7 +2734,26 @@ impl<D: Dim> Simulation<D> {
         self.times.pairs += (t2 - t1).as_secs_f64();
         // 6. gather per automaton; with plasticity, stress first, the radial return, the
         // correction of the pair forces, then forces.
-        if scatter || face_scatter {
+        // Plane strain without the surface correction: σ_zz is set in the same sweep as the
+        // division by Ω below (it only overwrites the zz the scatter left at 0).
+        let zz_now =
+            (scatter || face_scatter) && !self.settings.surface_correction && !self.szz.is_empty();
+        if zz_now {
+            // The law scattered the stress sums (and, elastic, the forces): divide by Ω; then
+            // Δσ_zz = D Δσ_m (`plane_strain_zz`).
+            let (coeffs, mat, dsm) = (&self.coeffs, &self.material, &self.dsm);
+            for (i, ((s, v), z)) in self
+                .stress
+                .iter_mut()
+                .zip(&self.volume)
+                .zip(self.szz.iter_mut())
+                .enumerate()
+            {
+                *s = s.scale(1.0 / v);
+                *z += coeffs[mat[i] as usize].d * dsm[i];
+                s.zz = *z;
+            }
+        } else if scatter || face_scatter {
             // The law scattered the stress sums (and, elastic, the forces): divide by Ω.
             for (s, v) in self.stress.iter_mut().zip(&self.volume) {
                 *s = s.scale(1.0 / v);
@@ -2736,7 +2764,9 @@ impl<D: Dim> Simulation<D> {
                 self.gather::<true, true, false, false>();
             }
             self.surface_correct();
-            self.plane_strain_zz();
+            if !zz_now {
+                self.plane_strain_zz();
+            }
         } else {
             if scatter || face_scatter {
             } else if self.faces.is_some() {
@@ -2745,7 +2775,9 @@ impl<D: Dim> Simulation<D> {
                 self.gather::<false, true, true, false>();
             }
             self.surface_correct();
-            self.plane_strain_zz();
+            if !zz_now {
+                self.plane_strain_zz();
+            }
             self.radial_return();
             // Sequential with every pair computed: the pass that corrects the pairs and breaks
             // bonds also scatters the forces.
