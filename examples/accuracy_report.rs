@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~11 min)
-//! cargo run --release --example accuracy_report               # the full studies (~1 h 45 min)
+//! cargo run --release --example accuracy_report               # the full studies (~4 h)
 //! cargo run --release --example accuracy_report -- --smoke --out target/accuracy   # seconds: finite numbers, orders
 //! ```
 mod common;
@@ -81,7 +81,7 @@ fn go() -> R<()> {
                 resume = true;
             }
             "--help" | "-h" => {
-                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~1 h 45 min)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~4 h, half of it the welding resolution study at d = 0.1 mm)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
@@ -650,7 +650,7 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
 
 fn weld_resolution(level: Level) -> R<Study> {
     let ds: Vec<f64> = match level {
-        Level::Full => vec![5e-4, 4e-4, 3e-4, 2.5e-4, 2e-4, 1.5e-4],
+        Level::Full => vec![5e-4, 4e-4, 3e-4, 2.5e-4, 2e-4, 1.5e-4, 1e-4],
         _ => vec![5e-4, 4e-4],
     };
     // Three replicas per resolution: the pin started 0, d/3 and 2d/3 farther along the joint,
@@ -760,8 +760,40 @@ fn weld_resolution(level: Level) -> R<Study> {
         rows,
         pareto,
         error_label: "|mean porosity − mean porosity(finest)|".into(),
-        notes: format!("{verdict}The replicas' scatter of the porosity (sd/mean): {}. A change smaller than about 2 standard errors is not resolved by this many replicas; until the means stop moving by more than a few percent between resolutions, the paper profile's d = 0.1 mm is a choice, not a measured convergence.", scatter.join(", ")),
+        notes: format!("{verdict}The replicas' scatter of the porosity (sd/mean): {}. A change smaller than about 2 standard errors is not resolved by this many replicas. {}", scatter.join(", "), finest_verdict(&stats, replicas.len())),
     })
+}
+
+/// Whether each welding metric stopped changing between the two finest resolutions of the
+/// resolution study: `stats` rows are (d, porosity mean, sd, intense share mean, sd, wall,
+/// sampled share mean, sd) over `n` replicas. A metric has stopped changing when its mean moves by
+/// less than 5 % and less than 2 standard errors of the difference; a move within 2 standard
+/// errors but larger than 5 % is not resolved by the replicas; anything else still changes.
+fn finest_verdict(stats: &[(f64, f64, f64, f64, f64, f64, f64, f64)], n: usize) -> String {
+    let [.., a, b] = stats else {
+        return String::new();
+    };
+    let judge = |name: &str, ma: f64, sa: f64, mb: f64, sb: f64| {
+        let se = ((sa * sa + sb * sb) / n as f64).sqrt();
+        let rel = 100.0 * (mb - ma) / ma.abs().max(1e-12);
+        let z = (mb - ma).abs() / se.max(1e-12);
+        let bound = 200.0 * se / ma.abs().max(1e-12);
+        if z < 2.0 && rel.abs() < 5.0 {
+            format!("{name} has stopped changing ({rel:+.1} %, {z:.1} σ)")
+        } else if z < 2.0 {
+            format!("{name} moves by {rel:+.1} % ({z:.1} σ): not resolved by {n} replicas, which cannot tell changes below ±{bound:.0} % from the scatter")
+        } else {
+            format!("{name} still changes ({rel:+.1} %, {z:.1} σ)")
+        }
+    };
+    format!(
+        "Between the two finest resolutions ({} → {} mm; converged = a mean moving by less than 5 % and less than 2 standard errors): {}; {}; {}.",
+        fmt(a.0 * 1e3),
+        fmt(b.0 * 1e3),
+        judge("the porosity", a.1, a.2, b.1, b.2),
+        judge("the intense share", a.3, a.4, b.3, b.4),
+        judge("the sampled share", a.6, a.7, b.6, b.7)
+    )
 }
 
 fn weld_skin(level: Level) -> R<Study> {
