@@ -764,12 +764,16 @@ fn weld_resolution(level: Level) -> R<Study> {
     })
 }
 
+/// One resolution of the welding resolution study: (d (m), porosity mean, sd, intense share
+/// mean, sd, mean wall time (s), sampled share mean, sd) over the replicas.
+type WeldStats = (f64, f64, f64, f64, f64, f64, f64, f64);
+
 /// Whether each welding metric stopped changing between the two finest resolutions of the
 /// resolution study: `stats` rows are (d, porosity mean, sd, intense share mean, sd, wall,
 /// sampled share mean, sd) over `n` replicas. A metric has stopped changing when its mean moves by
 /// less than 5 % and less than 2 standard errors of the difference; a move within 2 standard
 /// errors but larger than 5 % is not resolved by the replicas; anything else still changes.
-fn finest_verdict(stats: &[(f64, f64, f64, f64, f64, f64, f64, f64)], n: usize) -> String {
+fn finest_verdict(stats: &[WeldStats], n: usize) -> String {
     let [.., a, b] = stats else {
         return String::new();
     };

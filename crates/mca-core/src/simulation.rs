@@ -2342,12 +2342,11 @@ impl<D: Dim> Simulation<D> {
         // 16 B per pair instead of reading the pairs themselves through the adjacency (on two
         // cores that gather cost as much as the whole sequential fused pass).
         let lean = par && self.faces.is_none() && sl.is_none();
-        // Sequential with every pair computed and no faces: the law scatters the gather's terms.
+        // Sequential with every pair computed, no faces and the pairs sorted by (i, j) (always,
+        // unless a caller broke it): the geometry and the predictor run inside the law's sweep,
+        // just ahead of it, and the law scatters the gather's terms (`wave_law`).
         let all = sl.is_none();
-        let scatter = fused && all;
-        // ... and with the pairs sorted by (i, j) (always, unless a caller broke it): the
-        // geometry and the predictor run inside the law's sweep, just ahead of it (`wave_law`).
-        let wave = scatter && self.ws.block_end.len() == self.x.len();
+        let scatter = fused && all && self.ws.block_end.len() == self.x.len();
         // Finite-strain faces (whose law is sequential), sequential, with plasticity or
         // fracture: the face law scatters the stresses (the elastic face path gathers).
         let elastic = self.plastic.is_none() && !self.fracture;
@@ -2368,7 +2367,7 @@ impl<D: Dim> Simulation<D> {
                     open_pair_geometry(p, d1, r1, diam[p.i as usize], diam[p.j as usize]);
                 }
             };
-            if wave {
+            if scatter {
                 // (Sequential, every pair: the law's sweep computes the geometry.)
             } else if fused {
                 // Sequential: each pair scatters its share of the predictor (4b) to its two
@@ -2520,7 +2519,7 @@ impl<D: Dim> Simulation<D> {
             };
             let dsm = &mut self.dsm;
             Self::run(&self.pool, || {
-                if wave {
+                if scatter {
                 } else if fused {
                     for (i, d) in dsm.iter_mut().enumerate() {
                         *d = coeffs[mat[i] as usize].k_m * *d / vol[i];
@@ -2641,49 +2640,13 @@ impl<D: Dim> Simulation<D> {
             let skip = self.faces.is_some();
             let sums = &mut self.ws.sums3;
             sums.clear();
-            // Sequential, every pair computed, no faces: each pair scatters its terms of the
-            // gather to its two automata right after its update, while it is in cache
-            // (`scatter_pair`: bitwise the gather's sums) — elastic scenes their forces and
-            // stresses, scenes with plasticity or fracture their stresses (the forces follow
-            // the radial return and bond breaking, and are gathered after them).
-            let (fo, to, so) = (&mut self.f, &mut self.torque, &mut self.stress);
             Self::run(&self.pool, || match (par, with_motion) {
-                _ if skip || wave => {}
-                _ if scatter => {
-                    if elastic {
-                        fo.fill(D::zero());
-                        to.fill(D::Angular::default());
-                    }
-                    so.fill(Sym3::default());
-                    let mut motion_chunks = motion.chunks_mut(CHUNK);
-                    for (pc, sc) in pairs.chunks_mut(CHUNK).zip(scratch.chunks_mut(CHUNK)) {
-                        let mut mc = if with_motion {
-                            motion_chunks.next()
-                        } else {
-                            None
-                        };
-                        let mut acc = [0.0; 3];
-                        for (k, (p, s)) in pc.iter_mut().zip(sc.iter_mut()).enumerate() {
-                            let o = update(p, s, mc.as_deref_mut().map(|m| &mut m[k]));
-                            acc[0] += o[0];
-                            acc[1] += o[1];
-                            acc[2] += o[2];
-                            if p.kind == PairKind::Open {
-                                continue;
-                            }
-                            if elastic {
-                                scatter_pair::<D, true, true, false, false>(
-                                    p, s.fd, &p.n, fo, to, so,
-                                );
-                            } else {
-                                scatter_pair::<D, false, true, true, false>(
-                                    p, s.fd, &p.n, fo, to, so,
-                                );
-                            }
-                        }
-                        sums.push(acc);
-                    }
-                }
+                // Sequential, every pair computed, no faces: `wave_law` below, where each pair
+                // scatters its terms of the gather to its two automata right after its update,
+                // while it is in cache (`scatter_pair`: bitwise the gather's sums) — elastic
+                // scenes their forces and stresses, scenes with plasticity or fracture their
+                // stresses (the forces follow the radial return and bond breaking).
+                _ if skip || scatter => {}
                 (true, true) => pairs
                     .par_chunks_mut(CHUNK)
                     .zip(scratch.par_chunks_mut(CHUNK))
@@ -2709,7 +2672,7 @@ impl<D: Dim> Simulation<D> {
                         .map(chunk),
                 ),
             });
-            if wave {
+            if scatter {
                 self.wave_law(&law);
             }
             // Energy accounts, summed chunk by chunk in pair order (deterministic).
