@@ -429,6 +429,45 @@ fn open_pair_geometry<D: Dim>(p: &mut Pair<D>, d1: D::Vector, r1: f64, di: f64, 
     }
 }
 
+/// Step 4a for one pair: its new separation (minimum image, `per`) from the positions `x` (m),
+/// its length into `s.r1`, and a contact candidate's geometry ([`open_pair_geometry`], diameters
+/// `diam`).
+#[inline(always)]
+fn pair_geometry<D: Dim>(
+    per: &[Option<PeriodicAxis>; 3],
+    x: &[D::Vector],
+    diam: &[f64],
+    p: &mut Pair<D>,
+    s: &mut PairScratch,
+) {
+    let (i, j) = (p.i as usize, p.j as usize);
+    let d1 = Simulation::<D>::min_image(per, x[j] - x[i]);
+    let r1 = d1.norm2().sqrt();
+    s.r1 = r1;
+    if p.kind == PairKind::Open {
+        open_pair_geometry(p, d1, r1, diam[i], diam[j]);
+    }
+}
+
+/// [`pair_geometry`], then (sequential) the pair's two predictor terms added to its automata's
+/// sums in `dsm` (m³, before the division by the volume).
+#[inline(always)]
+fn pair_geometry_scatter<D: Dim>(
+    per: &[Option<PeriodicAxis>; 3],
+    x: &[D::Vector],
+    diam: &[f64],
+    p: &mut Pair<D>,
+    s: &mut PairScratch,
+    dsm: &mut [f64],
+) {
+    pair_geometry(per, x, diam, p, s);
+    if p.kind != PairKind::Open {
+        let t = predictor_terms(p, s.r1);
+        dsm[p.i as usize] += t[0];
+        dsm[p.j as usize] += t[1];
+    }
+}
+
 /// A pair's terms `q S Δr/r` (m³) of the mean-stress predictor of its first and second
 /// automaton at the new distance `r1` (m); a contact candidate adds +0 (a bitwise no-op to the
 /// sums, which start at +0 and so can never be −0).
@@ -2359,14 +2398,8 @@ impl<D: Dim> Simulation<D> {
             if lean {
                 terms.resize(pairs.len(), [0.0; 2]);
             }
-            let geometry = |(p, s): (&mut Pair<D>, &mut PairScratch)| {
-                let d1 = Self::min_image(&per, x[p.j as usize] - x[p.i as usize]);
-                let r1 = d1.norm2().sqrt();
-                s.r1 = r1;
-                if p.kind == PairKind::Open {
-                    open_pair_geometry(p, d1, r1, diam[p.i as usize], diam[p.j as usize]);
-                }
-            };
+            let geometry =
+                |(p, s): (&mut Pair<D>, &mut PairScratch)| pair_geometry(&per, x, diam, p, s);
             if scatter {
                 // (Sequential, every pair: the law's sweep computes the geometry.)
             } else if fused {
@@ -2377,12 +2410,7 @@ impl<D: Dim> Simulation<D> {
                 let dsm = &mut self.dsm;
                 dsm.fill(0.0);
                 let mut scatter = |p: &mut Pair<D>, s: &mut PairScratch| {
-                    geometry((&mut *p, &mut *s));
-                    if p.kind != PairKind::Open {
-                        let t = predictor_terms(p, s.r1);
-                        dsm[p.i as usize] += t[0];
-                        dsm[p.j as usize] += t[1];
-                    }
+                    pair_geometry_scatter(&per, x, diam, p, s, dsm)
                 };
                 // (Sleeping regions: inactive pairs are skipped in a loop of their own.)
                 match sl {
@@ -2701,25 +2729,16 @@ impl<D: Dim> Simulation<D> {
         // division by Ω below (it only overwrites the zz the scatter left at 0).
         let zz_now =
             (scatter || face_scatter) && !self.settings.surface_correction && !self.szz.is_empty();
-        if zz_now {
-            // The law scattered the stress sums (and, elastic, the forces): divide by Ω; then
-            // Δσ_zz = D Δσ_m (`plane_strain_zz`).
-            let (coeffs, mat, dsm) = (&self.coeffs, &self.material, &self.dsm);
-            for (i, ((s, v), z)) in self
-                .stress
-                .iter_mut()
-                .zip(&self.volume)
-                .zip(self.szz.iter_mut())
-                .enumerate()
-            {
+        if scatter || face_scatter {
+            // The law scattered the stress sums (and, elastic, the forces): divide by Ω (and,
+            // `zz_now`, Δσ_zz = D Δσ_m as `plane_strain_zz`).
+            let (coeffs, mat, dsm, szz) = (&self.coeffs, &self.material, &self.dsm, &mut self.szz);
+            for (i, (s, v)) in self.stress.iter_mut().zip(&self.volume).enumerate() {
                 *s = s.scale(1.0 / v);
-                *z += coeffs[mat[i] as usize].d * dsm[i];
-                s.zz = *z;
-            }
-        } else if scatter || face_scatter {
-            // The law scattered the stress sums (and, elastic, the forces): divide by Ω.
-            for (s, v) in self.stress.iter_mut().zip(&self.volume) {
-                *s = s.scale(1.0 / v);
+                if zz_now {
+                    szz[i] += coeffs[mat[i] as usize].d * dsm[i];
+                    s.zz = szz[i];
+                }
             }
         }
         if elastic {
@@ -2803,6 +2822,10 @@ impl<D: Dim> Simulation<D> {
         dsm.fill(0.0);
         let with_motion = !motion.is_empty();
         let (np, n) = (pairs.len(), x.len());
+        // Δσ_m = K_m Σ q S Δr/r / Ω of an automaton whose terms are all summed (as 4b).
+        let finish = |dsm: &mut [f64], i: usize| {
+            dsm[i] = coeffs[mat[i] as usize].k_m * dsm[i] / vol[i];
+        };
         // Next pair for the geometry, next automaton whose predictor is finished.
         let (mut g, mut fin) = (0usize, 0usize);
         for k0 in (0..np).step_by(CHUNK) {
@@ -2810,23 +2833,11 @@ impl<D: Dim> Simulation<D> {
             for k in k0..(k0 + CHUNK).min(np) {
                 let need = (block_end[pairs[k].j as usize] as usize).max(k + 1);
                 while g < need {
-                    let (p, s) = (&mut pairs[g], &mut scratch[g]);
-                    let (i, j) = (p.i as usize, p.j as usize);
-                    let d1 = Self::min_image(&per, x[j] - x[i]);
-                    let r1 = d1.norm2().sqrt();
-                    s.r1 = r1;
-                    if p.kind == PairKind::Open {
-                        open_pair_geometry(p, d1, r1, diam[i], diam[j]);
-                    }
-                    if p.kind != PairKind::Open {
-                        let t = predictor_terms(p, r1);
-                        dsm[i] += t[0];
-                        dsm[j] += t[1];
-                    }
+                    pair_geometry_scatter(&per, x, diam, &mut pairs[g], &mut scratch[g], dsm);
                     g += 1;
                 }
                 while fin < n && block_end[fin] as usize <= g {
-                    dsm[fin] = coeffs[mat[fin] as usize].k_m * dsm[fin] / vol[fin];
+                    finish(dsm, fin);
                     fin += 1;
                 }
                 let (p, s) = (&mut pairs[k], &mut scratch[k]);
@@ -2851,7 +2862,7 @@ impl<D: Dim> Simulation<D> {
             sums.push(acc);
         }
         while fin < n {
-            dsm[fin] = coeffs[mat[fin] as usize].k_m * dsm[fin] / vol[fin];
+            finish(dsm, fin);
             fin += 1;
         }
     }
