@@ -47,8 +47,21 @@ struct Study {
     notes: String,
 }
 
-/// A study's driver: its level in, its study out.
-type StudyFn = fn(Level) -> R<Study>;
+/// A study's driver: its level and the report's run context in, its study out.
+type StudyFn = fn(Level, &Ctx) -> R<Study>;
+
+/// What the studies share beyond their level: where long studies keep their finished runs and
+/// the checkpoints of the runs in progress (`<DIR>/checkpoints/<study>`: a killed report resumed
+/// with `--resume DIR` continues at the run, and within a run at the step, it was in), and how
+/// many welding runs may go at once.
+struct Ctx {
+    /// `<DIR>/checkpoints`, removed once the report is written.
+    checkpoints: PathBuf,
+    /// `--resume`: reuse finished runs and continue checkpointed ones.
+    resume: bool,
+    /// `--jobs`: welding runs of the resolution study at once, one thread each.
+    jobs: usize,
+}
 
 mca::codec_struct!([] Study { id, title, what, header, rows, pareto, error_label, notes });
 
@@ -62,6 +75,9 @@ fn go() -> R<()> {
     let mut level = Level::Full;
     let mut out: Option<String> = None;
     let mut resume = false;
+    let mut jobs = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
     let mut only: Option<Vec<String>> = None;
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -76,12 +92,19 @@ fn go() -> R<()> {
                     .ok_or("--only needs a comma-separated list of study ids")?;
                 only = Some(v.split(',').map(String::from).collect());
             }
+            "--jobs" => {
+                let v = it.next().ok_or("--jobs needs a value")?;
+                jobs = match v.parse::<usize>() {
+                    Ok(n) if n >= 1 => n,
+                    _ => return Err(format!("--jobs {v}: expected a whole number ≥ 1")),
+                };
+            }
             "--resume" => {
                 out = Some(it.next().ok_or("--resume needs a value")?);
                 resume = true;
             }
             "--help" | "-h" => {
-                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~4 h, half of it the welding resolution study at d = 0.1 mm)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes; the folder is removed once the report is written.");
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~4 h, half of it the welding resolution study at d = 0.1 mm)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --jobs N  welding runs of the resolution study at once, one thread each (default: the cores, here {jobs}); results do not depend on it\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes, and the resolution study's runs too (each checkpointed every 5 min while it runs); the folder is removed once the report is written.");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
@@ -101,6 +124,11 @@ fn go() -> R<()> {
     // Each study is a case: kept in <doc_dir>/checkpoints as it finishes, reused by --resume.
     let key = format!("accuracy_report {level:?}");
     let mut done = common::Finished::open(&doc_dir, "accuracy_report studies", &key, resume)?;
+    let ctx = Ctx {
+        checkpoints: doc_dir.join("checkpoints"),
+        resume,
+        jobs,
+    };
     let all: [(&str, StudyFn); 10] = [
         ("heat_resolution", heat_resolution),
         ("heat_step", heat_step),
@@ -130,7 +158,7 @@ fn go() -> R<()> {
         {
             continue;
         }
-        studies.push(done.case(name, || study(level))?);
+        studies.push(done.case(name, || study(level, &ctx))?);
     }
     write_report(
         &studies,
@@ -239,7 +267,7 @@ fn h1_run(layers: usize, solver: Solver) -> R<(f64, f64, Vec<f64>)> {
     Ok((err, wall, heat.temperatures().to_vec()))
 }
 
-fn heat_resolution(level: Level) -> R<Study> {
+fn heat_resolution(level: Level, _: &Ctx) -> R<Study> {
     let layers: Vec<usize> = match level {
         Level::Smoke => vec![13, 25, 49],
         Level::Quick => vec![13, 25, 49, 97],
@@ -277,7 +305,7 @@ fn heat_resolution(level: Level) -> R<Study> {
     })
 }
 
-fn heat_step(level: Level) -> R<Study> {
+fn heat_step(level: Level, _: &Ctx) -> R<Study> {
     let layers = if level == Level::Smoke { 25 } else { 49 };
     // The reference for the time error: explicit at 1/50 of its bound (its own time error is
     // then far below the implicit steps').
@@ -351,7 +379,7 @@ fn heat_step(level: Level) -> R<Study> {
 
 // --- mechanics ----------------------------------------------------------------------------
 
-fn wave_resolution(level: Level) -> R<Study> {
+fn wave_resolution(level: Level, _: &Ctx) -> R<Study> {
     let cells: Vec<usize> = match level {
         Level::Smoke => vec![5, 10, 20],
         Level::Quick => vec![5, 10, 20, 40],
@@ -401,7 +429,7 @@ fn wave_resolution(level: Level) -> R<Study> {
     })
 }
 
-fn step_fraction(level: Level) -> R<Study> {
+fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
     let fractions: Vec<f64> = match level {
         Level::Smoke => vec![0.25, 0.5, 0.9],
         _ => vec![0.1, 0.25, 0.5, 0.9],
@@ -498,7 +526,7 @@ fn step_fraction(level: Level) -> R<Study> {
     })
 }
 
-fn tension(level: Level) -> R<Study> {
+fn tension(level: Level, _: &Ctx) -> R<Study> {
     let mat = Material::duralumin_d16_plastic();
     let e_mod = mat.young();
     let curve = mat.plasticity.clone().expect("plastic").hardening;
@@ -580,7 +608,6 @@ fn weld_run(cfg: &Config, label: &str) -> R<(mca::fsw::Weld<D2>, mca::fsw::WeldM
     Ok((weld, m, wall, por))
 }
 
-/// One weld's table row, its wall time (s), its porosity and its intense-transfer share.
 /// A welding run's table row, wall time (s), porosity, intense share and the intense share of
 /// the sampled paths.
 fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64, f64)> {
@@ -589,7 +616,12 @@ fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64, f64)> {
         cfg.spacing * 1e3,
         cfg.mass_scaling
     );
-    let (weld, m, wall, por) = weld_run(cfg, &label)?;
+    weld_row_as(cfg, &label)
+}
+
+/// [`weld_row`] of a run shown (and checkpointed) as `label`.
+fn weld_row_as(cfg: &Config, label: &str) -> R<(Vec<String>, f64, f64, f64, f64)> {
+    let (weld, m, wall, por) = weld_run(cfg, label)?;
     Ok((
         vec![
             fmt(cfg.spacing * 1e3),
@@ -610,7 +642,72 @@ fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64, f64)> {
     ))
 }
 
-fn weld_mass_scaling(level: Level) -> R<Study> {
+/// A welding run's table row and (wall time (s), porosity, intense share, sampled share).
+type WeldRow = (Vec<String>, [f64; 4]);
+
+/// The rows of the welding runs `cfgs` (label, configuration), in their order. Runs that
+/// finished in an earlier, killed report are read back (with `--resume`); the others run
+/// `ctx.jobs` at once, finest first (the longest first keeps the last ones short), each recorded
+/// in the study's ledger (`<checkpoints>/<study>`, checked against `key`) the moment it ends and
+/// checkpointed while it runs. Each run is bitwise the same whatever runs beside it.
+fn weld_rows(ctx: &Ctx, study: &str, key: &str, cfgs: &[(String, Config)]) -> R<Vec<WeldRow>> {
+    use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+    let dir = ctx.checkpoints.join(study);
+    let mut ledger = common::Finished::open(&dir, "accuracy_report runs", key, ctx.resume)?;
+    let mut out: Vec<Option<WeldRow>> = Vec::with_capacity(cfgs.len());
+    for (label, _) in cfgs {
+        out.push(ledger.earlier(label)?);
+    }
+    let mut todo: Vec<usize> = (0..cfgs.len()).filter(|&k| out[k].is_none()).collect();
+    todo.sort_by(|&a, &b| cfgs[a].1.spacing.total_cmp(&cfgs[b].1.spacing));
+    let runs = dir.join("runs");
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, R<WeldRow>)>();
+    let workers = ctx.jobs.min(todo.len());
+    std::thread::scope(|s| -> R<()> {
+        for _ in 0..workers {
+            let (tx, todo, next, runs) = (tx.clone(), &todo, &next, &runs);
+            s.spawn(move || {
+                while let Some(&i) = todo.get(next.fetch_add(1, Relaxed)) {
+                    let (label, cfg) = &cfgs[i];
+                    let cfg = Config {
+                        checkpoints: Some(runs.clone()),
+                        resume: ctx.resume.then(|| runs.display().to_string()),
+                        ..cfg.clone()
+                    };
+                    let r =
+                        weld_row_as(&cfg, label).map(|(row, w, p, sh, ss)| (row, [w, p, sh, ss]));
+                    let failed = r.is_err();
+                    if tx.send((i, r)).is_err() || failed {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut first_error = None;
+        for (i, r) in rx {
+            match r {
+                Ok(row) => {
+                    ledger.record(&cfgs[i].0, &row)?;
+                    out[i] = Some(row);
+                }
+                Err(e) => {
+                    // No new runs start; the ones running finish (and are recorded).
+                    next.store(usize::MAX / 2, Relaxed);
+                    first_error.get_or_insert(format!("{}: {e}", cfgs[i].0));
+                }
+            }
+        }
+        first_error.map_or(Ok(()), Err)
+    })?;
+    out.into_iter()
+        .zip(cfgs)
+        .map(|(r, (label, _))| r.ok_or_else(|| format!("{label}: did not run")))
+        .collect()
+}
+
+fn weld_mass_scaling(level: Level, _: &Ctx) -> R<Study> {
     let scales: Vec<f64> = match level {
         Level::Full => vec![1.0, 10.0, 100.0, 1000.0],
         _ => vec![10.0, 100.0, 1000.0],
@@ -648,7 +745,7 @@ fn weld_mass_scaling(level: Level) -> R<Study> {
     })
 }
 
-fn weld_resolution(level: Level) -> R<Study> {
+fn weld_resolution(level: Level, ctx: &Ctx) -> R<Study> {
     let ds: Vec<f64> = match level {
         Level::Full => vec![5e-4, 4e-4, 3e-4, 2.5e-4, 2e-4, 1.5e-4, 1e-4],
         _ => vec![5e-4, 4e-4],
@@ -660,6 +757,23 @@ fn weld_resolution(level: Level) -> R<Study> {
         Level::Full => &[0.0, 1.0 / 3.0, 2.0 / 3.0],
         _ => &[0.0, 0.5],
     };
+    let mut cfgs = Vec::new();
+    for &d in &ds {
+        for &shift in replicas {
+            let cfg = Config {
+                spacing: d,
+                v_trans: 0.4,
+                travel: 5.5e-3,
+                threads: if ctx.jobs > 1 { 1 } else { 2 },
+                pin_shift: shift * d,
+                ..Config::default()
+            };
+            let label = format!("weld d = {} mm, shift {} d", fmt(d * 1e3), fmt(shift));
+            cfgs.push((label, cfg));
+        }
+    }
+    let key = format!("weld_resolution {level:?}");
+    let mut results = weld_rows(ctx, "weld_resolution", &key, &cfgs)?.into_iter();
     let mut rows = Vec::new();
     let mut stats = Vec::new();
     for &d in &ds {
@@ -668,15 +782,8 @@ fn weld_resolution(level: Level) -> R<Study> {
         let mut sampled = Vec::new();
         let mut wall_sum = 0.0;
         for &shift in replicas {
-            let cfg = Config {
-                spacing: d,
-                v_trans: 0.4,
-                travel: 5.5e-3,
-                threads: 2,
-                pin_shift: shift * d,
-                ..Config::default()
-            };
-            let (mut row, wall, p, sh, ss) = weld_row(&cfg)?;
+            let (mut row, [wall, p, sh, ss]) =
+                results.next().ok_or("weld resolution: a run is missing")?;
             row.insert(1, fmt(shift));
             share.push(sh);
             sampled.push(ss);
@@ -800,7 +907,7 @@ fn finest_verdict(stats: &[WeldStats], n: usize) -> String {
     )
 }
 
-fn weld_skin(level: Level) -> R<Study> {
+fn weld_skin(level: Level, _: &Ctx) -> R<Study> {
     let skins: Vec<f64> = match level {
         Level::Full => vec![0.05, 0.1, 0.2, 0.4, 0.8],
         _ => vec![0.1, 0.4],
@@ -864,7 +971,7 @@ fn weld_skin(level: Level) -> R<Study> {
     })
 }
 
-fn pulse_sleep(level: Level) -> R<Study> {
+fn pulse_sleep(level: Level, _: &Ctx) -> R<Study> {
     use mca::core::experiments::{probe_error, pulse_through_bar};
     let (length, thresholds): (f64, Vec<f64>) = match level {
         Level::Full => (400.0, vec![1e-2, 1e-3, 1e-4, 1e-5]),
@@ -933,7 +1040,7 @@ fn pulse_sleep(level: Level) -> R<Study> {
     })
 }
 
-fn weld_sleep(level: Level) -> R<Study> {
+fn weld_sleep(level: Level, _: &Ctx) -> R<Study> {
     // None: sleeping regions off (the reference).
     let thresholds: Vec<Option<f64>> = match level {
         Level::Full => vec![None, Some(0.3), Some(1.0), Some(3.0)],

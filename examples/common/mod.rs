@@ -406,16 +406,40 @@ impl Finished {
         name: &str,
         run: impl FnOnce() -> Result<T, String>,
     ) -> Result<T, String> {
-        use mca::core::checkpoint::{Codec, Reader, Writer};
-        if let Some((_, b)) = self.done.iter().find(|(n, _)| n == name) {
-            let e = |e: mca::McaError| e.to_string();
-            let mut r = Reader::payload(b, name);
-            let t = T::get(&mut r).map_err(e)?;
-            r.finish().map_err(e)?;
-            eprintln!("{name}: finished earlier, result reused");
+        if let Some(t) = self.earlier(name)? {
             return Ok(t);
         }
         let t = run()?;
+        self.record(name, &t)?;
+        Ok(t)
+    }
+
+    /// The result of case `name` if it finished before (read back from the ledger), `None` if
+    /// it has not.
+    pub fn earlier<T: mca::core::checkpoint::Codec>(
+        &self,
+        name: &str,
+    ) -> Result<Option<T>, String> {
+        use mca::core::checkpoint::Reader;
+        let Some((_, b)) = self.done.iter().find(|(n, _)| n == name) else {
+            return Ok(None);
+        };
+        let e = |e: mca::McaError| e.to_string();
+        let mut r = Reader::payload(b, name);
+        let t = T::get(&mut r).map_err(e)?;
+        r.finish().map_err(e)?;
+        eprintln!("{name}: finished earlier, result reused");
+        Ok(Some(t))
+    }
+
+    /// Record the result `t` of case `name` in the ledger (written atomically to disk before
+    /// this returns).
+    pub fn record<T: mca::core::checkpoint::Codec>(
+        &mut self,
+        name: &str,
+        t: &T,
+    ) -> Result<(), String> {
+        use mca::core::checkpoint::{Codec, Writer};
         let mut w = Writer::new();
         t.put(&mut w);
         self.done.push((name.to_string(), w.as_bytes().to_vec()));
@@ -423,7 +447,7 @@ impl Finished {
         self.done.put(&mut w);
         self.ck
             .write(self.done.len() as u64, &w.finish(&self.kind))
-            .map_err(|e| e.to_string())?;
-        Ok(t)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
     }
 }
