@@ -609,18 +609,8 @@ fn weld_run(cfg: &Config, label: &str) -> R<(mca::fsw::Weld<D2>, mca::fsw::WeldM
 }
 
 /// A welding run's table row, wall time (s), porosity, intense share and the intense share of
-/// the sampled paths.
-fn weld_row(cfg: &Config) -> R<(Vec<String>, f64, f64, f64, f64)> {
-    let label = format!(
-        "weld d = {} mm, s = {}",
-        cfg.spacing * 1e3,
-        cfg.mass_scaling
-    );
-    weld_row_as(cfg, &label)
-}
-
-/// [`weld_row`] of a run shown (and checkpointed) as `label`.
-fn weld_row_as(cfg: &Config, label: &str) -> R<(Vec<String>, f64, f64, f64, f64)> {
+/// the sampled paths; the run is shown (and checkpointed) as `label`.
+fn weld_row(cfg: &Config, label: &str) -> R<(Vec<String>, f64, f64, f64, f64)> {
     let (weld, m, wall, por) = weld_run(cfg, label)?;
     Ok((
         vec![
@@ -649,8 +639,15 @@ type WeldRow = (Vec<String>, [f64; 4]);
 /// finished in an earlier, killed report are read back (with `--resume`); the others run
 /// `ctx.jobs` at once, finest first (the longest first keeps the last ones short), each recorded
 /// in the study's ledger (`<checkpoints>/<study>`, checked against `key`) the moment it ends and
-/// checkpointed while it runs. Each run is bitwise the same whatever runs beside it.
-fn weld_rows(ctx: &Ctx, study: &str, key: &str, cfgs: &[(String, Config)]) -> R<Vec<WeldRow>> {
+/// checkpointed while it runs. Each run is bitwise the same whatever runs beside it; `jobs` is 1
+/// where the study compares wall times (another run beside one would blur them).
+fn weld_rows(
+    ctx: &Ctx,
+    study: &str,
+    key: &str,
+    cfgs: &[(String, Config)],
+    jobs: usize,
+) -> R<Vec<WeldRow>> {
     use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
     let dir = ctx.checkpoints.join(study);
     let mut ledger = common::Finished::open(&dir, "accuracy_report runs", key, ctx.resume)?;
@@ -663,7 +660,7 @@ fn weld_rows(ctx: &Ctx, study: &str, key: &str, cfgs: &[(String, Config)]) -> R<
     let runs = dir.join("runs");
     let next = AtomicUsize::new(0);
     let (tx, rx) = std::sync::mpsc::channel::<(usize, R<WeldRow>)>();
-    let workers = ctx.jobs.min(todo.len());
+    let workers = jobs.min(todo.len());
     std::thread::scope(|s| -> R<()> {
         for _ in 0..workers {
             let (tx, todo, next, runs) = (tx.clone(), &todo, &next, &runs);
@@ -675,8 +672,7 @@ fn weld_rows(ctx: &Ctx, study: &str, key: &str, cfgs: &[(String, Config)]) -> R<
                         resume: ctx.resume.then(|| runs.display().to_string()),
                         ..cfg.clone()
                     };
-                    let r =
-                        weld_row_as(&cfg, label).map(|(row, w, p, sh, ss)| (row, [w, p, sh, ss]));
+                    let r = weld_row(&cfg, label).map(|(row, w, p, sh, ss)| (row, [w, p, sh, ss]));
                     let failed = r.is_err();
                     if tx.send((i, r)).is_err() || failed {
                         break;
@@ -686,10 +682,18 @@ fn weld_rows(ctx: &Ctx, study: &str, key: &str, cfgs: &[(String, Config)]) -> R<
         }
         drop(tx);
         let mut first_error = None;
+        let mut finished = 0;
         for (i, r) in rx {
             match r {
                 Ok(row) => {
                     ledger.record(&cfgs[i].0, &row)?;
+                    finished += 1;
+                    common::say(&format!(
+                        "{}: finished in {:.0} s ({finished} of {} to run)",
+                        cfgs[i].0,
+                        row.1[0],
+                        todo.len()
+                    ));
                     out[i] = Some(row);
                 }
                 Err(e) => {
@@ -707,24 +711,31 @@ fn weld_rows(ctx: &Ctx, study: &str, key: &str, cfgs: &[(String, Config)]) -> R<
         .collect()
 }
 
-fn weld_mass_scaling(level: Level, _: &Ctx) -> R<Study> {
+fn weld_mass_scaling(level: Level, ctx: &Ctx) -> R<Study> {
     let scales: Vec<f64> = match level {
         Level::Full => vec![1.0, 10.0, 100.0, 1000.0],
         _ => vec![10.0, 100.0, 1000.0],
     };
+    let cfgs: Vec<(String, Config)> = scales
+        .iter()
+        .map(|&s| {
+            let cfg = Config {
+                spacing: 5e-4,
+                mass_scaling: s,
+                v_trans: 1.0,
+                travel: 6e-3,
+                threads: 2,
+                ..Config::default()
+            };
+            (format!("weld d = 0.5 mm, s = {s}"), cfg)
+        })
+        .collect();
+    // One run at a time: the study compares their wall times.
+    let key = format!("weld_mass_scaling {level:?}");
     let mut rows = Vec::new();
     let mut pareto = Vec::new();
     let mut runs = Vec::new();
-    for &s in &scales {
-        let cfg = Config {
-            spacing: 5e-4,
-            mass_scaling: s,
-            v_trans: 1.0,
-            travel: 6e-3,
-            threads: 2,
-            ..Config::default()
-        };
-        let (row, wall, por, _, _) = weld_row(&cfg)?;
+    for (row, [wall, por, _, _]) in weld_rows(ctx, "weld_mass_scaling", &key, &cfgs, 1)? {
         rows.push(row);
         runs.push((wall, por));
     }
@@ -773,7 +784,7 @@ fn weld_resolution(level: Level, ctx: &Ctx) -> R<Study> {
         }
     }
     let key = format!("weld_resolution {level:?}");
-    let mut results = weld_rows(ctx, "weld_resolution", &key, &cfgs)?.into_iter();
+    let mut results = weld_rows(ctx, "weld_resolution", &key, &cfgs, ctx.jobs)?.into_iter();
     let mut rows = Vec::new();
     let mut stats = Vec::new();
     for &d in &ds {

@@ -18,9 +18,23 @@ pub fn output_dir(dir: &str) -> Result<PathBuf, String> {
     Ok(p)
 }
 
+/// The process's progress bars: runs going at once (the accuracy report's jobs) stack their bars
+/// instead of drawing over each other.
+fn bars() -> &'static indicatif::MultiProgress {
+    static BARS: std::sync::OnceLock<indicatif::MultiProgress> = std::sync::OnceLock::new();
+    BARS.get_or_init(indicatif::MultiProgress::new)
+}
+
+/// A line on stderr above the progress bars (plain `eprintln!` when they are not drawn).
+pub fn say(line: &str) {
+    if bars().is_hidden() || bars().println(line).is_err() {
+        eprintln!("{line}");
+    }
+}
+
 /// A progress bar on stderr.
 pub fn progress(n: u64, what: &str) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(n);
+    let pb = bars().add(indicatif::ProgressBar::new(n));
     pb.set_style(
         indicatif::ProgressStyle::with_template(
             "{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} (eta {eta})",
