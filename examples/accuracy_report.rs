@@ -199,6 +199,25 @@ fn weld_mass_scaling_advice(studies: &[Study]) -> String {
     )
 }
 
+/// The welding half of the resolution advice: the resolution study's verdict on its two finest
+/// resolutions (its notes' last sentence, [`finest_verdict`]).
+fn weld_resolution_advice(studies: &[Study]) -> String {
+    let verdict = studies
+        .iter()
+        .find(|s| s.id == "weld_resolution")
+        .and_then(|s| {
+            s.notes
+                .find("Between the two finest")
+                .map(|k| &s.notes[k..])
+        });
+    match verdict {
+        Some(v) => {
+            format!("the welding metrics (study *Resolution — the 2D welding metrics*): {v}")
+        }
+        None => "the welding resolution study is not in the smoke report.".into(),
+    }
+}
+
 /// The sleeping-region advice, from the two studies' own rows (speed-up, error, share asleep).
 fn sleep_advice(studies: &[Study]) -> String {
     let find = |id: &str| studies.iter().find(|s| s.id == id);
@@ -1205,7 +1224,11 @@ fn write_report(
     let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 (study *Time step*), the margin is for spins and contacts (validation N1).");
     let _ = writeln!(md, "- Heat: explicit with automatic super-cycling at 0.9 of the bound (`Solver::Explicit`), the most accurate and, up to 10⁵ automata here, the cheapest; implicit when a long interval must be covered in few steps (study *Heat*).");
     let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*). {}", weld_mass_scaling_advice(studies));
-    let _ = writeln!(md, "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the welding metrics have not converged at the quick resolutions (study *Resolution — the 2D welding metrics*).");
+    let _ = writeln!(
+        md,
+        "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); {}",
+        weld_resolution_advice(studies)
+    );
     let _ = writeln!(md, "- {}", sleep_advice(studies));
     let path = doc_dir.join("accuracy.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;
