@@ -468,6 +468,19 @@ fn pair_geometry_scatter<D: Dim>(
     }
 }
 
+/// Step 4b's finish for automaton `i`: `Δσ_m = K_m Σ q S Δr/r / Ω` (Pa) from its summed
+/// predictor terms `sum` (m³), with its material's `K_m` and its volume Ω (m³).
+#[inline(always)]
+fn predictor_increment(
+    coeffs: &[LawCoefficients],
+    mat: &[u16],
+    vol: &[f64],
+    i: usize,
+    sum: f64,
+) -> f64 {
+    coeffs[mat[i] as usize].k_m * sum / vol[i]
+}
+
 /// A pair's terms `q S Δr/r` (m³) of the mean-stress predictor of its first and second
 /// automaton at the new distance `r1` (m); a contact candidate adds +0 (a bitwise no-op to the
 /// sums, which start at +0 and so can never be −0).
@@ -2534,7 +2547,7 @@ impl<D: Dim> Simulation<D> {
                         return;
                     }
                 }
-                *dsm = km * s / vol[i];
+                *dsm = predictor_increment(coeffs, mat, vol, i, s);
             };
             // The lean parallel gather: the terms the geometry pass left in the workspace.
             let terms = &self.ws.terms;
@@ -2543,14 +2556,14 @@ impl<D: Dim> Simulation<D> {
                 for &e in &adj[start[i] as usize..start[i + 1] as usize] {
                     s += terms[(e >> 1) as usize][(e & 1) as usize];
                 }
-                *dsm = coeffs[mat[i] as usize].k_m * s / vol[i];
+                *dsm = predictor_increment(coeffs, mat, vol, i, s);
             };
             let dsm = &mut self.dsm;
             Self::run(&self.pool, || {
                 if scatter {
                 } else if fused {
                     for (i, d) in dsm.iter_mut().enumerate() {
-                        *d = coeffs[mat[i] as usize].k_m * *d / vol[i];
+                        *d = predictor_increment(coeffs, mat, vol, i, *d);
                     }
                 } else if lean {
                     dsm.par_iter_mut().enumerate().for_each(lean_body)
@@ -2824,7 +2837,7 @@ impl<D: Dim> Simulation<D> {
         let (np, n) = (pairs.len(), x.len());
         // Δσ_m = K_m Σ q S Δr/r / Ω of an automaton whose terms are all summed (as 4b).
         let finish = |dsm: &mut [f64], i: usize| {
-            dsm[i] = coeffs[mat[i] as usize].k_m * dsm[i] / vol[i];
+            dsm[i] = predictor_increment(coeffs, mat, vol, i, dsm[i]);
         };
         // Next pair for the geometry, next automaton whose predictor is finished.
         let (mut g, mut fin) = (0usize, 0usize);
