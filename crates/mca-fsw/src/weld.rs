@@ -17,6 +17,13 @@ pub struct Plates {
     /// Width across the weld of both plates together, y (m; default 10e-3).
     pub width: f64,
     /// Automaton size d (m). Not published; the quick profile uses 2.5e-4.
+    ///
+    /// Recommended (docs/accuracy.md, study *Resolution — the 2D welding metrics*, three
+    /// replicas from 0.5 to 0.1 mm): compare runs at one resolution only. From 0.15 to 0.1 mm
+    /// (`fsw2d --paper`) the porosity moves by +8.6 % at 0.3 standard errors, no change three
+    /// replicas can resolve; the intense-transfer share still rises (+21 %) and its filtered
+    /// counterpart [`WeldMetrics::sampled_transfer`] still falls (−10 %): no resolution run
+    /// makes the transfer metrics converge.
     pub spacing: f64,
     /// Pin diameter (m; 3e-3).
     pub pin_diameter: f64,
@@ -748,7 +755,9 @@ pub struct Plates3 {
     pub width: f64,
     /// Thickness, z (m; 2.5e-3).
     pub thickness: f64,
-    /// Automaton size d (m). Not published; the quick profile uses 5e-4.
+    /// Automaton size d (m). Not published; the quick profile uses 5e-4. No resolution study
+    /// in 3D: the 2D one ([`Plates::spacing`]) says the porosity settles (within three
+    /// replicas' scatter) near d = 0.1 mm and the transfer metrics do not settle by then.
     pub spacing: f64,
     /// Pin radius (m). Not published: 1.5e-3, as the 2D pin.
     pub pin_radius: f64,
