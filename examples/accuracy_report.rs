@@ -45,6 +45,20 @@ struct Study {
     pareto: Vec<(f64, f64)>,
     error_label: String,
     notes: String,
+    /// A second figure, where the study has one: its metrics against its parameter.
+    bands: Option<Bands>,
+}
+
+/// A study's second figure: metrics against the study's parameter, each point a mean over
+/// replicas with their standard deviation as an error bar.
+struct Bands {
+    title: String,
+    xlabel: String,
+    ylabel: String,
+    /// (label, points (x, mean, sd)).
+    series: Vec<(String, Vec<[f64; 3]>)>,
+    /// Heights of thin horizontal guides (the convergence band, say).
+    guides: Vec<f64>,
 }
 
 /// A study's driver: its level and the report's run context in, its study out.
@@ -63,7 +77,8 @@ struct Ctx {
     jobs: usize,
 }
 
-mca::codec_struct!([] Study { id, title, what, header, rows, pareto, error_label, notes });
+mca::codec_struct!([] Study { id, title, what, header, rows, pareto, error_label, notes, bands });
+mca::codec_struct!([] Bands { title, xlabel, ylabel, series, guides });
 
 fn observed_order(h: &[f64], e: &[f64]) -> Vec<f64> {
     (1..h.len())
@@ -321,6 +336,7 @@ fn heat_resolution(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "L2 error of T1 − T0".into(),
         notes: "Second order in the plane spacing, as a two-point flux on a regular packing must be.".into(),
+        bands: None,
     })
 }
 
@@ -393,6 +409,7 @@ fn heat_step(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "L2 error vs erf".into(),
         notes: "Backward Euler is first order in time; the explicit solver at 0.9 of its bound is both the most accurate and, at this size, the cheapest. The implicit solver pays off when the thermal bound is far below the interval to cover with few steps.".into(),
+        bands: None,
     })
 }
 
@@ -445,6 +462,7 @@ fn wave_resolution(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "|c/c_p − 1|".into(),
         notes: "Second order in d/λ (dispersion of the discrete lattice).".into(),
+        bands: None,
     })
 }
 
@@ -542,6 +560,7 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "|c/c_p − 1|".into(),
         notes: "Velocity Verlet's phase error (ω Δt)²/24 stiffens the wave slightly as the step grows, partly cancelling the lattice dispersion (which softens it): at this resolution the error is dominated by space, so the step can go to 0.9 of critical for waves. The default 0.5 is kept for the rotational modes and contacts (N1).".to_string() + &threshold,
+        bands: None,
     })
 }
 
@@ -614,6 +633,7 @@ fn tension(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "|error at 5 %|".into(),
         notes: "Mass scaling multiplies the step by √s, so the same number of relaxation steps covers √s more time: at fixed steps it costs nothing in time and, in this quasi-static test, little in the curve.".into(),
+        bands: None,
     })
 }
 
@@ -772,6 +792,7 @@ fn weld_mass_scaling(level: Level, ctx: &Ctx) -> R<Study> {
         pareto,
         error_label: "|porosity − porosity(smallest s)|".into(),
         notes: "The kinetic/stored energy ratio is the indicator: it grows with s as inertia becomes comparable to the stresses (ρ_s V_rot² against σ_y).".into(),
+        bands: None,
     })
 }
 
@@ -898,7 +919,42 @@ fn weld_resolution(level: Level, ctx: &Ctx) -> R<Study> {
         pareto,
         error_label: "|mean porosity − mean porosity(finest)|".into(),
         notes: format!("{verdict}The replicas' scatter of the porosity (sd/mean): {}. A change smaller than about 2 standard errors is not resolved by this many replicas. {}", scatter.join(", "), finest_verdict(&stats, replicas.len())),
+        bands: Some(weld_bands(&stats)),
     })
+}
+
+/// The resolution study's second figure: each metric's mean ± sd over the replicas against d,
+/// divided by the finest resolution's mean (1 = the finest value; the guides at 0.95 and 1.05
+/// are the "few percent" of the question).
+fn weld_bands(stats: &[WeldStats]) -> Bands {
+    let last = stats[stats.len() - 1];
+    let rel = |m: fn(&WeldStats) -> (f64, f64), reference: f64| -> Vec<[f64; 3]> {
+        let r = reference.abs().max(1e-12);
+        stats
+            .iter()
+            .map(|s| {
+                let (mean, sd) = m(s);
+                [s.0 * 1e3, mean / r, sd / r]
+            })
+            .collect()
+    };
+    Bands {
+        title: "The 2D welding metrics against resolution".into(),
+        xlabel: "automaton size d (mm)".into(),
+        ylabel: "mean ± sd over the replicas / mean at the finest d".into(),
+        series: vec![
+            ("porosity".into(), rel(|s| (s.1, s.2), last.1)),
+            (
+                "intense share (published)".into(),
+                rel(|s| (s.3, s.4), last.3),
+            ),
+            (
+                "sampled share (filtered)".into(),
+                rel(|s| (s.6, s.7), last.6),
+            ),
+        ],
+        guides: vec![0.95, 1.0, 1.05],
+    }
 }
 
 /// One resolution of the welding resolution study: (d (m), porosity mean, sd, intense share
@@ -998,6 +1054,7 @@ fn weld_skin(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "|porosity − porosity(skin 0.2)|".into(),
         notes: format!("Across the skins the porosity moves by up to {max_dp:.4} and the intense share by up to {max_ds:.4} from the default skin's run — through rounding alone, which the chaotic stirring amplifies: compare the replicas' scatter at d = 0.4 mm in the resolution study above. The wall time spans {fast:.0}–{slow:.0} s. The default 0.2 is kept (search a few per cent of the step)."),
+        bands: None,
     })
 }
 
@@ -1067,6 +1124,7 @@ fn pulse_sleep(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "probe error".into(),
         notes: format!("The error is first order in the threshold (observed orders {}): a sleeper ahead of the front wakes once the front's load has given it v_s, so the probe lags by a few v_s. The ledger is as closed as without sleeping. The gain is the share asleep: here the region ahead of the front and, behind it, the automata the pulse has left at rest.", orders.iter().map(|o| format!("{o:.2}")).collect::<Vec<_>>().join(", ")),
+        bands: None,
     })
 }
 
@@ -1155,10 +1213,28 @@ fn weld_sleep(level: Level, _: &Ctx) -> R<Study> {
         pareto,
         error_label: "|porosity − porosity(no sleep)|".into(),
         notes: format!("Against the run without sleeping: {}. Compare the changes with the replicas' scatter at d = 0.4 mm in the resolution study (a change below it is not measurable with one run).", changes.join("; ")),
+        bands: None,
     })
 }
 
 // --- report ---------------------------------------------------------------------------------
+
+/// Draw a study's second figure (`Bands`) as a PNG.
+fn draw_bands(png: &Path, b: &Bands) -> R<()> {
+    const COLOURS: [(u8, u8, u8); 4] =
+        [(200, 30, 30), (30, 90, 200), (20, 150, 60), (150, 60, 170)];
+    let bands: Vec<common::Band> = b
+        .series
+        .iter()
+        .enumerate()
+        .map(|(k, (label, points))| common::Band {
+            label,
+            points: points.clone(),
+            color: COLOURS[k % COLOURS.len()],
+        })
+        .collect();
+    common::band_plot(png, &b.title, &b.xlabel, &b.ylabel, &bands, &b.guides)
+}
 
 fn write_report(
     studies: &[Study],
@@ -1219,6 +1295,11 @@ fn write_report(
             }],
         )?;
         let _ = writeln!(md, "\n{}\n\n![{}]({})\n", s.notes, s.id, rel(&png));
+        if let Some(b) = &s.bands {
+            let png = fig_dir.join(format!("accuracy_{}_metrics.png", s.id));
+            draw_bands(&png, b)?;
+            let _ = writeln!(md, "![{}]({})\n", b.title, rel(&png));
+        }
     }
     let _ = writeln!(md, "## Recommended defaults\n");
     let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 (study *Time step*), the margin is for spins and contacts (validation N1).");

@@ -57,7 +57,75 @@ pub struct Series<'a> {
     pub thin: bool,
 }
 
-/// Write a PNG line plot.
+/// Series with at most this many points get a marker at each (sweeps, not time series).
+const MARKED: usize = 40;
+
+/// The data range of `points` padded for drawing: (x0, x1, y0, y1), 3 % of the x range on each
+/// side so that the end points (and their markers) sit inside the frame, 5 % of the y range.
+fn padded_range(points: impl Iterator<Item = (f64, f64)>) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in points {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0.is_nan() || x1.is_nan() || x0 >= x1 {
+        x1 = x0 + 1.0;
+    }
+    if y0.is_nan() || y1.is_nan() || y0 >= y1 {
+        y1 = y0 + 1.0;
+    }
+    let (px, py) = (0.03 * (x1 - x0), 0.05 * (y1 - y0));
+    (x0 - px, x1 + px, y0 - py, y1 + py)
+}
+
+/// The corner of the frame `(x0, x1, y0, y1)` that the fewest `points` fall in (a box of 40 % ×
+/// 25 % of the frame): where the legend hides the least. Ties go to the lower right.
+fn legend_corner(
+    points: impl Iterator<Item = (f64, f64)>,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> SeriesLabelPosition {
+    // Lower right, upper right, lower left, upper left.
+    let mut count = [0usize; 4];
+    for (x, y) in points {
+        let (u, v) = ((x - x0) / (x1 - x0), (y - y0) / (y1 - y0));
+        let (right, left) = (u > 0.6, u < 0.4);
+        let (upper, lower) = (v > 0.75, v < 0.25);
+        for (k, inside) in [right && lower, right && upper, left && lower, left && upper]
+            .into_iter()
+            .enumerate()
+        {
+            count[k] += usize::from(inside);
+        }
+    }
+    let best = (0..4).min_by_key(|&k| count[k]).unwrap_or(0);
+    [
+        SeriesLabelPosition::LowerRight,
+        SeriesLabelPosition::UpperRight,
+        SeriesLabelPosition::LowerLeft,
+        SeriesLabelPosition::UpperLeft,
+    ][best]
+        .clone()
+}
+
+/// A polyline's points with three more on each segment (for [`legend_corner`]: a long segment
+/// through a corner counts as being there).
+fn densify(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = points.to_vec();
+    for w in points.windows(2) {
+        for t in [0.25, 0.5, 0.75] {
+            out.push((
+                w[0].0 + t * (w[1].0 - w[0].0),
+                w[0].1 + t * (w[1].1 - w[0].1),
+            ));
+        }
+    }
+    out
+}
+
+/// Write a PNG line plot. Series of up to 40 points (sweeps) are marked point by point; the
+/// legend goes in the emptiest corner.
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -69,28 +137,16 @@ pub fn line_plot(
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
     let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for s in series {
-        for &(x, y) in &s.points {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    if x0.is_nan() || x1.is_nan() || x0 >= x1 {
-        x1 = x0 + 1.0;
-    }
-    if y0.is_nan() || y1.is_nan() || y0 >= y1 {
-        y1 = y0 + 1.0;
-    }
-    let pad = 0.05 * (y1 - y0);
+    let all = || series.iter().flat_map(|s| s.points.iter().copied());
+    let (x0, x1, y0, y1) = padded_range(all());
+    // (The y axis keeps 0 in view when every value is positive.)
+    let frame = (x0, x1, y0.min(0.0), y1);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 26))
         .margin(20)
         .x_label_area_size(50)
         .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, (y0 - pad).min(0.0)..y1 + pad)
+        .build_cartesian_2d(frame.0..frame.1, frame.2..frame.3)
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
@@ -111,13 +167,131 @@ pub fn line_plot(
             .map_err(|e| err(&e))?
             .label(s.label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+        if !s.thin && s.points.len() <= MARKED {
+            chart
+                .draw_series(s.points.iter().map(|&p| Circle::new(p, 5, c.filled())))
+                .map_err(|e| err(&e))?;
+        }
     }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .label_font(("sans-serif", 16))
-        .position(SeriesLabelPosition::LowerRight)
+        .position(legend_corner(
+            series.iter().flat_map(|s| densify(&s.points)),
+            frame,
+        ))
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// One curve of a plot with error bars: points (x, mean, standard deviation).
+pub struct Band<'a> {
+    /// Legend label.
+    pub label: &'a str,
+    /// Points (x, y, sd): a marker at (x, y), a bar from y − sd to y + sd.
+    pub points: Vec<[f64; 3]>,
+    /// RGB colour.
+    pub color: (u8, u8, u8),
+}
+
+/// Write a PNG plot of means with error bars (`bands`, each drawn slightly apart in x so that
+/// bars at one x do not hide each other) and thin grey horizontal guides at the heights `guides`.
+pub fn band_plot(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    bands: &[Band],
+    guides: &[f64],
+) -> Result<(), String> {
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let ends = bands.iter().flat_map(|b| {
+        b.points
+            .iter()
+            .flat_map(|&[x, y, sd]| [(x, y - sd), (x, y + sd)])
+    });
+    let frame = padded_range(ends.chain(guides.iter().filter_map(|&g| {
+        let x = bands.iter().flat_map(|b| b.points.first()).next()?[0];
+        Some((x, g))
+    })));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 26))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(frame.0..frame.1, frame.2..frame.3)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let grey = RGBColor(120, 120, 120);
+    for &g in guides {
+        chart
+            .draw_series(LineSeries::new(
+                [(frame.0, g), (frame.1, g)],
+                grey.stroke_width(1),
+            ))
+            .map_err(|e| err(&e))?;
+    }
+    // Neighbouring bands side by side: 0.8 % of the frame's width apart.
+    let gap = 0.008 * (frame.1 - frame.0);
+    let n = bands.len() as f64;
+    let cap = 0.004 * (frame.1 - frame.0);
+    for (k, b) in bands.iter().enumerate() {
+        let c = RGBColor(b.color.0, b.color.1, b.color.2);
+        let dx = (k as f64 - 0.5 * (n - 1.0)) * gap;
+        let pts: Vec<(f64, f64)> = b.points.iter().map(|&[x, y, _]| (x + dx, y)).collect();
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(3)))
+            .map_err(|e| err(&e))?
+            .label(b.label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.filled())))
+            .map_err(|e| err(&e))?;
+        for &[x, y, sd] in &b.points {
+            let x = x + dx;
+            for seg in [
+                vec![(x, y - sd), (x, y + sd)],
+                vec![(x - cap, y - sd), (x + cap, y - sd)],
+                vec![(x - cap, y + sd), (x + cap, y + sd)],
+            ] {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(seg, c.stroke_width(2))))
+                    .map_err(|e| err(&e))?;
+            }
+        }
+    }
+    // The legend avoids the lines and the error bars.
+    let all = bands.iter().flat_map(|b| {
+        let line: Vec<(f64, f64)> = b.points.iter().map(|&[x, y, _]| (x, y)).collect();
+        let bars = b.points.iter().flat_map(|&[x, y, sd]| {
+            [
+                (x, y - sd),
+                (x, y - 0.5 * sd),
+                (x, y + 0.5 * sd),
+                (x, y + sd),
+            ]
+        });
+        densify(&line).into_iter().chain(bars)
+    });
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .position(legend_corner(all, frame))
         .draw()
         .map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
