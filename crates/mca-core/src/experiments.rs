@@ -307,6 +307,150 @@ crate::codec_struct!([] TensionSetup {
     stop_after_drop, mass_scaling, step_fraction,
 });
 
+/// Settings of [`uniaxial_stress`] (validation E2, E3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct UniaxialSetup {
+    /// The packing, oriented as the test needs (its spacing is the automaton size d, m).
+    pub lattice: Lattice,
+    /// Period of the bar along x (m): a whole number of the lattice's periods along x.
+    pub length: f64,
+    /// Width of the bar in y (and z) (m).
+    pub width: f64,
+    /// 2D only: plane strain or plane stress (thickness d).
+    pub plane: PlaneMode,
+    /// Applied axial (engineering) strain, in 10 affine remaps.
+    pub strain: f64,
+    /// Fraction of the critical step (`Settings::step_fraction`, default 0.5).
+    pub step_fraction: f64,
+}
+
+/// What [`uniaxial_stress`] measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UniaxialStress {
+    /// E from the interior automata's mean σ_xx over the axial strain (Pa).
+    pub e_interior: f64,
+    /// ν from the interior automata's lateral strain (the slope of their displacements).
+    pub nu_interior: f64,
+    /// E from the force across a cross-section over the bar's area Σ Ω / length (Pa): the
+    /// block-level stiffness, with the free surfaces' missing faces in it.
+    pub e_block: f64,
+    /// Number of automata.
+    pub n: usize,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+/// Uniaxial stress along x (validation E2): a bar periodic along x, free laterally, stretched
+/// by `strain` in 10 affine remaps of its period (200 steps each) and relaxed with local
+/// damping 0.8 until the interior's mean σ_xx changes by less than 1e-7 over 100 steps (at
+/// most 20 000 steps). E and ν are read from automata farther than 3 d from the lateral
+/// surfaces; the block-level E from the force across the section at mid-length.
+pub fn uniaxial_stress<D: Dim>(
+    material: Material,
+    setup: &UniaxialSetup,
+) -> Result<UniaxialStress> {
+    let (lattice, length, width) = (&setup.lattice, setup.length, setup.width);
+    let d = lattice.spacing;
+    for (what, v) in [("length", length), ("width", width)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(crate::McaError::Invalid(format!(
+                "uniaxial stress: the bar's {what} must be a positive length in m, got {v}"
+            )));
+        }
+    }
+    if !(setup.strain.is_finite() && setup.strain > -1.0 && setup.strain != 0.0) {
+        return Err(crate::McaError::Invalid(format!(
+            "uniaxial stress: the strain must be finite, non-zero and above −1, got {}",
+            setup.strain
+        )));
+    }
+    let mut b = SceneBuilder::<D>::new();
+    if D::N == 2 {
+        b.plane(setup.plane, d)?;
+    }
+    b.periodic(0, 0.0, length)?;
+    let id = b.material(material);
+    let r = Region::cuboid([-0.5 * d, 0.0, 0.0], [length + 0.5 * d, width, width]);
+    let lat = lattice.clone().with_origin([0.0, 0.0, 0.0]);
+    let lat = Lattice {
+        origin: [0.0, 0.37 * d, 0.41 * d],
+        ..lat
+    };
+    b.body("bar", &r, &lat, id)?;
+    let scene = b.build()?;
+    let settings = Settings {
+        local_damping: 0.8,
+        step_fraction: setup.step_fraction,
+        ..Settings::default()
+    };
+    let mut sim = Simulation::new(scene, settings)?;
+    let n = sim.len();
+    let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
+    let (ymin, ymax) = x0
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[1]), a.1.max(p[1])));
+    let (zmin, zmax) = x0
+        .iter()
+        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[2]), a.1.max(p[2])));
+    let margin = 3.0 * d;
+    let inner: Vec<usize> = (0..n)
+        .filter(|&i| {
+            let p = x0[i];
+            p[1] > ymin + margin
+                && p[1] < ymax - margin
+                && (D::N == 2 || (p[2] > zmin + margin && p[2] < zmax - margin))
+        })
+        .collect();
+    if inner.len() <= 5 {
+        return Err(crate::McaError::Invalid(format!(
+            "uniaxial stress: a bar {width} m wide at d = {d} m has {} automata farther than 3 d \
+             from its free faces; at least 6 are needed (widen it)",
+            inner.len()
+        )));
+    }
+    let incr = 10;
+    let mut last = 0.0;
+    for _ in 0..incr {
+        sim.deform_periodic(0, (1.0 + setup.strain).powf(1.0 / incr as f64) - 1.0)?;
+        sim.run_steps(200)?;
+    }
+    // Relax to equilibrium.
+    for _ in 0..200 {
+        sim.run_steps(100)?;
+        let s: f64 = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / inner.len() as f64;
+        if ((s - last) / s).abs() < 1e-7 {
+            break;
+        }
+        last = s;
+    }
+    let periodic = sim.periodic()[0].ok_or_else(|| {
+        crate::McaError::Invalid("uniaxial stress: the bar lost its periodic axis".into())
+    })?;
+    let exx = (periodic.length / length).ln().exp() - 1.0;
+    let sxx: f64 = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / inner.len() as f64;
+    let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
+    let lat_strain = |k: usize| {
+        let xs: Vec<f64> = inner.iter().map(|&i| x0[i][k]).collect();
+        let us: Vec<f64> = inner.iter().map(|&i| pos[i][k] - x0[i][k]).collect();
+        slope(&xs, &us)
+    };
+    let eyy = lat_strain(1);
+    let nu = if D::N == 3 {
+        -0.5 * (eyy + lat_strain(2)) / exx
+    } else {
+        -eyy / exx
+    };
+    let area = sim.volumes().iter().sum::<f64>() / length;
+    let fx = sim.force_across(0, 0.5 * length)[0];
+    Ok(UniaxialStress {
+        e_interior: sxx / exx,
+        nu_interior: nu,
+        e_block: fx / area / exx,
+        n,
+        steps: sim.steps(),
+    })
+}
+
 /// Give a bar periodic along x the velocity field of a standing longitudinal wave of wavelength
 /// `lambda` (m) and measure its speed (m/s) from two periods of the mode amplitude's zero
 /// crossings.

@@ -42,24 +42,11 @@ pub fn interior<D: Dim>(sim: &Simulation<D>, z: usize) -> Vec<usize> {
         .collect()
 }
 
-pub use mca::core::experiments::slope;
-
-/// Result of a uniaxial-stress test on a periodic bar.
-#[derive(Debug, Clone, Copy)]
-pub struct Uniaxial {
-    /// E from the interior automata's stress (Pa).
-    pub e_interior: f64,
-    /// ν from the interior automata's lateral strain.
-    pub nu_interior: f64,
-    /// E from the force across a cross-section over the bar's area (Pa).
-    pub e_block: f64,
-    /// Number of automata.
-    pub n: usize,
-}
+pub use mca::core::experiments::UniaxialStress as Uniaxial;
 
 /// Uniaxial stress along x: a bar periodic along x with period `length` (m), free laterally,
 /// `width` (m) wide in y (and z), stretched by `strain` by affine remaps and relaxed with local
-/// damping. E and ν are read from automata farther than `margin` (m) from the lateral surfaces.
+/// damping (`mca::core::experiments::uniaxial_stress`).
 pub fn uniaxial<D: Dim>(
     m: Material,
     lattice: Lattice,
@@ -68,87 +55,15 @@ pub fn uniaxial<D: Dim>(
     plane: PlaneMode,
     strain: f64,
 ) -> Uniaxial {
-    let d = lattice.spacing;
-    let mut b = SceneBuilder::<D>::new();
-    if D::N == 2 {
-        b.plane(plane, d).unwrap();
-    }
-    b.periodic(0, 0.0, length).unwrap();
-    let id = b.material(m);
-    let r = Region::cuboid([-0.5 * d, 0.0, 0.0], [length + 0.5 * d, width, width]);
-    let lat = lattice.with_origin([0.0, 0.0, 0.0]);
-    let lat = Lattice {
-        origin: [0.0, 0.37 * d, 0.41 * d],
-        ..lat
+    let setup = mca::core::experiments::UniaxialSetup {
+        lattice,
+        length,
+        width,
+        plane,
+        strain,
+        step_fraction: Settings::default().step_fraction,
     };
-    b.body("bar", &r, &lat, id).unwrap();
-    let scene = b.build().unwrap();
-    let settings = Settings {
-        local_damping: 0.8,
-        ..Settings::default()
-    };
-    let mut sim = Simulation::new(scene, settings).unwrap();
-    let n = sim.len();
-    let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-    let (ymin, ymax) = x0
-        .iter()
-        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[1]), a.1.max(p[1])));
-    let (zmin, zmax) = x0
-        .iter()
-        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[2]), a.1.max(p[2])));
-    let margin = 3.0 * d;
-    let inner: Vec<usize> = (0..n)
-        .filter(|&i| {
-            let p = x0[i];
-            p[1] > ymin + margin
-                && p[1] < ymax - margin
-                && (D::N == 2 || (p[2] > zmin + margin && p[2] < zmax - margin))
-        })
-        .collect();
-    assert!(inner.len() > 5, "bar too narrow for an interior");
-    let incr = 10;
-    let mut last = 0.0;
-    for k in 0..incr {
-        sim.deform_periodic(0, (1.0 + strain).powf(1.0 / incr as f64) - 1.0)
-            .unwrap();
-        for _ in 0..200 {
-            sim.step().unwrap();
-        }
-        let _ = k;
-    }
-    // Relax to equilibrium.
-    for _ in 0..200 {
-        for _ in 0..100 {
-            sim.step().unwrap();
-        }
-        let s: f64 = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / inner.len() as f64;
-        if ((s - last) / s).abs() < 1e-7 {
-            break;
-        }
-        last = s;
-    }
-    let exx = (sim.periodic()[0].unwrap().length / length).ln().exp() - 1.0;
-    let sxx: f64 = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / inner.len() as f64;
-    let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-    let lat_strain = |k: usize| {
-        let xs: Vec<f64> = inner.iter().map(|&i| x0[i][k]).collect();
-        let us: Vec<f64> = inner.iter().map(|&i| pos[i][k] - x0[i][k]).collect();
-        slope(&xs, &us)
-    };
-    let eyy = lat_strain(1);
-    let nu = if D::N == 3 {
-        -0.5 * (eyy + lat_strain(2)) / exx
-    } else {
-        -eyy / exx
-    };
-    let area = sim.volumes().iter().sum::<f64>() / length;
-    let fx = sim.force_across(0, 0.5 * length)[0];
-    Uniaxial {
-        e_interior: sxx / exx,
-        nu_interior: nu,
-        e_block: fx / area / exx,
-        n,
-    }
+    mca::core::experiments::uniaxial_stress::<D>(m, &setup).unwrap()
 }
 
 /// In-plane (E, ν) a 2D uniaxial-stress test must show for a material's (E, ν).
