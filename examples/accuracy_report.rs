@@ -144,9 +144,10 @@ fn go() -> R<()> {
         resume,
         jobs,
     };
-    let all: [(&str, StudyFn); 10] = [
+    let all: [(&str, StudyFn); 11] = [
         ("heat_resolution", heat_resolution),
         ("heat_step", heat_step),
+        ("elastic_resolution", elastic_resolution),
         ("wave_resolution", wave_resolution),
         ("step_fraction", step_fraction),
         ("tension", tension),
@@ -156,7 +157,7 @@ fn go() -> R<()> {
         ("pulse_sleep", pulse_sleep),
         ("weld_sleep", weld_sleep),
     ];
-    let count = if level == Level::Smoke { 4 } else { all.len() };
+    let count = if level == Level::Smoke { 5 } else { all.len() };
     if let Some(ids) = &only {
         if let Some(bad) = ids.iter().find(|id| !all.iter().any(|(n, _)| n == id)) {
             return Err(format!("--only: no study {bad}; try --help"));
@@ -272,6 +273,127 @@ fn fmt(x: f64) -> String {
     } else {
         format!("{x:.3e}")
     }
+}
+
+// --- elasticity ---------------------------------------------------------------------------
+
+/// One E2 bar (`experiments::uniaxial_stress`) of the elastic D16 constants at automaton size
+/// `d` (m), `width` (m) wide, stretched 1e-4 with steps at `fraction` of the critical one (2D:
+/// plane stress, so that the targets are E and ν themselves): (interior E error, interior ν
+/// error, block-level E error, automata, steps, wall s).
+fn e2_run<D: Dim>(d: f64, width: f64, fraction: f64) -> R<(f64, f64, f64, usize, u64, f64)> {
+    use mca::core::experiments::{uniaxial_stress, UniaxialSetup};
+    let (e, nu) = (72e9, 0.32);
+    let m = Material::from_e_nu("D16, elastic", e, nu, 2780.0).map_err(|e| e.to_string())?;
+    let packing = if D::N == 2 {
+        Packing::Hexagonal
+    } else {
+        Packing::Fcc
+    };
+    let lattice = Lattice::new(packing, d).map_err(|e| e.to_string())?;
+    let length = packing.cell_periods(d)[0] * if D::N == 2 { 4.0 } else { 2.0 };
+    let setup = UniaxialSetup {
+        lattice,
+        length,
+        width,
+        plane: PlaneMode::Stress,
+        strain: 1e-4,
+        step_fraction: fraction,
+    };
+    let t0 = Instant::now();
+    let r = uniaxial_stress::<D>(m, &setup).map_err(|e| e.to_string())?;
+    let wall = t0.elapsed().as_secs_f64();
+    let out = (
+        r.e_interior / e - 1.0,
+        r.nu_interior - nu,
+        r.e_block / e - 1.0,
+    );
+    if !(out.0.is_finite() && out.1.is_finite() && out.2.is_finite()) {
+        return Err(format!("E2 at d = {d} m: non-finite E or ν"));
+    }
+    Ok((out.0, out.1, out.2, r.n, r.steps, wall))
+}
+
+fn elastic_resolution(level: Level, _: &Ctx) -> R<Study> {
+    // A bar of fixed width, automata ever smaller: the interior constants are the law's (exact
+    // on a regular packing at any size), the block's stiffness carries the free surfaces, whose
+    // automata miss faces — a layer about d thick, so its error is first order in d/W.
+    let width = 12e-3;
+    let (d2, d3): (Vec<f64>, Vec<f64>) = match level {
+        Level::Smoke => (vec![1.2e-3, 0.8e-3, 0.4e-3], vec![]),
+        Level::Quick => (vec![1.2e-3, 0.8e-3, 0.4e-3, 0.2e-3], vec![1.2e-3, 0.8e-3]),
+        Level::Full => (
+            vec![1.2e-3, 0.8e-3, 0.4e-3, 0.2e-3],
+            vec![1.2e-3, 0.8e-3, 0.6e-3, 0.4e-3],
+        ),
+    };
+    let mut rows = Vec::new();
+    let mut pareto = Vec::new();
+    let mut orders = Vec::new();
+    let mut coefficients = Vec::new();
+    // The largest interior error, E or ν, over every run.
+    let mut interior: f64 = 0.0;
+    for (dim, ds) in [("2D", &d2), ("3D", &d3)] {
+        let (mut hs, mut es) = (Vec::new(), Vec::new());
+        let first = rows.len();
+        for &d in ds {
+            let (ee, en, eb, n, steps, wall) = if dim == "2D" {
+                e2_run::<D2>(d, width, 0.5)?
+            } else {
+                e2_run::<D3>(d, width, 0.5)?
+            };
+            hs.push(d);
+            es.push(eb);
+            interior = interior.max(ee.abs()).max(en.abs());
+            if dim == "2D" {
+                pareto.push((wall, eb.abs()));
+            }
+            rows.push(vec![
+                dim.into(),
+                fmt(d * 1e3),
+                fmt(width / d),
+                n.to_string(),
+                fmt(ee),
+                fmt(en),
+                fmt(eb),
+                steps.to_string(),
+                fmt(wall),
+            ]);
+        }
+        let ord = observed_order(&hs, &es);
+        if let Some(r) = rows.get_mut(first) {
+            r.push("–".into());
+        }
+        for (k, o) in ord.iter().enumerate() {
+            rows[first + k + 1].push(format!("{o:.2}"));
+        }
+        // First order in d/W, as a surface layer of fixed thickness in automata gives.
+        if !ord.iter().all(|o| o.is_finite() && *o > 0.7) {
+            return Err(format!(
+                "E2 resolution ({dim}): the block-level E error does not fall at first order: orders {ord:?}"
+            ));
+        }
+        orders.extend(ord.iter().map(|o| format!("{dim} {o:.2}")));
+        // The finest run's coefficient c of the block error −c d/W, and the W/d it puts at 1 %.
+        if let (Some(&d), Some(&e)) = (hs.last(), es.last()) {
+            let c = e.abs() * width / d;
+            coefficients.push(format!(
+                "{dim} c = {c:.2}: W/d ≥ {:.0} for 1 %",
+                (100.0 * c).ceil()
+            ));
+        }
+    }
+    Ok(Study {
+        id: "elastic_resolution".into(),
+        title: "Resolution — elastic constants (E2, uniaxial stress, bar 12 mm wide)".into(),
+        what: "The E2 bar (periodic along the load, free laterally; `experiments::uniaxial_stress`) of the elastic D16 constants E = 72 GPa, ν = 0.32 (2D hexagonal in plane stress, 3D fcc), at a fixed width of 12 mm, with ever smaller automata: the errors of the interior E and ν (automata farther than 3 d from the free faces) and of the block-level E (the force across a section over the area), against the automaton size.".into(),
+        header: ["dim", "d (mm)", "W/d", "automata", "interior E error", "interior ν error", "block-level E error", "steps", "wall (s)", "observed order (block E)"].map(String::from).to_vec(),
+        rows,
+        pareto,
+        error_label: "|block-level E error| (2D)".into(),
+        notes: format!("The interior constants are the law's at every automaton size: within {} of the input in every run (E2's tolerance is 1 %). The block is softer by a surface layer whose automata miss faces: an error first order in d/W (observed orders {}), −c d/W with, from the finest run, {} — the stiffness a bar's end force shows needs that many automata across. The wall time grows with the automata and with the relaxation, whose steps grow with W/d. The Pareto plot shows the 2D rows.", fmt(interior), orders.join(", "), coefficients.join("; ")),
+        bands: None,
+    })
 }
 
 // --- heat -------------------------------------------------------------------------------
@@ -475,6 +597,8 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
     let cp = m.c_p();
     let mut rows = Vec::new();
     let mut pareto = Vec::new();
+    // (E2 interior E error, E2 block-level E error, P1 error at 5 %) at each fraction.
+    let mut quasi = Vec::new();
     for &f in &fractions {
         let t0 = Instant::now();
         let (speed, _) = confined_wave_speed::<D2>(
@@ -493,8 +617,45 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
             return Err(format!("step fraction {f}: non-finite wave speed"));
         }
         pareto.push((wall, e.abs()));
-        rows.push(vec![fmt(f), fmt(e), fmt(wall)]);
+        // The quasi-static cases at the same step: the E2 bar (2D, d = 1 mm, 12 mm wide) and
+        // the P1 tension (d = 1 mm, no mass scaling).
+        let (ee, _, eb, _, steps, e2_wall) = e2_run::<D2>(1e-3, 12e-3, f)?;
+        let (_, p5, _, p1_wall) = p1_run(1e-3, 1.0, f)?;
+        quasi.push((ee, eb, p5));
+        rows.push(vec![
+            fmt(f),
+            fmt(e),
+            fmt(wall),
+            fmt(ee),
+            fmt(eb),
+            steps.to_string(),
+            fmt(e2_wall),
+            fmt(p5),
+            fmt(p1_wall),
+        ]);
     }
+    let spread = |k: usize| {
+        let v = quasi.iter().map(|q| [q.0, q.1, q.2][k]);
+        v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
+    };
+    let p1_at: Vec<String> = fractions
+        .iter()
+        .zip(&quasi)
+        .map(|(f, q)| format!("{} at {}", fmt(q.2), fmt(*f)))
+        .collect();
+    let quasi_note = format!(
+        " At the same steps the E2 bar does not see the step: over fractions {} to {} its interior E error moves by {} and its block-level error by {} (it relaxes in fewer steps as the step grows: its steps column). The P1 tension does: its error at 5 % reads {} — at a fixed 10 relaxation steps per increment, the step sets how much time the bar has to settle between increments; {}",
+        fmt(fractions[0]),
+        fmt(fractions[fractions.len() - 1]),
+        fmt(spread(0)),
+        fmt(spread(1)),
+        p1_at.join(", "),
+        if quasi.iter().all(|q| q.2.abs() < 0.01) {
+            "within P1's 1 % at every fraction, but the curve moves with the step."
+        } else {
+            "beyond P1's 1 % at the larger fractions."
+        }
+    );
     // Up to instability: at and beyond the critical step (allowed explicitly), the same wave,
     // then stepping on to 20 000 steps in all; the stability guard names what blew up.
     use mca::core::experiments::{confined_wave_beyond_critical, StepOutcome};
@@ -513,11 +674,13 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
             StepOutcome::Stable(c) => {
                 let e = c / cp - 1.0;
                 pareto.push((wall, e.abs()));
-                rows.push(vec![
+                let mut row = vec![
                     fmt(f),
                     format!("{} (stable 20 000 steps)", fmt(e)),
                     fmt(wall),
-                ]);
+                ];
+                row.extend(std::iter::repeat_n("–".to_string(), 6));
+                rows.push(row);
                 stable_beyond.push(f);
             }
             StepOutcome::Unstable(n, msg) => {
@@ -527,11 +690,13 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
                     .map(|(_, r)| r.split(" of automaton").next().unwrap_or(r))
                     .unwrap_or(&msg)
                     .to_string();
-                rows.push(vec![
+                let mut row = vec![
                     fmt(f),
                     format!("unstable at step {n}: {what} diverged"),
                     fmt(wall),
-                ]);
+                ];
+                row.extend(std::iter::repeat_n("–".to_string(), 6));
+                rows.push(row);
                 unstable_at.push(f);
             }
         }
@@ -553,22 +718,56 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
     }
     Ok(Study {
         id: "step_fraction".into(),
-        title: "Time step — fraction of the critical step (E4, 10 automata per wavelength)".into(),
-        what: "The same standing wave at several steps, and beyond the critical one (`Settings::allow_supercritical`; a user step above it is otherwise refused, N2) up to instability: each supercritical run measures the wave, then steps on to 20 000 steps; the stability guard stops a run that blows up.".into(),
-        header: ["fraction of critical", "relative error of c", "wall (s)"].map(String::from).to_vec(),
+        title: "Time step — fraction of the critical step (E4, 10 automata per wavelength; E2; P1)".into(),
+        what: "The same standing wave at several steps (with, at each stable one, the quasi-static E2 bar and P1 tension of the studies above and below, d = 1 mm), and beyond the critical one (`Settings::allow_supercritical`; a user step above it is otherwise refused, N2) up to instability: each supercritical run measures the wave, then steps on to 20 000 steps; the stability guard stops a run that blows up.".into(),
+        header: ["fraction of critical", "E4: relative error of c", "E4 wall (s)", "E2: interior E error", "E2: block-level E error", "E2 steps", "E2 wall (s)", "P1: error at 5 %", "P1 wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
         error_label: "|c/c_p − 1|".into(),
-        notes: "Velocity Verlet's phase error (ω Δt)²/24 stiffens the wave slightly as the step grows, partly cancelling the lattice dispersion (which softens it): at this resolution the error is dominated by space, so the step can go to 0.9 of critical for waves. The default 0.5 is kept for the rotational modes and contacts (N1).".to_string() + &threshold,
+        notes: "Velocity Verlet's phase error (ω Δt)²/24 stiffens the wave slightly as the step grows, partly cancelling the lattice dispersion (which softens it): at this resolution the error is dominated by space, so the step can go to 0.9 of critical for waves. The default 0.5 is kept for the rotational modes and contacts (N1).".to_string() + &quasi_note + &threshold,
         bands: None,
     })
 }
 
-fn tension(level: Level, _: &Ctx) -> R<Study> {
+/// The P1 tension of the D16 curve (2D plane stress, a periodic bar 10 mm wide pulled to 5 %
+/// true strain in 500 increments of 10 relaxation steps) at automaton size `d` (m), mass scaling
+/// `s` and steps at `fraction` of the critical one: (interior stress error at 2 %, at 5 %, the
+/// interior stress at 5 % (Pa), wall s).
+fn p1_run(d: f64, s: f64, fraction: f64) -> R<(f64, f64, f64, f64)> {
     let mat = Material::duralumin_d16_plastic();
     let e_mod = mat.young();
-    let curve = mat.plasticity.clone().expect("plastic").hardening;
-    let target = |s: f64| curve.uniaxial_stress(e_mod, s);
+    let curve = mat
+        .plasticity
+        .clone()
+        .ok_or("D16: no plasticity")?
+        .hardening;
+    let target = |x: f64| curve.uniaxial_stress(e_mod, x);
+    let setup = TensionSetup {
+        spacing: d,
+        width: 10e-3,
+        max_strain: 0.05,
+        increments: 500,
+        relax: 10,
+        mass_scaling: s,
+        step_fraction: fraction,
+        ..TensionSetup::default()
+    };
+    let t0 = Instant::now();
+    let samples = periodic_bar_tension::<D2>(mat, &setup, |_, _| {}).map_err(|e| e.to_string())?;
+    let wall = t0.elapsed().as_secs_f64();
+    let at = |x: f64| samples.iter().find(|p| p.strain >= x - 1e-9).copied();
+    let (Some(a), Some(b)) = (at(0.02), at(0.05)) else {
+        return Err("tension: the run ended before 5 % strain".into());
+    };
+    let e2 = a.stress_interior / target(a.strain) - 1.0;
+    let e5 = b.stress_interior / target(b.strain) - 1.0;
+    if !(e2.is_finite() && e5.is_finite()) {
+        return Err(format!("tension at d = {d} m, s = {s}: non-finite stress"));
+    }
+    Ok((e2, e5, b.stress_interior, wall))
+}
+
+fn tension(level: Level, _: &Ctx) -> R<Study> {
     let cases: Vec<(f64, f64)> = match level {
         Level::Smoke => vec![],
         Level::Quick => vec![
@@ -591,29 +790,11 @@ fn tension(level: Level, _: &Ctx) -> R<Study> {
     let mut pareto = Vec::new();
     let mut base: Option<f64> = None;
     for &(d, s) in &cases {
-        let setup = TensionSetup {
-            spacing: d,
-            width: 10e-3,
-            max_strain: 0.05,
-            increments: 500,
-            relax: 10,
-            mass_scaling: s,
-            ..TensionSetup::default()
-        };
-        let t0 = Instant::now();
-        let samples = periodic_bar_tension::<D2>(mat.clone(), &setup, |_, _| {})
-            .map_err(|e| e.to_string())?;
-        let wall = t0.elapsed().as_secs_f64();
-        let at = |x: f64| samples.iter().find(|p| p.strain >= x - 1e-9).copied();
-        let (Some(a), Some(b)) = (at(0.02), at(0.05)) else {
-            return Err("tension: the run ended before 5 % strain".into());
-        };
-        let e2 = a.stress_interior / target(a.strain) - 1.0;
-        let e5 = b.stress_interior / target(b.strain) - 1.0;
+        let (e2, e5, s5, wall) = p1_run(d, s, 0.5)?;
         if d == 1e-3 && s == 1.0 {
-            base = Some(b.stress_interior);
+            base = Some(s5);
         }
-        let change = base.map(|b0| b.stress_interior / b0 - 1.0).unwrap_or(0.0);
+        let change = base.map(|b0| s5 / b0 - 1.0).unwrap_or(0.0);
         pareto.push((wall, e5.abs()));
         rows.push(vec![
             fmt(d * 1e3),
@@ -1302,12 +1483,12 @@ fn write_report(
         }
     }
     let _ = writeln!(md, "## Recommended defaults\n");
-    let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 (study *Time step*), the margin is for spins and contacts (validation N1).");
+    let _ = writeln!(md, "- Time step: 0.5 of the critical step (`Settings::step_fraction`): the wave error is set by space at any fraction up to 0.9 and the E2 bar does not see the step, but the P1 curve at a fixed number of relaxation steps moves with it (study *Time step*); the margin is for spins and contacts (validation N1).");
     let _ = writeln!(md, "- Heat: explicit with automatic super-cycling at 0.9 of the bound (`Solver::Explicit`), the most accurate and, up to 10⁵ automata here, the cheapest; implicit when a long interval must be covered in few steps (study *Heat*).");
     let _ = writeln!(md, "- Mass scaling: ×100 is harmless in quasi-static tension (the 5 % stress moves by 1e-4, study *Resolution and mass scaling*). {}", weld_mass_scaling_advice(studies));
     let _ = writeln!(
         md,
-        "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); {}",
+        "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the block-level stiffness of a free bar at first order in d/W, the interior constants are exact at any size (study *Resolution — elastic constants*: its notes give the W/d for 1 %); {}",
         weld_resolution_advice(studies)
     );
     let _ = writeln!(md, "- {}", sleep_advice(studies));

@@ -50,8 +50,10 @@ pub struct Settings {
     pub dt: Option<f64>,
     /// Fraction of the critical step used when `dt` is `None` (default 0.5; validation N1 shows
     /// 0.9 is stable, the wave study 1.0 over 20 000 steps, 1.02 blows up). Recommended: the
-    /// default — the wave error is set by space up to 0.9 (docs/accuracy.md, study *Time
-    /// step*); the margin is for spins and contacts.
+    /// default — the wave error is set by space up to 0.9 and the E2 bar does not see the step,
+    /// while a plastic curve at a fixed number of relaxation steps moves with it (P1: 2e-3 at
+    /// 0.5, 7e-3 at 0.9; docs/accuracy.md, study *Time step*); the margin is for spins and
+    /// contacts.
     pub step_fraction: f64,
     /// Verlet skin as a fraction of the largest automaton diameter (default 0.2).
     pub skin: f64,
