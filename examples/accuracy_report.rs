@@ -12,7 +12,7 @@ mod common;
 mod fsw_common;
 
 use fsw_common::Config;
-use mca::core::experiments::{confined_wave_speed, periodic_bar_tension, TensionSetup};
+use mca::core::experiments::{confined_wave_speed, TensionRun, TensionSetup};
 use mca::prelude::*;
 use mca::thermal::{experiments as hx, Heat, HeatSettings, Solver, ThermalMaterial};
 use std::fmt::Write as _;
@@ -620,7 +620,8 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
         // The quasi-static cases at the same step: the E2 bar (2D, d = 1 mm, 12 mm wide) and
         // the P1 tension (d = 1 mm, no mass scaling).
         let (ee, _, eb, _, steps, e2_wall) = e2_run::<D2>(1e-3, 12e-3, f)?;
-        let (_, p5, _, p1_wall) = p1_run(1e-3, 1.0, f)?;
+        let p1 = p1_run(1e-3, 1.0, f)?;
+        let (p5, p1_wall) = (p1.e5, p1.wall);
         quasi.push((ee, eb, p5));
         rows.push(vec![
             fmt(f),
@@ -729,11 +730,25 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
     })
 }
 
+/// What [`p1_run`] measures.
+struct P1 {
+    /// Interior stress error at 2 % and 5 % true strain.
+    e2: f64,
+    e5: f64,
+    /// Interior stress at 5 % (Pa).
+    s5: f64,
+    /// Largest kinetic/stored energy ratio after an increment, and the ratio at the end.
+    ratio_max: f64,
+    ratio_end: f64,
+    /// Wall time (s).
+    wall: f64,
+}
+
 /// The P1 tension of the D16 curve (2D plane stress, a periodic bar 10 mm wide pulled to 5 %
 /// true strain in 500 increments of 10 relaxation steps) at automaton size `d` (m), mass scaling
 /// `s` and steps at `fraction` of the critical one: (interior stress error at 2 %, at 5 %, the
-/// interior stress at 5 % (Pa), wall s).
-fn p1_run(d: f64, s: f64, fraction: f64) -> R<(f64, f64, f64, f64)> {
+/// interior stress at 5 % (Pa), the kinetic/stored energy ratios, wall s).
+fn p1_run(d: f64, s: f64, fraction: f64) -> R<P1> {
     let mat = Material::duralumin_d16_plastic();
     let e_mod = mat.young();
     let curve = mat
@@ -753,7 +768,22 @@ fn p1_run(d: f64, s: f64, fraction: f64) -> R<(f64, f64, f64, f64)> {
         ..TensionSetup::default()
     };
     let t0 = Instant::now();
-    let samples = periodic_bar_tension::<D2>(mat, &setup, |_, _| {}).map_err(|e| e.to_string())?;
+    // `periodic_bar_tension`, increment by increment, to read the energies on the way.
+    let mut run = TensionRun::<D2>::new(mat, &setup).map_err(|e| e.to_string())?;
+    // The largest kinetic/stored energy ratio after any increment, and the last one.
+    let (mut ratio, mut last): (f64, f64) = (0.0, 0.0);
+    loop {
+        let finished = run.increment().map_err(|e| e.to_string())?;
+        let e = run.sim.energy();
+        if e.stored > 0.0 {
+            last = e.kinetic / e.stored;
+            ratio = ratio.max(last);
+        }
+        if finished {
+            break;
+        }
+    }
+    let samples = run.samples;
     let wall = t0.elapsed().as_secs_f64();
     let at = |x: f64| samples.iter().find(|p| p.strain >= x - 1e-9).copied();
     let (Some(a), Some(b)) = (at(0.02), at(0.05)) else {
@@ -764,7 +794,14 @@ fn p1_run(d: f64, s: f64, fraction: f64) -> R<(f64, f64, f64, f64)> {
     if !(e2.is_finite() && e5.is_finite()) {
         return Err(format!("tension at d = {d} m, s = {s}: non-finite stress"));
     }
-    Ok((e2, e5, b.stress_interior, wall))
+    Ok(P1 {
+        e2,
+        e5,
+        s5: b.stress_interior,
+        ratio_max: ratio,
+        ratio_end: last,
+        wall,
+    })
 }
 
 fn tension(level: Level, _: &Ctx) -> R<Study> {
@@ -773,6 +810,7 @@ fn tension(level: Level, _: &Ctx) -> R<Study> {
         Level::Quick => vec![
             (1e-3, 1.0),
             (0.6e-3, 1.0),
+            (1e-3, 4.0),
             (1e-3, 10.0),
             (1e-3, 100.0),
             (1e-3, 1000.0),
@@ -781,6 +819,7 @@ fn tension(level: Level, _: &Ctx) -> R<Study> {
             (1e-3, 1.0),
             (0.6e-3, 1.0),
             (0.4e-3, 1.0),
+            (1e-3, 4.0),
             (1e-3, 10.0),
             (1e-3, 100.0),
             (1e-3, 1000.0),
@@ -789,8 +828,16 @@ fn tension(level: Level, _: &Ctx) -> R<Study> {
     let mut rows = Vec::new();
     let mut pareto = Vec::new();
     let mut base: Option<f64> = None;
+    let mut ratios = Vec::new();
     for &(d, s) in &cases {
-        let (e2, e5, s5, wall) = p1_run(d, s, 0.5)?;
+        let P1 {
+            e2,
+            e5,
+            s5,
+            ratio_max,
+            ratio_end,
+            wall,
+        } = p1_run(d, s, 0.5)?;
         if d == 1e-3 && s == 1.0 {
             base = Some(s5);
         }
@@ -802,18 +849,43 @@ fn tension(level: Level, _: &Ctx) -> R<Study> {
             fmt(e2),
             fmt(e5),
             fmt(change),
+            fmt(ratio_max),
+            fmt(ratio_end),
             fmt(wall),
         ]);
+        if d == 1e-3 {
+            ratios.push((s, ratio_max, s5));
+        }
     }
+    // The indicator: whether the kinetic/stored ratio moves with s at all (rows at d = 1 mm).
+    let scaled: Vec<f64> = ratios.iter().map(|r| r.1).collect();
+    let spread = scaled.iter().cloned().fold(f64::MIN, f64::max)
+        - scaled.iter().cloned().fold(f64::MAX, f64::min);
+    // s = 4: masses ×4 and the step ×2 exactly, so every product of the scaled equations is
+    // the unscaled one times a power of two — bitwise the same run, if mass scaling at fixed
+    // steps is the invariance it should be.
+    let exact = ratios
+        .iter()
+        .find(|r| r.0 == 4.0)
+        .map(|r| match base {
+            Some(b0) if r.2 == b0 => " The run at s = 4 (a power of two: masses ×4, the step ×2, every scaled product exact) reproduces s = 1 to the last bit: the changes at the other factors are rounding (grown along the run), not inertia.".to_string(),
+            _ => " The run at s = 4 (a power of two: every scaled product exact) does not reproduce s = 1 bit for bit: something in the step is not invariant under mass scaling.".to_string(),
+        })
+        .unwrap_or_default();
+    let indicator = if ratios.is_empty() {
+        String::new()
+    } else {
+        format!(" The kinetic/stored energy ratio, the indicator of inertia, peaks at {} (in the first increments, while the bar is still elastic) and moves by {} across the factors: at a fixed number of steps per increment, masses ×s and a step ×√s leave the discrete equations of this rate-independent test unchanged, so mass scaling changes the physical time, not the dynamics step by step — unlike the welding scene below, where the pin's speed is fixed in m/s.{exact}", fmt(scaled.iter().cloned().fold(0.0, f64::max)), fmt(spread))
+    };
     Ok(Study {
         id: "tension".into(),
         title: "Resolution and mass scaling — D16 tension (P1, 2D plane stress, finite strain)".into(),
         what: "A periodic bar 10 mm wide pulled to 5 % true strain in 500 increments of 10 relaxation steps; interior stress against the target curve.".into(),
-        header: ["d (mm)", "mass scaling", "error at 2 %", "error at 5 %", "σ(5 %) change vs s = 1, d = 1 mm", "wall (s)"].map(String::from).to_vec(),
+        header: ["d (mm)", "mass scaling", "error at 2 %", "error at 5 %", "σ(5 %) change vs s = 1, d = 1 mm", "max kinetic/stored", "kinetic/stored at 5 %", "wall (s)"].map(String::from).to_vec(),
         rows,
         pareto,
         error_label: "|error at 5 %|".into(),
-        notes: "Mass scaling multiplies the step by √s, so the same number of relaxation steps covers √s more time: at fixed steps it costs nothing in time and, in this quasi-static test, little in the curve.".into(),
+        notes: "Mass scaling multiplies the step by √s, so the same number of relaxation steps covers √s more time: at fixed steps it costs nothing in time and, in this quasi-static test, little in the curve.".to_string() + &indicator,
         bands: None,
     })
 }

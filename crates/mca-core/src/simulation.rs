@@ -88,7 +88,10 @@ pub struct Settings {
     /// internal energy ratio is the indicator). Heat capacities stay those of the true mass.
     /// Recommended: ×100 for quasi-static loading and quick welding runs (the D16 curve moves by
     /// 1e-4, weld metrics stay within their scatter, peak temperatures rise about 9 %), not
-    /// ×1000, none for vibration studies (docs/accuracy.md, study *Mass scaling*).
+    /// ×1000, none for vibration studies (docs/accuracy.md, study *Mass scaling*). Loaded in a
+    /// fixed number of steps (the quasi-static tension), mass scaling changes the physical time
+    /// only: s = 4 reproduces s = 1 bit for bit (study *Resolution and mass scaling*); what it
+    /// costs shows where a speed is fixed in m/s (welding).
     pub mass_scaling: f64,
     /// Accept a user step above the critical one (stability studies only; default false, when
     /// such a step is refused with [`McaError::StepTooLarge`]). The computed critical step is
