@@ -237,3 +237,44 @@ fn d2_finite_strain_plastic_scatter_is_the_gather() {
 fn d3_finite_strain_plastic_scatter_is_the_gather() {
     plastic_case::<D3>(true);
 }
+
+/// Mass scaling at a fixed number of steps is an exact invariance of the step: with masses ×4
+/// and the step ×2 (powers of two, so every scaled product is exact) the quasi-static P1 tension
+/// through yield gives bitwise the unscaled samples, positions and stresses, and velocities of
+/// exactly half. (docs/accuracy.md, study *Resolution and mass scaling*: the changes at other
+/// factors are rounding, not inertia.)
+#[test]
+fn mass_scaling_by_four_is_bitwise_the_unscaled_run() {
+    use mca::core::experiments::{TensionRun, TensionSetup};
+    let run = |s: f64| {
+        let setup = TensionSetup {
+            spacing: 1e-3,
+            width: 10e-3,
+            max_strain: 0.008,
+            increments: 80,
+            relax: 10,
+            mass_scaling: s,
+            ..TensionSetup::default()
+        };
+        let mut r = TensionRun::<D2>::new(Material::duralumin_d16_plastic(), &setup).unwrap();
+        while !r.increment().unwrap() {}
+        r
+    };
+    let (a, b) = (run(1.0), run(4.0));
+    assert_eq!(b.sim.dt(), 2.0 * a.sim.dt(), "the step grows by √4 exactly");
+    assert!(
+        a.sim.plastic_strain().iter().any(|&e| e > 1e-3),
+        "the bar must flow plastically for the check to cover plasticity"
+    );
+    assert_eq!(a.samples, b.samples, "tension samples");
+    assert_eq!(a.sim.positions(), b.sim.positions(), "positions");
+    assert_eq!(a.sim.stresses(), b.sim.stresses(), "stresses");
+    let half: Vec<_> = a.sim.velocities().iter().map(|v| v * 0.5).collect();
+    assert_eq!(half, b.sim.velocities(), "velocities: exactly half");
+    println!(
+        "mass scaling ×4 at fixed steps: {} samples, σ = {:.3} MPa at {:.4} strain, bitwise the unscaled run",
+        a.samples.len(),
+        a.samples.last().unwrap().stress_interior / 1e6,
+        a.samples.last().unwrap().strain
+    );
+}
