@@ -1563,6 +1563,7 @@ fn write_report(
         "- Resolution: the heat and wave errors fall at second order (studies *Resolution*); the block-level stiffness of a free bar at first order in d/W, the interior constants are exact at any size (study *Resolution — elastic constants*: its notes give the W/d for 1 %); {}",
         weld_resolution_advice(studies)
     );
+    let _ = writeln!(md, "- Verlet skin: the default 0.2 d (`Settings::skin`): the contact search is exact at any skin, which sets only its cost and the order of new pairs, hence the rounding (study *Neighbour search — the Verlet skin*).");
     let _ = writeln!(md, "- {}", sleep_advice(studies));
     let path = doc_dir.join("accuracy.md");
     std::fs::write(&path, md).map_err(|e| format!("{}: {e}", path.display()))?;

@@ -55,7 +55,11 @@ pub struct Settings {
     /// 0.5, 7e-3 at 0.9; docs/accuracy.md, study *Time step*); the margin is for spins and
     /// contacts.
     pub step_fraction: f64,
-    /// Verlet skin as a fraction of the largest automaton diameter (default 0.2).
+    /// Verlet skin as a fraction of the largest automaton diameter (default 0.2). Recommended: the
+    /// default. The contact search is exact at any skin, which sets only the cost — in the 2D
+    /// welding scene the search takes 5.9 % of the step at 0.05, 0.9 % at 0.2, 0.5 % at 0.8 —
+    /// and the order of new pairs, hence the rounding (docs/accuracy.md, study *Neighbour
+    /// search — the Verlet skin*).
     pub skin: f64,
     /// Friction coefficient μ of unbonded contacts (default 0.3).
     pub friction: f64,
