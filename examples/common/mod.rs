@@ -109,6 +109,36 @@ fn legend_corner(
         .clone()
 }
 
+/// The examples' 2D chart on `root`: a caption, axis labels and a mesh over `frame` (x0, x1, y0, y1).
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+fn framed_chart<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    frame: (f64, f64, f64, f64),
+) -> Result<Chart<'a, 'b>, String> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 26))
+        .margin(20)
+        .x_label_area_size(50)
+        .y_label_area_size(80)
+        .build_cartesian_2d(frame.0..frame.1, frame.2..frame.3)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .label_style(("sans-serif", 16))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
 /// A polyline's points with three more on each segment (for [`legend_corner`]: a long segment
 /// through a corner counts as being there).
 fn densify(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
@@ -141,20 +171,7 @@ pub fn line_plot(
     let (x0, x1, y0, y1) = padded_range(all());
     // (The y axis keeps 0 in view when every value is positive.)
     let frame = (x0, x1, y0.min(0.0), y1);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 26))
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(frame.0..frame.1, frame.2..frame.3)
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(&e))?;
+    let mut chart = framed_chart(&root, title, xlabel, ylabel, frame).map_err(|e| err(&e))?;
     for s in series {
         let c = RGBColor(s.color.0, s.color.1, s.color.2);
         let style = if s.thin {
@@ -221,20 +238,7 @@ pub fn band_plot(
         let x = bands.iter().flat_map(|b| b.points.first()).next()?[0];
         Some((x, g))
     })));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 26))
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
-        .build_cartesian_2d(frame.0..frame.1, frame.2..frame.3)
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
-        .label_style(("sans-serif", 16))
-        .draw()
-        .map_err(|e| err(&e))?;
+    let mut chart = framed_chart(&root, title, xlabel, ylabel, frame).map_err(|e| err(&e))?;
     let grey = RGBColor(120, 120, 120);
     for &g in guides {
         chart
