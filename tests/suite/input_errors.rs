@@ -264,3 +264,29 @@ fn settings_and_boundary_conditions() {
     assert!(sim.set_velocity(10_000, D2::zero()).is_err());
     assert!(sim.deform_periodic(0, 0.1).is_err());
 }
+
+#[test]
+fn uniaxial_stress_experiment() {
+    use mca::core::experiments::{uniaxial_stress, UniaxialSetup};
+    let d = 1e-3;
+    let lattice = Lattice::new(Packing::Hexagonal, d).unwrap();
+    let setup = |width: f64, strain: f64| UniaxialSetup {
+        lattice: lattice.clone(),
+        length: Packing::Hexagonal.cell_periods(d)[0] * 4.0,
+        width,
+        plane: PlaneMode::Stress,
+        strain,
+        step_fraction: 0.5,
+    };
+    let m = || Material::from_e_nu("m", 72e9, 0.32, 2780.0).unwrap();
+    for (s, want) in [
+        (setup(6e-3, 1e-4), "at least 6 are needed"),
+        (setup(-1.0, 1e-4), "width must be a positive length"),
+        (setup(12e-3, f64::NAN), "strain must be finite"),
+        (setup(12e-3, 0.0), "non-zero"),
+    ] {
+        let e = msg(uniaxial_stress::<D2>(m(), &s));
+        println!("{e}");
+        assert!(e.contains(want), "{e}");
+    }
+}

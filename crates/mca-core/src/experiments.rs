@@ -342,8 +342,8 @@ pub struct UniaxialStress {
 
 /// Uniaxial stress along x (validation E2): a bar periodic along x, free laterally, stretched
 /// by `strain` in 10 affine remaps of its period (200 steps each) and relaxed with local
-/// damping 0.8 until the interior's mean σ_xx changes by less than 1e-7 over 100 steps (at
-/// most 20 000 steps). E and ν are read from automata farther than 3 d from the lateral
+/// damping 0.8 until the interior's mean σ_xx changes by less than 1e-7 over 100 steps (an
+/// error if it has not within 20 000 steps). E and ν are read from automata farther than 3 d from the lateral
 /// surfaces; the block-level E from the force across the section at mid-length.
 pub fn uniaxial_stress<D: Dim>(
     material: Material,
@@ -415,13 +415,22 @@ pub fn uniaxial_stress<D: Dim>(
         sim.run_steps(200)?;
     }
     // Relax to equilibrium.
+    let mut settled = false;
     for _ in 0..200 {
         sim.run_steps(100)?;
         let s: f64 = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / inner.len() as f64;
         if ((s - last) / s).abs() < 1e-7 {
+            settled = true;
             break;
         }
         last = s;
+    }
+    if !settled {
+        return Err(crate::McaError::Invalid(format!(
+            "uniaxial stress: the bar ({n} automata, {width} m wide at d = {d} m) did not settle \
+             within 20 000 relaxation steps (interior σ_xx still changing by more than 1e-7 \
+             per 100 steps): its E and ν would not be static values"
+        )));
     }
     let periodic = sim.periodic()[0].ok_or_else(|| {
         crate::McaError::Invalid("uniaxial stress: the bar lost its periodic axis".into())
