@@ -1474,8 +1474,6 @@ fn weld_sleep(level: Level, _: &Ctx) -> R<Study> {
 
 /// Draw a study's second figure (`Bands`) as a PNG.
 fn draw_bands(png: &Path, b: &Bands) -> R<()> {
-    const COLOURS: [(u8, u8, u8); 4] =
-        [(200, 30, 30), (30, 90, 200), (20, 150, 60), (150, 60, 170)];
     let bands: Vec<common::Band> = b
         .series
         .iter()
@@ -1483,7 +1481,7 @@ fn draw_bands(png: &Path, b: &Bands) -> R<()> {
         .map(|(k, (label, points))| common::Band {
             label,
             points: points.clone(),
-            color: COLOURS[k % COLOURS.len()],
+            color: common::PALETTE[k % common::PALETTE.len()],
         })
         .collect();
     common::band_plot(png, &b.title, &b.xlabel, &b.ylabel, &bands, &b.guides)

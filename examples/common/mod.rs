@@ -57,6 +57,29 @@ pub struct Series<'a> {
     pub thin: bool,
 }
 
+/// Colours of overlaid curves.
+pub const PALETTE: [(u8, u8, u8); 8] = [
+    (200, 30, 30),
+    (30, 90, 200),
+    (30, 150, 60),
+    (150, 60, 180),
+    (230, 140, 20),
+    (20, 160, 170),
+    (120, 120, 120),
+    (0, 0, 0),
+];
+
+/// A white 1000 × 700 PNG canvas at `path`, the embedded font registered.
+fn white_canvas(
+    path: &Path,
+) -> Result<DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>, String> {
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    root.fill(&WHITE)
+        .map_err(|e| format!("plot {}: {e}", path.display()))?;
+    Ok(root)
+}
+
 /// Series with at most this many points get a marker at each (sweeps, not time series).
 const MARKED: usize = 40;
 
@@ -163,10 +186,8 @@ pub fn line_plot(
     ylabel: &str,
     series: &[Series],
 ) -> Result<(), String> {
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    let root = white_canvas(path)?;
     let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    root.fill(&WHITE).map_err(|e| err(&e))?;
     let all = || series.iter().flat_map(|s| s.points.iter().copied());
     let (x0, x1, y0, y1) = padded_range(all());
     // (The y axis keeps 0 in view when every value is positive.)
@@ -225,10 +246,8 @@ pub fn band_plot(
     bands: &[Band],
     guides: &[f64],
 ) -> Result<(), String> {
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
+    let root = white_canvas(path)?;
     let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    root.fill(&WHITE).map_err(|e| err(&e))?;
     let ends = bands.iter().flat_map(|b| {
         b.points
             .iter()

@@ -748,18 +748,6 @@ pub fn csv_row(label: &str, f: &Findings3) -> String {
 
 pub const CSV_HEADER: &str = "run,initial_drop,nl_slope_per_m,stirred_width_m,nl_roughness,dz_mean_mm,dz_share,t_peak_K,torque_Nm,broken,formed,steps,wall_s";
 
-/// Colours of overlaid curves.
-pub const PALETTE: [(u8, u8, u8); 8] = [
-    (200, 30, 30),
-    (30, 90, 200),
-    (30, 150, 60),
-    (150, 60, 180),
-    (230, 140, 20),
-    (20, 160, 170),
-    (120, 120, 120),
-    (0, 0, 0),
-];
-
 /// Run a sweep: every `(label, config)` in turn (each with its own checkpoints, so `--resume`
 /// skips finished runs), its pictures under a label prefix, the overlaid N_l(S) curves, a
 /// Markdown table and a CSV of the findings. Returns the findings in order.
@@ -791,7 +779,7 @@ pub fn sweep(dir: &Path, title: &str, runs: &[(String, Config3)]) -> R<Vec<Findi
         .map(|(k, (label, pts))| common::Series {
             label,
             points: pts.clone(),
-            color: PALETTE[k % PALETTE.len()],
+            color: common::PALETTE[k % common::PALETTE.len()],
             thin: false,
         })
         .collect();
