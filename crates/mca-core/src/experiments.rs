@@ -35,6 +35,24 @@ pub fn slope(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
+/// The automata of a bar along x (positions `x0`, m) farther than `margin` (m) from its lateral
+/// faces (y, and z in 3D): the interior the bar tests read their strains and stresses from.
+fn interior<D: Dim>(x0: &[[f64; 3]], margin: f64) -> Vec<usize> {
+    let bounds = |k: usize| {
+        x0.iter()
+            .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[k]), a.1.max(p[k])))
+    };
+    let ((ylo, yhi), (zlo, zhi)) = (bounds(1), bounds(2));
+    (0..x0.len())
+        .filter(|&i| {
+            let p = x0[i];
+            p[1] > ylo + margin
+                && p[1] < yhi - margin
+                && (D::N == 2 || (p[2] > zlo + margin && p[2] < zhi - margin))
+        })
+        .collect()
+}
+
 /// Settings of [`periodic_bar_tension`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TensionSetup {
@@ -157,17 +175,7 @@ impl<D: Dim> TensionRun<D> {
             },
         )?;
         let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-        let lo = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
-        let hi = |k: usize| x0.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
-        let margin = 3.0 * d;
-        let inner: Vec<usize> = (0..sim.len())
-            .filter(|&i| {
-                let p = x0[i];
-                p[1] > lo(1) + margin
-                    && p[1] < hi(1) - margin
-                    && (D::N == 2 || (p[2] > lo(2) + margin && p[2] < hi(2) - margin))
-            })
-            .collect();
+        let inner = interior::<D>(&x0, 3.0 * d);
         if inner.len() < 3 {
             return Err(crate::McaError::Invalid(format!(
                 "bar width {w} m leaves no interior 3 automata from the faces (d = {d} m)"
@@ -343,8 +351,9 @@ pub struct UniaxialStress {
 /// Uniaxial stress along x (validation E2): a bar periodic along x, free laterally, stretched
 /// by `strain` in 10 affine remaps of its period (200 steps each) and relaxed with local
 /// damping 0.8 until the interior's mean σ_xx changes by less than 1e-7 over 100 steps (an
-/// error if it has not within 20 000 steps). E and ν are read from automata farther than 3 d from the lateral
-/// surfaces; the block-level E from the force across the section at mid-length.
+/// error if it has not within 20 000 steps). E and ν are read from automata farther than 3 d
+/// from the lateral surfaces; the block-level E from the force across the section at
+/// mid-length.
 pub fn uniaxial_stress<D: Dim>(
     material: Material,
     setup: &UniaxialSetup,
@@ -371,10 +380,9 @@ pub fn uniaxial_stress<D: Dim>(
     b.periodic(0, 0.0, length)?;
     let id = b.material(material);
     let r = Region::cuboid([-0.5 * d, 0.0, 0.0], [length + 0.5 * d, width, width]);
-    let lat = lattice.clone().with_origin([0.0, 0.0, 0.0]);
     let lat = Lattice {
         origin: [0.0, 0.37 * d, 0.41 * d],
-        ..lat
+        ..lattice.clone()
     };
     b.body("bar", &r, &lat, id)?;
     let scene = b.build()?;
@@ -386,21 +394,7 @@ pub fn uniaxial_stress<D: Dim>(
     let mut sim = Simulation::new(scene, settings)?;
     let n = sim.len();
     let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
-    let (ymin, ymax) = x0
-        .iter()
-        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[1]), a.1.max(p[1])));
-    let (zmin, zmax) = x0
-        .iter()
-        .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p[2]), a.1.max(p[2])));
-    let margin = 3.0 * d;
-    let inner: Vec<usize> = (0..n)
-        .filter(|&i| {
-            let p = x0[i];
-            p[1] > ymin + margin
-                && p[1] < ymax - margin
-                && (D::N == 2 || (p[2] > zmin + margin && p[2] < zmax - margin))
-        })
-        .collect();
+    let inner = interior::<D>(&x0, 3.0 * d);
     if inner.len() <= 5 {
         return Err(crate::McaError::Invalid(format!(
             "uniaxial stress: a bar {width} m wide at d = {d} m has {} automata farther than 3 d \
