@@ -285,11 +285,7 @@ fn e2_run<D: Dim>(d: f64, width: f64, fraction: f64) -> R<(f64, f64, f64, usize,
     use mca::core::experiments::{uniaxial_stress, UniaxialSetup};
     let (e, nu) = (72e9, 0.32);
     let m = Material::from_e_nu("D16, elastic", e, nu, 2780.0).map_err(|e| e.to_string())?;
-    let packing = if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    };
+    let packing = Packing::close_packed::<D>();
     let lattice = Lattice::new(packing, d).map_err(|e| e.to_string())?;
     let length = packing.cell_periods(d)[0] * if D::N == 2 { 4.0 } else { 2.0 };
     let setup = UniaxialSetup {

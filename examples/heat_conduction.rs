@@ -78,11 +78,7 @@ fn run_one<D: Dim>(
     model: ConductanceModel,
     solver: Solver,
 ) -> R<Run> {
-    let packing = if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    };
+    let packing = Packing::close_packed::<D>();
     run_on::<D>(done, packing, layers, model, solver)
 }
 

@@ -110,11 +110,7 @@ fn parse() -> std::result::Result<Args, String> {
 
 fn block<D: Dim>(n: usize, threads: usize, plastic: bool, order: Order) -> Result<Simulation<D>> {
     let d = 1e-4;
-    let packing = if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    };
+    let packing = Packing::close_packed::<D>();
     let per_site = packing.cell_volume(d, 1.0);
     let side = (n as f64 * per_site).powf(1.0 / D::N as f64);
     let mut b = SceneBuilder::<D>::new();

@@ -139,11 +139,7 @@ impl<D: Dim> TensionRun<D> {
     /// Build the bar of `setup` in `material`, before the first increment.
     pub fn new(material: Material, setup: &TensionSetup) -> Result<Self> {
         let d = setup.spacing;
-        let packing = if D::N == 2 {
-            Packing::Hexagonal
-        } else {
-            Packing::Fcc
-        };
+        let packing = Packing::close_packed::<D>();
         let per = packing.cell_periods(d);
         let length = per[0] * if D::N == 2 { 4.0 } else { 2.0 };
         let mut b = SceneBuilder::<D>::new();
@@ -500,11 +496,7 @@ fn confined_bar<D: Dim>(
     cells: usize,
     settings: Settings,
 ) -> Result<(Simulation<D>, f64)> {
-    let packing = if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    };
+    let packing = Packing::close_packed::<D>();
     let per = packing.cell_periods(d);
     let lambda = per[0] * cells as f64;
     let mut b = SceneBuilder::<D>::new();
@@ -608,11 +600,7 @@ pub fn pulse_through_bar<D: Dim>(
     v0: f64,
     settings: Settings,
 ) -> Result<PulseRun> {
-    let packing = if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    };
+    let packing = Packing::close_packed::<D>();
     let mut b = SceneBuilder::<D>::new();
     let m = Material::duralumin_d16();
     let c = m.c_p();

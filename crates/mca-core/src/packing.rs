@@ -25,6 +25,15 @@ pub enum Packing {
 }
 
 impl Packing {
+    /// The close-packed lattice of a dimension: hexagonal in 2D, fcc in 3D (the packing of the
+    /// validation cases, the welding plates and the benchmarks).
+    pub fn close_packed<D: crate::dim::Dim>() -> Packing {
+        if D::N == 2 {
+            Packing::Hexagonal
+        } else {
+            Packing::Fcc
+        }
+    }
     /// Spatial dimension of the packing.
     pub fn dim(self) -> usize {
         match self {

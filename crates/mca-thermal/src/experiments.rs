@@ -21,11 +21,7 @@ pub struct Slab<D: Dim> {
 /// the flow is one-dimensional: across the rows of the hexagonal packing in 2D (axis y), across
 /// the (100) planes of fcc in 3D (axis x), so that the held faces are planes of automata.
 pub fn slab<D: Dim>(d: f64, layers: usize) -> Result<Slab<D>> {
-    let packing = if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    };
+    let packing = Packing::close_packed::<D>();
     slab_of::<D>(packing, d, layers)
 }
 

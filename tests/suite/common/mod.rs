@@ -5,11 +5,7 @@ use mca::prelude::*;
 
 /// The packing of each dimension used by default in the tests.
 pub fn packing<D: Dim>() -> Packing {
-    if D::N == 2 {
-        Packing::Hexagonal
-    } else {
-        Packing::Fcc
-    }
+    Packing::close_packed::<D>()
 }
 
 /// Name of the dimension for printing.
