@@ -248,15 +248,16 @@ pub fn band_plot(
 ) -> Result<(), String> {
     let root = white_canvas(path)?;
     let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let ends = bands.iter().flat_map(|b| {
-        b.points
-            .iter()
-            .flat_map(|&[x, y, sd]| [(x, y - sd), (x, y + sd)])
-    });
-    let frame = padded_range(ends.chain(guides.iter().filter_map(|&g| {
-        let x = bands.iter().flat_map(|b| b.points.first()).next()?[0];
-        Some((x, g))
-    })));
+    // The frame holds every error bar and every guide.
+    let ends = bands
+        .iter()
+        .flat_map(|b| b.points.iter())
+        .flat_map(|&[x, y, sd]| {
+            [(x, y - sd), (x, y + sd)]
+                .into_iter()
+                .chain(guides.iter().map(move |&g| (x, g)))
+        });
+    let frame = padded_range(ends);
     let mut chart = framed_chart(&root, title, xlabel, ylabel, frame).map_err(|e| err(&e))?;
     let grey = RGBColor(120, 120, 120);
     for &g in guides {
