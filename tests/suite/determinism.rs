@@ -278,3 +278,77 @@ fn mass_scaling_by_four_is_bitwise_the_unscaled_run() {
         a.samples.last().unwrap().strain
     );
 }
+
+/// An elastic scene's step leaves the stresses to be computed when they are read (nothing in it
+/// reads them). Two elastic blocks pressed and sheared in contact (2D plane strain, with the
+/// surface correction): the stresses read on demand — after every step, or only at the end, on
+/// one thread or two — are bitwise those of the same run with a sleeping-region setting no
+/// automaton ever reaches, whose step homogenizes the stresses itself; positions likewise. The
+/// check can fail: a difference of one rounding in any stress component fails it.
+fn on_demand_case<D: Dim>() {
+    use mca::core::sleep::Sleep;
+    let run = |eager: bool, read_every_step: bool, par: Parallelism| {
+        let settings = Settings {
+            parallelism: par,
+            surface_correction: true,
+            sleep: eager.then(|| Sleep::new(1e-30, u32::MAX).unwrap()),
+            ..Settings::default()
+        };
+        let n = if D::N == 2 { 10.0 } else { 5.0 };
+        let (mut sim, _, right) =
+            common::pressed_blocks::<D>(Material::duralumin_d16(), n, settings);
+        let mut peak: f64 = 0.0;
+        for v in [[-3.0, 0.5, 0.2], [-1.0, 2.0, -0.5]] {
+            sim.prescribe(right, common::moving::<D>(v)).unwrap();
+            for _ in 0..300 {
+                sim.step().unwrap();
+                if read_every_step {
+                    peak = (0..sim.len())
+                        .map(|i| sim.von_mises(i))
+                        .fold(peak, f64::max);
+                }
+            }
+        }
+        (sim.positions().to_vec(), sim.stresses().to_vec(), peak)
+    };
+    let eager = run(true, false, Parallelism::Sequential);
+    let max_vm = eager.1.iter().map(|s| s.von_mises()).fold(0.0, f64::max);
+    assert!(max_vm > 1e6, "the blocks must be loaded: {max_vm:.3e} Pa");
+    for (every, par) in [
+        (false, Parallelism::Sequential),
+        (true, Parallelism::Sequential),
+        (false, Parallelism::Threads(2)),
+        (true, Parallelism::Threads(2)),
+    ] {
+        let lazy = run(false, every, par);
+        assert!(
+            lazy.0 == eager.0,
+            "positions differ ({par:?}, read every step {every})"
+        );
+        assert!(
+            lazy.1 == eager.1,
+            "stresses differ ({par:?}, read every step {every})"
+        );
+        if every {
+            assert!(
+                lazy.2 >= max_vm,
+                "the reads during the run saw the end state"
+            );
+        }
+    }
+    println!(
+        "{} elastic blocks pressed and sheared: stresses on demand (read every step or at the end, \
+         1 or 2 threads) bitwise the step's own; max von Mises {:.2} MPa",
+        common::name::<D>(),
+        max_vm / 1e6
+    );
+}
+
+#[test]
+fn d2_stresses_on_demand_are_the_steps_own() {
+    on_demand_case::<D2>();
+}
+#[test]
+fn d3_stresses_on_demand_are_the_steps_own() {
+    on_demand_case::<D3>();
+}

@@ -711,6 +711,21 @@ struct Workspace<D: Dim> {
     block_end: Vec<u32>,
 }
 
+/// The stresses of a scene whose step does not read them (elastic, no finite-strain faces, no
+/// sleeping regions): the step leaves them to be homogenized from the pairs when they are read
+/// ([`Simulation::stresses`]), by the gather's operations in its order — bitwise what the step
+/// would have computed. One buffer moves between the eager array, the spare and this step's
+/// cache, so neither a step nor a read allocates once it has its size.
+#[derive(Default)]
+struct StressOnDemand {
+    /// The step left the stresses to be computed when read (the eager array is not current).
+    stale: bool,
+    /// This step's stresses, once read.
+    cache: std::sync::OnceLock<Vec<Sym3>>,
+    /// The buffer the next read computes into.
+    spare: std::sync::Mutex<Vec<Sym3>>,
+}
+
 /// For pairs sorted by (i, j) with `i < j`, `out[x]` = the number of pairs whose first automaton
 /// is ≤ `x`, for `n` automata: every pair that touches `x` lies below it. Left empty when the
 /// pairs are not so sorted (the sequential step then runs its passes one after the other).
@@ -1037,6 +1052,8 @@ pub struct Simulation<D: Dim> {
     cell_deformed: bool,
     times: StageTimes,
     ws: Workspace<D>,
+    /// The stresses when the step leaves them to be computed on demand.
+    on_demand: StressOnDemand,
     /// Sleeping regions ([`Settings::sleep`]); `None` when off.
     sleep: Option<SleepState>,
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
@@ -1199,6 +1216,7 @@ impl<D: Dim> Simulation<D> {
             cell_deformed: false,
             times: StageTimes::default(),
             ws: Workspace::default(),
+            on_demand: StressOnDemand::default(),
             sleep: None,
             pool,
         };
@@ -1452,6 +1470,8 @@ impl<D: Dim> Simulation<D> {
         if p.is_identity() {
             return Ok(());
         }
+        // Stresses left to be computed from the pairs: computed before the pairs move.
+        self.settle_stresses();
         // Every field is named, so that a new one cannot be forgotten here.
         let Simulation {
             materials: _,
@@ -1515,6 +1535,7 @@ impl<D: Dim> Simulation<D> {
             cell_deformed: _,
             times: _,
             ws: _,
+            on_demand: _,
             sleep,
             pool: _,
         } = self;
@@ -2389,6 +2410,17 @@ impl<D: Dim> Simulation<D> {
     /// Steps 4–6 of the pipeline: pair geometry, mean-stress predictor, pair law, gather.
     fn compute_forces(&mut self, dt: f64) {
         let t0 = Instant::now();
+        // Nothing in the step reads the stresses of an elastic scene without faces or sleeping
+        // regions: they are computed when read ([`StressOnDemand`]).
+        let on_demand = self.plastic.is_none()
+            && !self.fracture
+            && self.faces.is_none()
+            && self.sleep.is_none();
+        if on_demand {
+            self.defer_stresses();
+        } else {
+            self.settle_stresses();
+        }
         let per = self.periodic;
         let x = &self.x;
         let diam = &self.diameter;
@@ -2723,7 +2755,7 @@ impl<D: Dim> Simulation<D> {
                 ),
             });
             if scatter {
-                self.wave_law(&law);
+                self.wave_law(&law, !on_demand);
             }
             // Energy accounts, summed chunk by chunk in pair order (deterministic).
             for c in &self.ws.sums3 {
@@ -2751,7 +2783,10 @@ impl<D: Dim> Simulation<D> {
         // division by Ω below (it only overwrites the zz the scatter left at 0).
         let zz_now =
             (scatter || face_scatter) && !self.settings.surface_correction && !self.szz.is_empty();
-        if scatter || face_scatter {
+        if on_demand {
+            // (The stresses are computed when read: plane strain's σ_zz history advances.)
+            self.plane_strain_zz(false);
+        } else if scatter || face_scatter {
             // The law scattered the stress sums (and, elastic, the forces): divide by Ω (and,
             // `zz_now`, Δσ_zz = D Δσ_m as `plane_strain_zz`).
             let (coeffs, mat, dsm, szz) = (&self.coeffs, &self.material, &self.dsm, &mut self.szz);
@@ -2763,13 +2798,17 @@ impl<D: Dim> Simulation<D> {
                 }
             }
         }
-        if elastic {
+        if on_demand {
+            if !scatter {
+                self.gather::<true, false, false, false>();
+            }
+        } else if elastic {
             if !scatter {
                 self.gather::<true, true, false, false>();
             }
             self.surface_correct();
             if !zz_now {
-                self.plane_strain_zz();
+                self.plane_strain_zz(true);
             }
         } else {
             if scatter || face_scatter {
@@ -2780,7 +2819,7 @@ impl<D: Dim> Simulation<D> {
             }
             self.surface_correct();
             if !zz_now {
-                self.plane_strain_zz();
+                self.plane_strain_zz(true);
             }
             self.radial_return();
             // Sequential with every pair computed: the pass that corrects the pairs and breaks
@@ -2808,7 +2847,8 @@ impl<D: Dim> Simulation<D> {
     /// ordered scene). The law then scatters its terms of the gather (`scatter_pair`). Every sum
     /// is taken in the order of the separate passes, by the same operations — bitwise the same
     /// state — but each pair is read once per step, while in cache, instead of twice.
-    fn wave_law(&mut self, law: &LawSettings) {
+    /// `homogenize`: scatter the stresses too (otherwise the forces only, [`StressOnDemand`]).
+    fn wave_law(&mut self, law: &LawSettings, homogenize: bool) {
         let per = self.periodic;
         let elastic = self.plastic.is_none() && !self.fracture;
         let (x, diam, coeffs, mat, vol) = (
@@ -2840,7 +2880,9 @@ impl<D: Dim> Simulation<D> {
             f.fill(D::zero());
             torque.fill(D::Angular::default());
         }
-        stress.fill(Sym3::default());
+        if homogenize {
+            stress.fill(Sym3::default());
+        }
         dsm.fill(0.0);
         let with_motion = !motion.is_empty();
         let (np, n) = (pairs.len(), x.len());
@@ -2875,7 +2917,9 @@ impl<D: Dim> Simulation<D> {
                 if p.kind == PairKind::Open {
                     continue;
                 }
-                if elastic {
+                if elastic && !homogenize {
+                    scatter_pair::<D, true, false, false, false>(p, s.fd, &p.n, f, torque, stress);
+                } else if elastic {
                     scatter_pair::<D, true, true, false, false>(p, s.fd, &p.n, f, torque, stress);
                 } else {
                     scatter_pair::<D, false, true, true, false>(p, s.fd, &p.n, f, torque, stress);
@@ -3092,13 +3136,16 @@ impl<D: Dim> Simulation<D> {
         self.ledger.friction += sl;
     }
 
-    /// Plane strain: σ_zz follows Δσ_zz = D Δσ_m.
-    fn plane_strain_zz(&mut self) {
+    /// Plane strain: σ_zz follows Δσ_zz = D Δσ_m (tracked in `szz`; written into the stresses
+    /// `into_stress`).
+    fn plane_strain_zz(&mut self, into_stress: bool) {
         if !self.szz.is_empty() {
             for i in 0..self.x.len() {
                 let c = &self.coeffs[self.material[i] as usize];
                 self.szz[i] += c.d * self.dsm[i];
-                self.stress[i].zz = self.szz[i];
+                if into_stress {
+                    self.stress[i].zz = self.szz[i];
+                }
             }
         }
     }
@@ -3168,8 +3215,25 @@ impl<D: Dim> Simulation<D> {
         let f = &mut self.f;
         let torque = &mut self.torque;
         let stress = &mut self.stress;
+        // Forces only: the stress array is not touched (it is empty while the stresses are
+        // computed on demand).
+        let forces = |(i, (f, t)): (usize, (&mut D::Vector, &mut D::Angular))| {
+            body((i, ((f, t), &mut Sym3::default())))
+        };
         Self::run(&self.pool, || {
-            if par {
+            if !want_stress {
+                if par {
+                    f.par_iter_mut()
+                        .zip(torque.par_iter_mut())
+                        .enumerate()
+                        .for_each(forces)
+                } else {
+                    f.iter_mut()
+                        .zip(torque.iter_mut())
+                        .enumerate()
+                        .for_each(forces)
+                }
+            } else if par {
                 f.par_iter_mut()
                     .zip(torque.par_iter_mut())
                     .zip(stress.par_iter_mut())
@@ -3185,12 +3249,91 @@ impl<D: Dim> Simulation<D> {
         });
     }
 
+    /// Leave this step's stresses to be computed when read ([`StressOnDemand`]): the eager array's
+    /// buffer (or the last step's cache) becomes the spare the next read computes into.
+    fn defer_stresses(&mut self) {
+        let od = &mut self.on_demand;
+        let spare = od
+            .spare
+            .get_mut()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if !od.stale {
+            *spare = std::mem::take(&mut self.stress);
+            od.stale = true;
+        } else if let Some(v) = od.cache.take() {
+            *spare = v;
+        }
+    }
+
+    /// Make the stress array current: stresses left to be computed on demand are computed (or
+    /// taken from this step's cache) into it.
+    fn settle_stresses(&mut self) {
+        if !self.on_demand.stale {
+            return;
+        }
+        let out = match self.on_demand.cache.take() {
+            Some(v) => v,
+            None => {
+                let mut v = std::mem::take(
+                    self.on_demand
+                        .spare
+                        .get_mut()
+                        .unwrap_or_else(std::sync::PoisonError::into_inner),
+                );
+                self.homogenize_into(&mut v);
+                v
+            }
+        };
+        self.stress = out;
+        self.on_demand.stale = false;
+    }
+
+    /// The homogenized stresses of the pairs' current state into `out`, as the step of an elastic
+    /// scene without faces or sleeping regions computes them: the gather (in adjacency order, the
+    /// law's scatter order), the surface correction, plane strain's σ_zz.
+    fn homogenize_into(&self, out: &mut Vec<Sym3>) {
+        out.clear();
+        out.resize(self.x.len(), Sym3::default());
+        let (pairs, adj, start, vol) = (&self.pairs, &self.adj, &self.adj_start, &self.volume);
+        let body = |(i, s): (usize, &mut Sym3)| {
+            let mut si = Sym3::default();
+            for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                let p = &pairs[(e >> 1) as usize];
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let (q, tr) = side_traction(p, e & 1 == 1, 1.0, 1.0);
+                D::add_sym_outer(&mut si, q * p.area, &p.n, &tr);
+            }
+            *s = si.scale(1.0 / vol[i]);
+        };
+        let par = self.pool.is_some();
+        Self::run(&self.pool, || {
+            if par {
+                out.par_iter_mut().enumerate().for_each(body)
+            } else {
+                out.iter_mut().enumerate().for_each(body)
+            }
+        });
+        self.surface_correct_into(out);
+        for (s, &z) in out.iter_mut().zip(&self.szz) {
+            s.zz = z;
+        }
+    }
+
     /// The surface correction of the homogenized stress ([`Settings::surface_correction`]):
     /// `σ_i = sym(A_i⁻¹ T_i)`, `A_i = Σ q S b⊗m`, `T_i = Σ q S b⊗t` over the faces `i` has (the
     /// in-plane block in 2D). For a homogeneous σ, `t = σ m` and `T = A σ`, so this recovers σ
     /// from any set of faces that spans the space; where `A_i = Ω_i I` (interior) the gather's
     /// value is kept bitwise.
     fn surface_correct(&mut self) {
+        let mut stress = std::mem::take(&mut self.stress);
+        self.surface_correct_into(&mut stress);
+        self.stress = stress;
+    }
+
+    /// [`Simulation::surface_correct`] of the stresses `stress`.
+    fn surface_correct_into(&self, stress: &mut [Sym3]) {
         if !self.settings.surface_correction {
             return;
         }
@@ -3279,7 +3422,6 @@ impl<D: Dim> Simulation<D> {
             }
         };
         let par = self.pool.is_some();
-        let stress = &mut self.stress;
         Self::run(&self.pool, || {
             if par {
                 stress.par_iter_mut().enumerate().for_each(body)
@@ -3863,13 +4005,29 @@ impl<D: Dim> Simulation<D> {
         &self.torque
     }
     /// Stress tensors (Pa), homogenized from the pairs (formulation §3); in 2D plane strain with
-    /// the tracked σ_zz.
+    /// the tracked σ_zz. A scene whose step does not read them (elastic, without finite-strain
+    /// faces or sleeping regions) has them computed here from the pairs' current state, the
+    /// first time they are read after a step: bitwise the values the step would have computed,
+    /// at the cost of one gather over the pairs per step in which they are read.
     pub fn stresses(&self) -> &[Sym3] {
-        &self.stress
+        let od = &self.on_demand;
+        if !od.stale {
+            return &self.stress;
+        }
+        od.cache.get_or_init(|| {
+            let mut out = std::mem::take(
+                &mut *od
+                    .spare
+                    .lock()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner),
+            );
+            self.homogenize_into(&mut out);
+            out
+        })
     }
     /// Mean stress `tr σ/3` of automaton `i` (Pa); in plane stress `(σ_xx + σ_yy)/2`.
     pub fn mean_stress(&self, i: usize) -> f64 {
-        let s = &self.stress[i];
+        let s = &self.stresses()[i];
         if D::N == 2 && self.plane == PlaneMode::Stress {
             0.5 * (s.xx + s.yy)
         } else {
@@ -3878,7 +4036,7 @@ impl<D: Dim> Simulation<D> {
     }
     /// Von Mises stress of automaton `i` (Pa).
     pub fn von_mises(&self, i: usize) -> f64 {
-        self.stress[i].von_mises()
+        self.stresses()[i].von_mises()
     }
     /// Equivalent plastic strain of each automaton (empty in a scene without plasticity).
     pub fn plastic_strain(&self) -> &[f64] {
@@ -4431,6 +4589,7 @@ impl<D: Dim> Simulation<D> {
             cell_deformed,
             times: _,
             ws: _,
+            on_demand,
             sleep,
             pool: _,
         } = self;
@@ -4477,7 +4636,12 @@ impl<D: Dim> Simulation<D> {
         material.put(w);
         body.put(w);
         scene_index.put(w);
-        stress.put(w);
+        // (Computed from the pairs if the step left them to be read on demand.)
+        if on_demand.stale {
+            self.stresses().to_vec().put(w);
+        } else {
+            stress.put(w);
+        }
         szz.put(w);
         dsm.put(w);
         kind.put(w);
@@ -4619,6 +4783,7 @@ impl<D: Dim> Simulation<D> {
             cell_deformed: Codec::get(r)?,
             times: StageTimes::default(),
             ws: Workspace::default(),
+            on_demand: StressOnDemand::default(),
             sleep: Codec::get(r)?,
             pool: None,
         }
