@@ -618,7 +618,7 @@ const KICK_CHUNK: usize = 2048;
 
 /// An optional per-automaton array in chunks of `size`, or `None` for every chunk: to zip with
 /// the other arrays of a chunked loop over the automata (which sets the number of chunks).
-fn opt_chunks(v: Option<&mut [f64]>, size: usize) -> impl Iterator<Item = Option<&mut [f64]>> {
+fn opt_chunks<T>(v: Option<&mut [T]>, size: usize) -> impl Iterator<Item = Option<&mut [T]>> {
     v.into_iter()
         .flat_map(move |v| v.chunks_mut(size))
         .map(Some)
@@ -626,11 +626,11 @@ fn opt_chunks(v: Option<&mut [f64]>, size: usize) -> impl Iterator<Item = Option
 }
 
 /// [`opt_chunks`] for the pool: `n` values (the length of the arrays it is zipped with).
-fn opt_par_chunks(
-    v: Option<&mut [f64]>,
+fn opt_par_chunks<T: Send>(
+    v: Option<&mut [T]>,
     n: usize,
     size: usize,
-) -> impl IndexedParallelIterator<Item = Option<&mut [f64]>> {
+) -> impl IndexedParallelIterator<Item = Option<&mut [T]>> {
     match v {
         Some(v) => rayon::iter::Either::Left(v.par_chunks_mut(size).map(Some)),
         None => rayon::iter::Either::Right((0..n.div_ceil(size)).into_par_iter().map(|_| None)),
@@ -693,7 +693,7 @@ fn merge_pairs<D: Dim>(pairs: &mut Vec<Pair<D>>, fresh: &mut Vec<Pair<D>>) {
 #[derive(Default)]
 struct Workspace<D: Dim> {
     sums3: Vec<[f64; 3]>,
-    sums4: Vec<[f64; 4]>,
+    sums5: Vec<[f64; 5]>,
     sums1: Vec<f64>,
     breaks: Vec<BreakChunk>,
     points: Vec<[f64; 3]>,
@@ -1744,8 +1744,8 @@ impl<D: Dim> Simulation<D> {
     fn step_motion(&mut self) -> Result<()> {
         let dt = self.dt;
         let t0 = Instant::now();
-        self.kick::<false>(0.5 * dt);
-        self.drift(dt);
+        let (_, _, free_d2) = self.kick::<false, true>(0.5 * dt, dt);
+        self.drift_groups(dt, free_d2);
         self.times.integrate += t0.elapsed().as_secs_f64();
         let skin = self.skin_length();
         if self.max_disp2 > 0.25 * skin * skin {
@@ -1764,7 +1764,7 @@ impl<D: Dim> Simulation<D> {
         self.compute_forces(dt);
         let t1 = Instant::now();
         self.finish_motions();
-        let (ke, f2) = self.kick::<true>(0.5 * dt);
+        let (ke, f2, _) = self.kick::<true, false>(0.5 * dt, dt);
         let ts = Instant::now();
         let ke = ke + self.sleep_update();
         let t_sleep = ts.elapsed().as_secs_f64();
@@ -2211,8 +2211,11 @@ impl<D: Dim> Simulation<D> {
 
     /// Half kick of the free automata by `h` (s); returns the kinetic energy after it (J) and
     /// `Σ |F|²/m + |T|²/J` over the automata it kicked (W/s, for the ledger's Verlet term) —
-    /// both 0 unless `SUMS` (the step's first half kick needs neither).
-    fn kick<const SUMS: bool>(&mut self, h: f64) -> (f64, f64) {
+    /// both 0 unless `SUMS` (the step's first half kick needs neither). `DRIFT`: each kicked
+    /// automaton then drifts by `dt` (s) in the same pass, `x += v Δt` and its orientation by
+    /// `ω Δt` with the velocities just kicked (one pass over the automata instead of two), and
+    /// the third value is the largest squared displacement since the last neighbour build (m²).
+    fn kick<const SUMS: bool, const DRIFT: bool>(&mut self, h: f64, dt: f64) -> (f64, f64, f64) {
         let ld = self.settings.local_damping;
         let has_ext = !self.f_ext.is_empty();
         let has_field = !self.f_field.is_empty();
@@ -2223,14 +2226,30 @@ impl<D: Dim> Simulation<D> {
             .as_mut()
             .filter(|_| ld > 0.0)
             .map(|h| &mut h.dissipated[..]);
-        type Job<'a, V, W> = (usize, ((&'a mut [V], &'a mut [W]), Option<&'a mut [f64]>));
+        type Job<'a, V, W, R> = (
+            usize,
+            (
+                ((&'a mut [V], &'a mut [W]), Option<&'a mut [f64]>),
+                (Option<&'a mut [V]>, Option<&'a mut [R]>),
+            ),
+        );
         let (f, f_ext, f_field, torque) = (&self.f, &self.f_ext, &self.f_field, &self.torque);
+        let x_build = &self.x_build;
         let (kind, mass, inv_mass, inertia) =
             (&self.kind, &self.mass, &self.inv_mass, &self.inertia);
         let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
-        // Per chunk: external work, numerical-damping work, kinetic energy (J), Σ |F|²/m + |T|²/J.
-        let body = |(c, ((vs, ws), mut hd)): Job<'_, D::Vector, D::Angular>| -> [f64; 4] {
+        // Per chunk: external work, numerical-damping work, kinetic energy (J), Σ |F|²/m + |T|²/J,
+        // the largest squared displacement (m²).
+        type Out = [f64; 5];
+        let body = |(c, (((vs, ws), mut hd), (mut xs, mut rs))): Job<
+            '_,
+            D::Vector,
+            D::Angular,
+            D::Rotation,
+        >|
+         -> Out {
             let (mut w_ext, mut w_num, mut ke, mut f2) = (0.0, 0.0, 0.0, 0.0);
+            let mut maxd2: f64 = 0.0;
             for l in 0..vs.len() {
                 let i = c * KICK_CHUNK + l;
                 if kind[i] == FREE && crate::sleep::awake(asleep, i) {
@@ -2284,20 +2303,33 @@ impl<D: Dim> Simulation<D> {
                         }
                     }
                     ws[l] = w1;
+                    if DRIFT {
+                        if let (Some(xs), Some(rs)) = (xs.as_deref_mut(), rs.as_deref_mut()) {
+                            xs[l] += v1 * dt;
+                            rs[l] = D::rot_advance(&rs[l], &(w1 * dt));
+                            maxd2 = maxd2.max((xs[l] - x_build[i]).norm2());
+                        }
+                    }
                 }
                 if SUMS {
                     ke += 0.5 * (mass[i] * vs[l].norm2() + inertia[i] * ws[l].norm2());
                 }
             }
-            [w_ext, w_num, ke, f2]
+            [w_ext, w_num, ke, f2, maxd2]
         };
         let par = self.pool.is_some();
-        let (v, w, sums) = (&mut self.v, &mut self.w, &mut self.ws.sums4);
+        let (v, w, sums) = (&mut self.v, &mut self.w, &mut self.ws.sums5);
+        let (x, rot) = if DRIFT {
+            (Some(&mut self.x[..]), Some(&mut self.rot[..]))
+        } else {
+            (None, None)
+        };
         Self::run(&self.pool, || {
             if par {
                 v.par_chunks_mut(KICK_CHUNK)
                     .zip(w.par_chunks_mut(KICK_CHUNK))
                     .zip(opt_par_chunks(heat, n, KICK_CHUNK))
+                    .zip(opt_par_chunks(x, n, KICK_CHUNK).zip(opt_par_chunks(rot, n, KICK_CHUNK)))
                     .enumerate()
                     .map(body)
                     .collect_into_vec(sums)
@@ -2307,59 +2339,29 @@ impl<D: Dim> Simulation<D> {
                     v.chunks_mut(KICK_CHUNK)
                         .zip(w.chunks_mut(KICK_CHUNK))
                         .zip(opt_chunks(heat, KICK_CHUNK))
+                        .zip(opt_chunks(x, KICK_CHUNK).zip(opt_chunks(rot, KICK_CHUNK)))
                         .enumerate()
                         .map(body),
                 )
             }
         });
         // Summed chunk by chunk in automaton order (the same for any thread count).
-        let (mut ke, mut f2) = (0.0, 0.0);
-        for &[we, wn, k, g] in &self.ws.sums4 {
+        let (mut ke, mut f2, mut maxd2) = (0.0, 0.0, 0.0f64);
+        for &[we, wn, k, g, d2] in &self.ws.sums5 {
             self.ledger.external += we;
             self.ledger.numerical += wn;
             ke += k;
             f2 += g;
+            maxd2 = maxd2.max(d2);
         }
-        (ke, f2)
+        (ke, f2, maxd2)
     }
 
-    /// Drift positions (and orientations) by `dt`.
-    fn drift(&mut self, dt: f64) {
-        let (v, w, kind, x_build) = (&self.v, &self.w, &self.kind, &self.x_build);
-        let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
-        type Job<'a, X, R> = (usize, (&'a mut [X], &'a mut [R]));
-        let body = |(c, (xs, rs)): Job<'_, D::Vector, D::Rotation>| -> f64 {
-            let mut maxd2: f64 = 0.0;
-            for l in 0..xs.len() {
-                let i = c * KICK_CHUNK + l;
-                if kind[i] == FREE && crate::sleep::awake(asleep, i) {
-                    xs[l] += v[i] * dt;
-                    rs[l] = D::rot_advance(&rs[l], &(w[i] * dt));
-                    maxd2 = maxd2.max((xs[l] - x_build[i]).norm2());
-                }
-            }
-            maxd2
-        };
-        let par = self.pool.is_some();
-        let (x, rot, most) = (&mut self.x, &mut self.rot, &mut self.ws.sums1);
-        Self::run(&self.pool, || {
-            if par {
-                x.par_chunks_mut(KICK_CHUNK)
-                    .zip(rot.par_chunks_mut(KICK_CHUNK))
-                    .enumerate()
-                    .map(body)
-                    .collect_into_vec(most)
-            } else {
-                most.clear();
-                most.extend(
-                    x.chunks_mut(KICK_CHUNK)
-                        .zip(rot.chunks_mut(KICK_CHUNK))
-                        .enumerate()
-                        .map(body),
-                )
-            }
-        });
-        let mut maxd2 = self.ws.sums1.iter().copied().fold(self.max_disp2, f64::max);
+    /// The drift of the prescribed groups by `dt` (s) (the free automata drift in the first half
+    /// kick's pass, [`Simulation::kick`]), given the free automata's largest squared displacement
+    /// since the last neighbour build `free_d2` (m²).
+    fn drift_groups(&mut self, dt: f64, free_d2: f64) {
+        let mut maxd2 = free_d2.max(self.max_disp2);
         let t1 = self.time + dt;
         let mut react = 0.0;
         for g in &mut self.motions {
