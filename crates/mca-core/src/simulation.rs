@@ -2786,8 +2786,11 @@ impl<D: Dim> Simulation<D> {
         let zz_now =
             (scatter || face_scatter) && !self.settings.surface_correction && !self.szz.is_empty();
         if on_demand {
-            // (The stresses are computed when read: plane strain's σ_zz history advances.)
-            self.plane_strain_zz(false);
+            // (The stresses are computed when read: plane strain's σ_zz history advances —
+            // in the law's sweep when it ran.)
+            if !scatter {
+                self.plane_strain_zz(false);
+            }
         } else if scatter || face_scatter {
             // The law scattered the stress sums (and, elastic, the forces): divide by Ω (and,
             // `zz_now`, Δσ_zz = D Δσ_m as `plane_strain_zz`).
@@ -2877,6 +2880,13 @@ impl<D: Dim> Simulation<D> {
             &mut self.dsm,
         );
         let (f, torque, stress) = (&mut self.f, &mut self.torque, &mut self.stress);
+        // Stresses on demand: plane strain's σ_zz history advances as each Δσ_m is finished
+        // (`plane_strain_zz`'s operation; the eager path sets it with the division by Ω).
+        let szz = if homogenize {
+            &mut [][..]
+        } else {
+            &mut self.szz[..]
+        };
         sums.clear();
         if elastic {
             f.fill(D::zero());
@@ -2889,8 +2899,11 @@ impl<D: Dim> Simulation<D> {
         let with_motion = !motion.is_empty();
         let (np, n) = (pairs.len(), x.len());
         // Δσ_m = K_m Σ q S Δr/r / Ω of an automaton whose terms are all summed (as 4b).
-        let finish = |dsm: &mut [f64], i: usize| {
+        let mut finish = |dsm: &mut [f64], i: usize| {
             dsm[i] = predictor_increment(coeffs, mat, vol, i, dsm[i]);
+            if !szz.is_empty() {
+                szz[i] += coeffs[mat[i] as usize].d * dsm[i];
+            }
         };
         // Next pair for the geometry, next automaton whose predictor is finished.
         let (mut g, mut fin) = (0usize, 0usize);
