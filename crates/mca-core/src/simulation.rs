@@ -2241,7 +2241,7 @@ impl<D: Dim> Simulation<D> {
         // Per chunk: external work, numerical-damping work, kinetic energy (J), Σ |F|²/m + |T|²/J,
         // the largest squared displacement (m²).
         type Out = [f64; 5];
-        let body = |(c, (((vs, ws), mut hd), (mut xs, mut rs))): Job<
+        let body = |(c, (((vs, ws), mut hd), (xs, rs))): Job<
             '_,
             D::Vector,
             D::Angular,
@@ -2250,6 +2250,8 @@ impl<D: Dim> Simulation<D> {
          -> Out {
             let (mut w_ext, mut w_num, mut ke, mut f2) = (0.0, 0.0, 0.0, 0.0);
             let mut maxd2: f64 = 0.0;
+            // (Both present exactly when `DRIFT`.)
+            let mut drift = xs.zip(rs);
             for l in 0..vs.len() {
                 let i = c * KICK_CHUNK + l;
                 if kind[i] == FREE && crate::sleep::awake(asleep, i) {
@@ -2303,12 +2305,10 @@ impl<D: Dim> Simulation<D> {
                         }
                     }
                     ws[l] = w1;
-                    if DRIFT {
-                        if let (Some(xs), Some(rs)) = (xs.as_deref_mut(), rs.as_deref_mut()) {
-                            xs[l] += v1 * dt;
-                            rs[l] = D::rot_advance(&rs[l], &(w1 * dt));
-                            maxd2 = maxd2.max((xs[l] - x_build[i]).norm2());
-                        }
+                    if let Some((xs, rs)) = drift.as_mut().filter(|_| DRIFT) {
+                        xs[l] += v1 * dt;
+                        rs[l] = D::rot_advance(&rs[l], &(w1 * dt));
+                        maxd2 = maxd2.max((xs[l] - x_build[i]).norm2());
                     }
                 }
                 if SUMS {
@@ -2412,12 +2412,10 @@ impl<D: Dim> Simulation<D> {
     /// Steps 4–6 of the pipeline: pair geometry, mean-stress predictor, pair law, gather.
     fn compute_forces(&mut self, dt: f64) {
         let t0 = Instant::now();
+        let elastic = self.plastic.is_none() && !self.fracture;
         // Nothing in the step reads the stresses of an elastic scene without faces or sleeping
         // regions: they are computed when read ([`StressOnDemand`]).
-        let on_demand = self.plastic.is_none()
-            && !self.fracture
-            && self.faces.is_none()
-            && self.sleep.is_none();
+        let on_demand = elastic && self.faces.is_none() && self.sleep.is_none();
         if on_demand {
             self.defer_stresses();
         } else {
@@ -2444,7 +2442,6 @@ impl<D: Dim> Simulation<D> {
         let scatter = fused && all && self.ws.block_end.len() == self.x.len();
         // Finite-strain faces (whose law is sequential), sequential, with plasticity or
         // fracture: the face law scatters the stresses (the elastic face path gathers).
-        let elastic = self.plastic.is_none() && !self.fracture;
         let face_scatter = self.faces.is_some() && !par && all && !elastic;
         // 4a. geometry per pair.
         {
