@@ -239,6 +239,31 @@ pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + '
     fn add_sym_outer(t: &mut Sym3, w: f64, a: &Self::Vector, b: &Self::Vector);
     /// `t · n` for a symmetric tensor and a vector (the traction on a face of normal `n`).
     fn tensor_dot(t: &Sym3, n: &Self::Vector) -> Self::Vector;
+    /// Whether this dimension has the lane kernel of the bonded elastic law
+    /// ([`crate::lanes`]): 3D.
+    const LANES: bool = false;
+    /// Lane `k` of a batch's inputs: the separation (m), its length (m) and both spins (rad/s).
+    #[inline(always)]
+    fn set_lane_motion(
+        _inp: &mut crate::lanes::Inputs,
+        _k: usize,
+        _d1: &Self::Vector,
+        _r1: f64,
+        _wi: &Self::Angular,
+        _wj: &Self::Angular,
+    ) {
+    }
+    /// The bonded elastic law of [`crate::lanes::W`] pairs at once where this dimension has the
+    /// lane kernel ([`crate::lanes::bonded_3d`]); `None`, nothing done, where it has none or a
+    /// pair is outside it.
+    #[inline(always)]
+    fn bonded_lanes(
+        _pairs: &mut [crate::pair::Pair<Self>],
+        _inp: &crate::lanes::Inputs,
+        _law: &crate::pair::LawSettings,
+    ) -> Option<crate::lanes::Outputs> {
+        None
+    }
 }
 
 /// Two dimensions: the xy plane, with a thickness along z (plane strain or plane stress).
@@ -491,6 +516,26 @@ impl Dim for D3 {
             t.xy * n.x + t.yy * n.y + t.yz * n.z,
             t.xz * n.x + t.yz * n.y + t.zz * n.z,
         )
+    }
+    const LANES: bool = true;
+    #[inline(always)]
+    fn set_lane_motion(
+        inp: &mut crate::lanes::Inputs,
+        k: usize,
+        d1: &Self::Vector,
+        r1: f64,
+        wi: &Self::Angular,
+        wj: &Self::Angular,
+    ) {
+        inp.set_motion(k, d1, r1, wi, wj);
+    }
+    #[inline(always)]
+    fn bonded_lanes(
+        pairs: &mut [crate::pair::Pair<Self>],
+        inp: &crate::lanes::Inputs,
+        law: &crate::pair::LawSettings,
+    ) -> Option<crate::lanes::Outputs> {
+        crate::lanes::bonded_3d(pairs, inp, law)
     }
 }
 

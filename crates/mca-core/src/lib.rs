@@ -17,6 +17,7 @@ pub mod energy;
 pub mod error;
 pub mod experiments;
 pub mod finite_strain;
+pub mod lanes;
 pub mod material;
 pub mod neighbor;
 pub mod order;

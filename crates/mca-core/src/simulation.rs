@@ -2904,9 +2904,72 @@ impl<D: Dim> Simulation<D> {
         };
         // Next pair for the geometry, next automaton whose predictor is finished.
         let (mut g, mut fin) = (0usize, 0usize);
+        // The lane kernel of the bonded elastic law, where the dimension has it and the scene
+        // needs nothing else of the law (bitwise the scalar law: `lanes`).
+        let lanes = D::LANES && elastic && !with_motion && crate::lanes::enabled();
+        const LW: usize = crate::lanes::W;
         for k0 in (0..np).step_by(CHUNK) {
             let mut acc = [0.0; 3];
-            for k in k0..(k0 + CHUNK).min(np) {
+            let k1 = (k0 + CHUNK).min(np);
+            let mut k = k0;
+            // A batch the kernel left to the scalar law runs pair by pair up to here.
+            let mut scalar_until = k0;
+            while k < k1 {
+                if lanes && k >= scalar_until && k + LW <= k1 {
+                    let mut need = k + 1;
+                    for m in k..k + LW {
+                        need = need.max((block_end[pairs[m].j as usize] as usize).max(m + 1));
+                    }
+                    while g < need {
+                        pair_geometry_scatter(&per, x, diam, &mut pairs[g], &mut scratch[g], dsm);
+                        g += 1;
+                    }
+                    while fin < n && block_end[fin] as usize <= g {
+                        finish(dsm, fin);
+                        fin += 1;
+                    }
+                    let mut inp = crate::lanes::Inputs::default();
+                    for l in 0..LW {
+                        let p = &pairs[k + l];
+                        let (i, j) = (p.i as usize, p.j as usize);
+                        let d1 = Simulation::<D>::min_image(&per, x[j] - x[i]);
+                        D::set_lane_motion(&mut inp, l, &d1, scratch[k + l].r1, &ctx.w[i], &ctx.w[j]);
+                        let (ki, kj) = (&coeffs[mat[i] as usize], &coeffs[mat[j] as usize]);
+                        inp.gi.0[l] = ki.g;
+                        inp.gj.0[l] = kj.g;
+                        inp.di.0[l] = ki.d;
+                        inp.dj.0[l] = kj.d;
+                        inp.dsmi.0[l] = dsm[i];
+                        inp.dsmj.0[l] = dsm[j];
+                        inp.pmi.0[l] = ki.pm;
+                        inp.pmj.0[l] = kj.pm;
+                        if law.damping > 0.0 {
+                            let m = ctx.mass;
+                            inp.mr.0[l] = m[i] * m[j] / (m[i] + m[j]);
+                        }
+                    }
+                    if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law) {
+                        for l in 0..LW {
+                            let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
+                            s.fd = o.fd.0[l];
+                            acc[0] += o.stored.0[l];
+                            acc[1] += o.damped.0[l];
+                            acc[2] += 0.0;
+                            if homogenize {
+                                scatter_pair::<D, true, true, false, false>(
+                                    p, s.fd, &p.n, f, torque, stress,
+                                );
+                            } else {
+                                scatter_pair::<D, true, false, false, false>(
+                                    p, s.fd, &p.n, f, torque, stress,
+                                );
+                            }
+                        }
+                        k += LW;
+                        continue;
+                    }
+                    scalar_until = k + LW;
+                }
                 let need = (block_end[pairs[k].j as usize] as usize).max(k + 1);
                 while g < need {
                     pair_geometry_scatter(&per, x, diam, &mut pairs[g], &mut scratch[g], dsm);
@@ -2926,6 +2989,7 @@ impl<D: Dim> Simulation<D> {
                 acc[0] += o[0];
                 acc[1] += o[1];
                 acc[2] += o[2];
+                k += 1;
                 if p.kind == PairKind::Open {
                     continue;
                 }

@@ -1,0 +1,534 @@
+//! The 3D bonded elastic pair law on [`W`] pairs at once, in lanes (one `f64` per pair per
+//! quantity), for the vector units: the same operations as [`crate::pair::update_pair`] in the
+//! same order — no fused multiply-add, the division correctly rounded in both — so each lane's
+//! result is bitwise the scalar law's (unit test below). It covers the elastic step's common
+//! case only: bonded pairs whose axis turned by a small angle this step (the series branches of
+//! [`crate::dim::half_angle`] and of the twist's sine and cosine), without partly broken bonds;
+//! a batch with any other lane is left to the scalar law (the kernel returns `None` before
+//! touching anything).
+
+use crate::dim::D3;
+use crate::pair::{LawSettings, Pair, PairKind};
+use nalgebra::Vector3;
+use std::ops::{Add, Mul, Neg, Sub};
+
+/// Pairs per batch.
+pub const W: usize = 4;
+
+/// Whether the step uses the kernel (`MCA_LANES=0` in the environment turns it off, to compare).
+pub fn enabled() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var("MCA_LANES").map_or(true, |v| v != "0"))
+}
+
+/// One quantity of the [`W`] pairs of a batch.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(32))]
+pub struct L(pub [f64; W]);
+
+impl L {
+    #[inline(always)]
+    fn splat(v: f64) -> L {
+        L([v; W])
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> L {
+        let mut r = [0.0; W];
+        for k in 0..W {
+            r[k] = f(self.0[k]);
+        }
+        L(r)
+    }
+    #[inline(always)]
+    fn zip(self, o: L, f: impl Fn(f64, f64) -> f64) -> L {
+        let mut r = [0.0; W];
+        for k in 0..W {
+            r[k] = f(self.0[k], o.0[k]);
+        }
+        L(r)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> L {
+        self.map(f64::sqrt)
+    }
+    #[inline(always)]
+    fn div(self, o: L) -> L {
+        self.zip(o, |a, b| a / b)
+    }
+    /// Lane by lane: `a` where `self` is zero, `b` elsewhere.
+    #[inline(always)]
+    fn select_zero(self, a: V, b: V) -> V {
+        let pick = |a: L, b: L| {
+            let mut r = [0.0; W];
+            for k in 0..W {
+                r[k] = if self.0[k] == 0.0 { a.0[k] } else { b.0[k] };
+            }
+            L(r)
+        };
+        V {
+            x: pick(a.x, b.x),
+            y: pick(a.y, b.y),
+            z: pick(a.z, b.z),
+        }
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for L {
+            type Output = L;
+            #[inline(always)]
+            fn $f(self, o: L) -> L {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl $tr<f64> for L {
+            type Output = L;
+            #[inline(always)]
+            fn $f(self, o: f64) -> L {
+                self.map(|a| a $op o)
+            }
+        }
+        impl $tr<L> for f64 {
+            type Output = L;
+            #[inline(always)]
+            fn $f(self, o: L) -> L {
+                o.map(|b| self $op b)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+
+impl Neg for L {
+    type Output = L;
+    #[inline(always)]
+    fn neg(self) -> L {
+        self.map(|a| -a)
+    }
+}
+
+/// A 3-vector of the [`W`] pairs of a batch.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct V {
+    /// x components.
+    pub x: L,
+    /// y components.
+    pub y: L,
+    /// z components.
+    pub z: L,
+}
+
+impl V {
+    #[inline(always)]
+    fn dot(self, o: V) -> L {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+    /// nalgebra's cross product, operation for operation.
+    #[inline(always)]
+    fn cross(self, b: V) -> V {
+        V {
+            x: self.y * b.z - self.z * b.y,
+            y: self.z * b.x - self.x * b.z,
+            z: self.x * b.y - self.y * b.x,
+        }
+    }
+    #[inline(always)]
+    fn set(&mut self, k: usize, v: &Vector3<f64>) {
+        self.x.0[k] = v.x;
+        self.y.0[k] = v.y;
+        self.z.0[k] = v.z;
+    }
+    #[inline(always)]
+    fn get(&self, k: usize) -> Vector3<f64> {
+        Vector3::new(self.x.0[k], self.y.0[k], self.z.0[k])
+    }
+}
+
+impl Add for V {
+    type Output = V;
+    #[inline(always)]
+    fn add(self, o: V) -> V {
+        V {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+impl Sub for V {
+    type Output = V;
+    #[inline(always)]
+    fn sub(self, o: V) -> V {
+        V {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+}
+impl Mul<L> for V {
+    type Output = V;
+    #[inline(always)]
+    fn mul(self, s: L) -> V {
+        V {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+}
+impl Mul<f64> for V {
+    type Output = V;
+    #[inline(always)]
+    fn mul(self, s: f64) -> V {
+        V {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+}
+
+/// What the law reads of a batch's automata, lane `k` for pair `k`: the new separation
+/// `d1 = x_j − x_i` (m) and its length `r1` (m), both sides' shear modulus `g` (Pa), many-body
+/// coefficient `d`, predicted mean-stress increment `dsm` (Pa), P-wave modulus `pm` (Pa) and
+/// spin `w` (rad/s), and the pair's reduced mass `mr` (kg, read only with damping).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Inputs {
+    /// `d1` (m).
+    pub d1: V,
+    /// |d1| (m).
+    pub r1: L,
+    /// Spin of i (rad/s).
+    pub wi: V,
+    /// Spin of j (rad/s).
+    pub wj: V,
+    /// G of i (Pa).
+    pub gi: L,
+    /// G of j (Pa).
+    pub gj: L,
+    /// D of i.
+    pub di: L,
+    /// D of j.
+    pub dj: L,
+    /// Δσ_m of i (Pa).
+    pub dsmi: L,
+    /// Δσ_m of j (Pa).
+    pub dsmj: L,
+    /// K + 4G/3 of i (Pa).
+    pub pmi: L,
+    /// K + 4G/3 of j (Pa).
+    pub pmj: L,
+    /// Reduced mass m_i m_j/(m_i + m_j) (kg).
+    pub mr: L,
+}
+
+impl Inputs {
+    /// Lane `k`'s separation, its length and the spins of its two automata.
+    #[inline(always)]
+    pub fn set_motion(
+        &mut self,
+        k: usize,
+        d1: &Vector3<f64>,
+        r1: f64,
+        wi: &Vector3<f64>,
+        wj: &Vector3<f64>,
+    ) {
+        self.d1.set(k, d1);
+        self.r1.0[k] = r1;
+        self.wi.set(k, wi);
+        self.wj.set(k, wj);
+    }
+}
+
+/// What the law gives of a batch beyond the pairs' new state: the viscous damping force (N) along
+/// `n`, the stored and the damped energy of the step (J), lane `k` for pair `k`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Outputs {
+    /// Damping force on i along n (N).
+    pub fd: L,
+    /// Elastic energy stored in the step (J).
+    pub stored: L,
+    /// Energy dissipated by the pair damping (J).
+    pub damped: L,
+}
+
+/// The law of the [`W`] bonded pairs `pairs` (as [`crate::pair::update_pair`] with the sides of
+/// `inp`); `None`, with nothing changed, when a pair is not bonded, a bond is partly broken
+/// (`law.partial_bonds`) or an angle is outside the series' range.
+#[inline(never)]
+pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Option<Outputs> {
+    if pairs.len() != W || law.partial_bonds || pairs.iter().any(|p| p.kind != PairKind::Bonded) {
+        return None;
+    }
+    let mut n0 = V::default();
+    let (mut tau_i, mut tau_j, mut mom) = (V::default(), V::default(), V::default());
+    let (mut r0, mut qi, mut area, mut sig_i, mut sig_j) =
+        (L::default(), L::default(), L::default(), L::default(), L::default());
+    for (k, p) in pairs.iter().enumerate() {
+        n0.set(k, &p.n);
+        tau_i.set(k, &p.tau_i);
+        tau_j.set(k, &p.tau_j);
+        mom.set(k, &p.moment);
+        r0.0[k] = p.r;
+        qi.0[k] = p.q_ij;
+        area.0[k] = p.area;
+        sig_i.0[k] = p.sig_i;
+        sig_j.0[k] = p.sig_j;
+    }
+    let dt = law.dt;
+    let one_over_r1 = L::splat(1.0).div(inp.r1);
+    let n1 = inp.d1 * one_over_r1;
+    let c = n0.dot(n1);
+    let u = 0.5 * (1.0 - c);
+    if u.0.iter().any(|&u| !(u < 1e-4)) {
+        return None;
+    }
+    // half_angle's two factors by their series.
+    let kf = 0.5 * (1.0 + u * (1.0 + u * (1.0 + u)));
+    let h = 0.5 * (1.0 + u * (0.5 + u * (0.375 + u * 0.3125)));
+    let nh = (n0 + n1) * h;
+    let dd = inp.d1 - n0 * r0;
+    let qj = r0 - qi;
+    let wq = (inp.wi * qi + inp.wj * qj) * dt;
+    let du = dd - wq.cross(nh);
+    let du_t = du - n1 * du.dot(n1);
+    let dr = inp.r1 - r0;
+
+    // The pair rotation: minimal rotation n0 → n1, then the twist about n1.
+    let wsum = inp.wi + inp.wj;
+    let twist = 0.5 * wsum.dot(nh) * dt;
+    if twist.0.iter().any(|&t| !(t.abs() < 1e-2)) {
+        return None;
+    }
+    let t2 = twist * twist;
+    const S3: f64 = 1.0 / 6.0;
+    const S5: f64 = 1.0 / 20.0;
+    const S7: f64 = 1.0 / 42.0;
+    const C4: f64 = 1.0 / 12.0;
+    const C6: f64 = 1.0 / 30.0;
+    let st = twist * (1.0 - t2 * S3 * (1.0 - t2 * S5 * (1.0 - t2 * S7)));
+    let ct = 1.0 - 0.5 * t2 * (1.0 - t2 * C4 * (1.0 - t2 * C6));
+    let a = n0.cross(n1);
+    let s = n0 + n1;
+    let rot_t = |t: V| {
+        let w = t - s * (t.dot(n1) * kf);
+        st.select_zero(w, w * ct + n1.cross(w) * st)
+    };
+    let ti = rot_t(tau_i);
+    let tj = rot_t(tau_j);
+    let ti = ti - n1 * ti.dot(n1);
+    let tj = tj - n1 * tj.dot(n1);
+    let m0 = {
+        let v = mom;
+        let w = v * c + a.cross(v) + a * (a.dot(v) * kf);
+        st.select_zero(
+            w,
+            w * ct + n1.cross(w) * st + n1 * (n1.dot(w) * (1.0 - ct)),
+        )
+    };
+    let sig0 = 0.5 * (sig_i + sig_j);
+    let tau0 = (ti + tj) * 0.5;
+
+    // Strain distribution between the two sides.
+    let (gi, gj) = (inp.gi, inp.gj);
+    let inv = L::splat(1.0).div(2.0 * (gj * qi + gi * qj));
+    let mi = inp.di * inp.dsmi;
+    let mj = inp.dj * inp.dsmj;
+    let de_i = (2.0 * gj * dr + qj * (sig_j - sig_i + mj - mi)) * inv;
+    let de_j = (2.0 * gi * dr + qi * (sig_i - sig_j + mi - mj)) * inv;
+    let sig_i1 = sig_i + (2.0 * gi * de_i + mi);
+    let sig_j1 = sig_j + (2.0 * gj * de_j + mj);
+    let dg_i = (du_t * (2.0 * gj) + (tj - ti) * qj) * inv;
+    let dg_j = (du_t * (2.0 * gi) + (ti - tj) * qi) * inv;
+    let tau_i1 = ti + dg_i * (2.0 * gi);
+    let tau_j1 = tj + dg_j * (2.0 * gj);
+    let q1 = qi * (1.0 + de_i);
+
+    let (m1, stored_rot) = if law.rotational_resistance {
+        let l2 = if law.thickness_2d > 0.0 {
+            let l = area.div(L::splat(law.thickness_2d));
+            l * l
+        } else {
+            area
+        };
+        let k = area * l2 * (4.0 / 12.0) * gi * gj * inv;
+        let dphi = (inp.wi - inp.wj) * dt;
+        let m1 = m0 - dphi * k;
+        (m1, -(m0 + m1).dot(dphi) * 0.5)
+    } else {
+        (m0, L::splat(0.0))
+    };
+
+    let sig1 = 0.5 * (sig_i1 + sig_j1);
+    let tau1 = (tau_i1 + tau_j1) * 0.5;
+    // (The scalar law subtracts the slip energy, +0 for a bond: x − 0 = x.)
+    let stored = area * (0.5 * (sig0 + sig1) * dr + ((tau0 + tau1) * 0.5).dot(du_t)) + stored_rot;
+    let (fd, damped) = if law.damping > 0.0 {
+        let kn = area.div(qi.div(inp.pmi) + qj.div(inp.pmj));
+        let cd = 2.0 * law.damping * (kn * inp.mr).sqrt();
+        let rate = dr.div(L::splat(dt));
+        (cd * rate, cd * rate * dr)
+    } else {
+        (L::splat(0.0), L::splat(0.0))
+    };
+    for (k, p) in pairs.iter_mut().enumerate() {
+        p.n = n1.get(k);
+        p.r = inp.r1.0[k];
+        p.q_ij = q1.0[k];
+        p.sig_i = sig_i1.0[k];
+        p.sig_j = sig_j1.0[k];
+        p.tau_i = tau_i1.get(k);
+        p.tau_j = tau_j1.get(k);
+        p.moment = m1.get(k);
+    }
+    Some(Outputs { fd, stored, damped })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pair::{update_pair, Side};
+
+    /// A deterministic generator of numbers in [0, 1) (splitmix64).
+    struct Gen(u64);
+    impl Gen {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn sym(&mut self, a: f64) -> f64 {
+            a * (2.0 * self.next() - 1.0)
+        }
+        fn unit(&mut self) -> Vector3<f64> {
+            Vector3::new(self.sym(1.0), self.sym(1.0), self.sym(1.0) + 1.5).normalize()
+        }
+    }
+
+    /// A batch of stressed bonded pairs whose axes turn by up to `turn` (rad) in the step, with
+    /// their sides and new separations; spins up to `spin` (rad/s), exactly zero in some lanes.
+    fn batch(g: &mut Gen, turn: f64, spin: f64) -> (Vec<Pair<D3>>, Vec<(Side<D3>, Side<D3>)>, Inputs) {
+        let mut pairs = Vec::new();
+        let mut sides = Vec::new();
+        let mut inp = Inputs::default();
+        for k in 0..W {
+            let n = g.unit();
+            let r = 1e-3 * (1.0 + g.sym(0.01));
+            let mut p =
+                Pair::<D3>::new(0, 1, PairKind::Bonded, n, r, 1e-3, 1e-3 * (1.0 + g.sym(0.2)), 1e-6);
+            let t = |g: &mut Gen| {
+                let v = g.unit();
+                (v - n * v.dot(&n)) * g.sym(1e8)
+            };
+            p.sig_i = g.sym(3e8);
+            p.sig_j = p.sig_i + g.sym(1e6);
+            p.tau_i = t(g);
+            p.tau_j = p.tau_i + t(g) * 0.01;
+            p.moment = g.unit() * g.sym(1e-3);
+            let d = g.unit();
+            let n1 = (n + (d - n * d.dot(&n)) * g.sym(turn)).normalize();
+            let d1 = n1 * (r * (1.0 + g.sym(1e-4)));
+            let still = k == 1;
+            let side = |g: &mut Gen| Side::<D3> {
+                g: 2.7e10 * (1.0 + g.sym(0.1)),
+                d: 1.9 + g.sym(0.1),
+                dsm: g.sym(1e5),
+                pm: 1.1e11 * (1.0 + g.sym(0.1)),
+                w: if still {
+                    Vector3::zeros()
+                } else {
+                    g.unit() * g.sym(spin)
+                },
+            };
+            let (si, sj) = (side(g), side(g));
+            inp.set_motion(k, &d1, d1.norm(), &si.w, &sj.w);
+            inp.gi.0[k] = si.g;
+            inp.gj.0[k] = sj.g;
+            inp.di.0[k] = si.d;
+            inp.dj.0[k] = sj.d;
+            inp.dsmi.0[k] = si.dsm;
+            inp.dsmj.0[k] = sj.dsm;
+            inp.pmi.0[k] = si.pm;
+            inp.pmj.0[k] = sj.pm;
+            inp.mr.0[k] = 1e-6 * (1.0 + g.sym(0.3));
+            pairs.push(p);
+            sides.push((si, sj));
+        }
+        (pairs, sides, inp)
+    }
+
+    fn bits(p: &Pair<D3>) -> Vec<u64> {
+        let mut v = vec![p.r, p.q_ij, p.sig_i, p.sig_j];
+        for w in [p.n, p.tau_i, p.tau_j, p.moment] {
+            v.extend([w.x, w.y, w.z]);
+        }
+        v.into_iter().map(f64::to_bits).collect()
+    }
+
+    #[test]
+    fn lanes_are_the_scalar_law_bit_for_bit() {
+        let mut g = Gen(7);
+        for case in 0..400 {
+            let law = LawSettings {
+                dt: 1e-8,
+                friction: 0.3,
+                rotational_resistance: case % 2 == 0,
+                thickness_2d: 0.0,
+                damping: if case % 5 == 0 { 0.0 } else { 0.1 },
+                partial_bonds: false,
+            };
+            let (mut lanes, sides, inp) = batch(&mut g, 1e-3, 1e4);
+            let mut scalar = lanes.clone();
+            let o = bonded_3d(&mut lanes, &inp, &law).expect("small angles run in lanes");
+            for k in 0..W {
+                let mr = inp.mr.0[k];
+                let s = update_pair(
+                    &mut scalar[k],
+                    inp.d1.get(k),
+                    inp.r1.0[k],
+                    &sides[k].0,
+                    &sides[k].1,
+                    || mr,
+                    &law,
+                );
+                assert_eq!(bits(&lanes[k]), bits(&scalar[k]), "case {case} lane {k}");
+                assert_eq!(o.fd.0[k].to_bits(), s.damping_force.to_bits(), "case {case} lane {k}");
+                assert_eq!(o.stored.0[k].to_bits(), s.stored.to_bits(), "case {case} lane {k}");
+                assert_eq!(o.damped.0[k].to_bits(), s.damped.to_bits(), "case {case} lane {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_leave_other_batches_to_the_scalar_law() {
+        let mut g = Gen(11);
+        let law = LawSettings {
+            dt: 1e-8,
+            friction: 0.3,
+            rotational_resistance: true,
+            thickness_2d: 0.0,
+            damping: 0.0,
+            partial_bonds: false,
+        };
+        // A turn of up to 0.1 rad leaves the series' range.
+        let (mut pairs, _, inp) = batch(&mut g, 0.1, 1e4);
+        let before: Vec<_> = pairs.iter().map(bits).collect();
+        assert!(bonded_3d(&mut pairs, &inp, &law).is_none());
+        assert_eq!(before, pairs.iter().map(bits).collect::<Vec<_>>());
+        // So does a twist of more than 1e-2 rad in one step.
+        let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e7);
+        assert!(bonded_3d(&mut pairs, &inp, &law).is_none());
+        let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
+        pairs[3].kind = PairKind::Contact;
+        assert!(bonded_3d(&mut pairs, &inp, &law).is_none());
+        let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
+        assert!(bonded_3d(&mut pairs, &inp, &LawSettings { partial_bonds: true, ..law }).is_none());
+        assert!(bonded_3d(&mut pairs[..W - 1], &inp, &law).is_none());
+    }
+}
