@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 use std::ops::{Add, Mul, Neg, Sub};
 
 /// Pairs per batch.
-pub const W: usize = 4;
+pub const W: usize = 8;
 
 /// Whether the step uses the kernel (`MCA_LANES=0` in the environment turns it off, to compare).
 pub fn enabled() -> bool {
@@ -23,7 +23,7 @@ pub fn enabled() -> bool {
 
 /// One quantity of the [`W`] pairs of a batch.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub struct L(pub [f64; W]);
 
 impl L {
