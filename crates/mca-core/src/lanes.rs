@@ -266,8 +266,13 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
     }
     let mut n0 = V::default();
     let (mut tau_i, mut tau_j, mut mom) = (V::default(), V::default(), V::default());
-    let (mut r0, mut qi, mut area, mut sig_i, mut sig_j) =
-        (L::default(), L::default(), L::default(), L::default(), L::default());
+    let (mut r0, mut qi, mut area, mut sig_i, mut sig_j) = (
+        L::default(),
+        L::default(),
+        L::default(),
+        L::default(),
+        L::default(),
+    );
     for (k, p) in pairs.iter().enumerate() {
         n0.set(k, &p.n);
         tau_i.set(k, &p.tau_i);
@@ -284,7 +289,7 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
     let n1 = inp.d1 * one_over_r1;
     let c = n0.dot(n1);
     let u = 0.5 * (1.0 - c);
-    if u.0.iter().any(|&u| !(u < 1e-4)) {
+    if !u.0.iter().all(|&u| u < 1e-4) {
         return None;
     }
     // half_angle's two factors by their series.
@@ -301,7 +306,7 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
     // The pair rotation: minimal rotation n0 → n1, then the twist about n1.
     let wsum = inp.wi + inp.wj;
     let twist = 0.5 * wsum.dot(nh) * dt;
-    if twist.0.iter().any(|&t| !(t.abs() < 1e-2)) {
+    if !twist.0.iter().all(|&t| t.abs() < 1e-2) {
         return None;
     }
     let t2 = twist * twist;
@@ -325,10 +330,7 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
     let m0 = {
         let v = mom;
         let w = v * c + a.cross(v) + a * (a.dot(v) * kf);
-        st.select_zero(
-            w,
-            w * ct + n1.cross(w) * st + n1 * (n1.dot(w) * (1.0 - ct)),
-        )
+        st.select_zero(w, w * ct + n1.cross(w) * st + n1 * (n1.dot(w) * (1.0 - ct)))
     };
     let sig0 = 0.5 * (sig_i + sig_j);
     let tau0 = (ti + tj) * 0.5;
@@ -411,17 +413,28 @@ mod tests {
         }
     }
 
+    /// A batch's pairs, each pair's two sides, and the kernel's inputs.
+    type Batch = (Vec<Pair<D3>>, Vec<(Side<D3>, Side<D3>)>, Inputs);
+
     /// A batch of stressed bonded pairs whose axes turn by up to `turn` (rad) in the step, with
     /// their sides and new separations; spins up to `spin` (rad/s), exactly zero in some lanes.
-    fn batch(g: &mut Gen, turn: f64, spin: f64) -> (Vec<Pair<D3>>, Vec<(Side<D3>, Side<D3>)>, Inputs) {
+    fn batch(g: &mut Gen, turn: f64, spin: f64) -> Batch {
         let mut pairs = Vec::new();
         let mut sides = Vec::new();
         let mut inp = Inputs::default();
         for k in 0..W {
             let n = g.unit();
             let r = 1e-3 * (1.0 + g.sym(0.01));
-            let mut p =
-                Pair::<D3>::new(0, 1, PairKind::Bonded, n, r, 1e-3, 1e-3 * (1.0 + g.sym(0.2)), 1e-6);
+            let mut p = Pair::<D3>::new(
+                0,
+                1,
+                PairKind::Bonded,
+                n,
+                r,
+                1e-3,
+                1e-3 * (1.0 + g.sym(0.2)),
+                1e-6,
+            );
             let t = |g: &mut Gen| {
                 let v = g.unit();
                 (v - n * v.dot(&n)) * g.sym(1e8)
@@ -498,9 +511,21 @@ mod tests {
                     &law,
                 );
                 assert_eq!(bits(&lanes[k]), bits(&scalar[k]), "case {case} lane {k}");
-                assert_eq!(o.fd.0[k].to_bits(), s.damping_force.to_bits(), "case {case} lane {k}");
-                assert_eq!(o.stored.0[k].to_bits(), s.stored.to_bits(), "case {case} lane {k}");
-                assert_eq!(o.damped.0[k].to_bits(), s.damped.to_bits(), "case {case} lane {k}");
+                assert_eq!(
+                    o.fd.0[k].to_bits(),
+                    s.damping_force.to_bits(),
+                    "case {case} lane {k}"
+                );
+                assert_eq!(
+                    o.stored.0[k].to_bits(),
+                    s.stored.to_bits(),
+                    "case {case} lane {k}"
+                );
+                assert_eq!(
+                    o.damped.0[k].to_bits(),
+                    s.damped.to_bits(),
+                    "case {case} lane {k}"
+                );
             }
         }
     }
@@ -528,7 +553,15 @@ mod tests {
         pairs[3].kind = PairKind::Contact;
         assert!(bonded_3d(&mut pairs, &inp, &law).is_none());
         let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
-        assert!(bonded_3d(&mut pairs, &inp, &LawSettings { partial_bonds: true, ..law }).is_none());
+        assert!(bonded_3d(
+            &mut pairs,
+            &inp,
+            &LawSettings {
+                partial_bonds: true,
+                ..law
+            }
+        )
+        .is_none());
         assert!(bonded_3d(&mut pairs[..W - 1], &inp, &law).is_none());
     }
 }

@@ -2933,7 +2933,14 @@ impl<D: Dim> Simulation<D> {
                         let p = &pairs[k + l];
                         let (i, j) = (p.i as usize, p.j as usize);
                         let d1 = Simulation::<D>::min_image(&per, x[j] - x[i]);
-                        D::set_lane_motion(&mut inp, l, &d1, scratch[k + l].r1, &ctx.w[i], &ctx.w[j]);
+                        D::set_lane_motion(
+                            &mut inp,
+                            l,
+                            &d1,
+                            scratch[k + l].r1,
+                            &ctx.w[i],
+                            &ctx.w[j],
+                        );
                         let (ki, kj) = (&coeffs[mat[i] as usize], &coeffs[mat[j] as usize]);
                         inp.gi.0[l] = ki.g;
                         inp.gj.0[l] = kj.g;
