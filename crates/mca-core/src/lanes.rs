@@ -141,6 +141,13 @@ impl V {
         self.y.0[k] = v.y;
         self.z.0[k] = v.z;
     }
+    /// Lane `k` from three components.
+    #[inline(always)]
+    pub fn set3(&mut self, k: usize, v: [f64; 3]) {
+        self.x.0[k] = v[0];
+        self.y.0[k] = v[1];
+        self.z.0[k] = v[2];
+    }
     #[inline(always)]
     fn get(&self, k: usize) -> Vector3<f64> {
         Vector3::new(self.x.0[k], self.y.0[k], self.z.0[k])
@@ -254,6 +261,34 @@ pub struct Outputs {
     pub stored: L,
     /// Energy dissipated by the pair damping (J).
     pub damped: L,
+}
+
+/// What the geometry of a batch of [`W`] pairs reads: the new separation `d = x_j − x_i` (m; in
+/// 2D with z = 0), the distance at the start of the step `r0` (m), the arm `q_ij` (m) and the
+/// contact area (m²).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GeometryInputs {
+    /// `x_j − x_i` (m).
+    pub d: V,
+    /// Distance at the start of the step (m).
+    pub r0: L,
+    /// Distance from the centre of i to the contact point (m).
+    pub q: L,
+    /// Contact area S (m²).
+    pub area: L,
+}
+
+/// The geometry of [`W`] active pairs (as `pair_geometry` and `predictor_terms` in the
+/// simulation): the new distance `r1 = |d|` (m) and the two predictor terms `q S Δr/r` (m³) of
+/// the first and the second automaton — the scalar operations in their order (in 2D `z = 0`
+/// adds `+0` to a sum of squares, which leaves it bitwise unchanged).
+#[inline(always)]
+pub fn geometry(g: &GeometryInputs) -> (L, L, L) {
+    let r1 = g.d.dot(g.d).sqrt();
+    let dr = r1 - g.r0;
+    let t0 = (g.q * g.area * dr).div(g.r0);
+    let t1 = ((g.r0 - g.q) * g.area * dr).div(g.r0);
+    (r1, t0, t1)
 }
 
 /// The law of the [`W`] bonded pairs `pairs` (as [`crate::pair::update_pair`] with the sides of

@@ -477,6 +477,50 @@ fn pair_geometry_scatter<D: Dim>(
     }
 }
 
+/// [`pair_geometry_scatter`] for the pairs from `*g` up to `need` (and a little beyond: the
+/// geometry may run ahead), batches of active pairs in lanes ([`crate::lanes::geometry`]: the
+/// same operations), the predictor terms added to the sums in pair order as the scalar loop adds
+/// them.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn geometry_until<D: Dim>(
+    per: &[Option<PeriodicAxis>; 3],
+    x: &[D::Vector],
+    diam: &[f64],
+    pairs: &mut [Pair<D>],
+    scratch: &mut [PairScratch],
+    dsm: &mut [f64],
+    g: &mut usize,
+    need: usize,
+) {
+    const LW: usize = crate::lanes::W;
+    while *g < need {
+        let k = *g;
+        if k + LW <= pairs.len() && pairs[k..k + LW].iter().all(|p| p.kind != PairKind::Open) {
+            let mut gi = crate::lanes::GeometryInputs::default();
+            for l in 0..LW {
+                let p = &pairs[k + l];
+                let (i, j) = (p.i as usize, p.j as usize);
+                gi.d.set3(l, D::to3(&Simulation::<D>::min_image(per, x[j] - x[i])));
+                gi.r0.0[l] = p.r;
+                gi.q.0[l] = p.q_ij;
+                gi.area.0[l] = p.area;
+            }
+            let (r1, t0, t1) = crate::lanes::geometry(&gi);
+            for l in 0..LW {
+                let p = &pairs[k + l];
+                scratch[k + l].r1 = r1.0[l];
+                dsm[p.i as usize] += t0.0[l];
+                dsm[p.j as usize] += t1.0[l];
+            }
+            *g += LW;
+        } else {
+            pair_geometry_scatter(per, x, diam, &mut pairs[k], &mut scratch[k], dsm);
+            *g += 1;
+        }
+    }
+}
+
 /// Step 4b's finish for automaton `i`: `Δσ_m = K_m Σ q S Δr/r / Ω` (Pa) from its summed
 /// predictor terms `sum` (m³), with its material's `K_m` and its volume Ω (m³).
 #[inline(always)]
@@ -2858,11 +2902,7 @@ impl<D: Dim> Simulation<D> {
     fn wave_law<const PERIODIC: bool>(&mut self, law: &LawSettings, homogenize: bool) {
         // Without a periodic axis the minimum image is the separation itself: the constant
         // `[None; 3]` lets the compiler drop its tests from every pair.
-        let per = if PERIODIC {
-            self.periodic
-        } else {
-            [None; 3]
-        };
+        let per = if PERIODIC { self.periodic } else { [None; 3] };
         let elastic = self.plastic.is_none() && !self.fracture;
         let (x, diam, coeffs, mat, vol) = (
             &self.x,
@@ -2931,10 +2971,7 @@ impl<D: Dim> Simulation<D> {
                     for m in k..k + LW {
                         need = need.max((block_end[pairs[m].j as usize] as usize).max(m + 1));
                     }
-                    while g < need {
-                        pair_geometry_scatter(&per, x, diam, &mut pairs[g], &mut scratch[g], dsm);
-                        g += 1;
-                    }
+                    geometry_until(&per, x, diam, pairs, scratch, dsm, &mut g, need);
                     while fin < n && block_end[fin] as usize <= g {
                         finish(dsm, fin);
                         fin += 1;
@@ -2989,10 +3026,7 @@ impl<D: Dim> Simulation<D> {
                     scalar_until = k + LW;
                 }
                 let need = (block_end[pairs[k].j as usize] as usize).max(k + 1);
-                while g < need {
-                    pair_geometry_scatter(&per, x, diam, &mut pairs[g], &mut scratch[g], dsm);
-                    g += 1;
-                }
+                geometry_until(&per, x, diam, pairs, scratch, dsm, &mut g, need);
                 while fin < n && block_end[fin] as usize <= g {
                     finish(dsm, fin);
                     fin += 1;
