@@ -352,3 +352,73 @@ fn d2_stresses_on_demand_are_the_steps_own() {
 fn d3_stresses_on_demand_are_the_steps_own() {
     on_demand_case::<D3>();
 }
+
+/// Two bonded blocks, one gripped and one turned and dragged against it (so bonded pairs stretch,
+/// shear and twist, and contacts open and close across the interface), 600 steps; with
+/// `scalar_law` the scene records its heat sources, which keeps every pair's kinematics and so
+/// runs the scalar pair law (`update_pair`) instead of the lane kernel.
+fn lanes_run(par: Parallelism, scalar_law: bool) -> (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<Sym3>, f64) {
+    let d = 1e-3;
+    let mut b = SceneBuilder::<D3>::new();
+    let m = b.material(Material::duralumin_d16());
+    let lat = Lattice::new(Packing::close_packed::<D3>(), d).unwrap();
+    b.body("a", &Region::cuboid([0.0; 3], [5e-3, 5e-3, 4e-3]), &lat, m)
+        .unwrap();
+    b.body(
+        "b",
+        &Region::cuboid([5e-3, 0.0, 0.0], [10e-3, 5e-3, 4e-3]),
+        &lat,
+        m,
+    )
+    .unwrap();
+    let left = b.group("left", &Region::cuboid([-1.0; 3], [0.5e-3, 1.0, 1.0]));
+    let right = b.group("right", &Region::cuboid([9.0e-3, -1.0, -1.0], [1.0; 3]));
+    let mut sim = Simulation::new(
+        b.build().unwrap(),
+        Settings {
+            parallelism: par,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    if scalar_law {
+        sim.enable_heat_sources();
+    }
+    sim.fix(left).unwrap();
+    sim.prescribe(
+        right,
+        Motion {
+            velocity: D3::vec([-1.5, 0.4, 0.2]),
+            angular_velocity: D3::ang([40.0, 15.0, -25.0]),
+            center: D3::vec([9.5e-3, 2.5e-3, 2e-3]),
+        },
+    )
+    .unwrap();
+    sim.run_steps(600).unwrap();
+    (
+        sim.positions().iter().map(D3::to3).collect(),
+        sim.angular_velocities().iter().map(D3::ang3).collect(),
+        sim.stresses().to_vec(),
+        sim.energy().stored,
+    )
+}
+
+/// The 3D law's lane kernel (`mca_core::lanes::bonded_3d`, batches of 8 bonded pairs) in a whole
+/// scene: positions, spins, stresses and the stored energy bitwise those of the scalar law, on
+/// one thread (the law's sweep) and on two (the pool's chunks).
+#[test]
+fn d3_law_in_lanes_is_the_scalar_law() {
+    for par in [Parallelism::Sequential, Parallelism::Threads(2)] {
+        let lanes = lanes_run(par, false);
+        let scalar = lanes_run(par, true);
+        assert!(lanes.0 == scalar.0, "positions differ ({par:?})");
+        assert!(lanes.1 == scalar.1, "spins differ ({par:?})");
+        assert!(lanes.2 == scalar.2, "stresses differ ({par:?})");
+        assert_eq!(
+            lanes.3.to_bits(),
+            scalar.3.to_bits(),
+            "stored energy ({par:?})"
+        );
+    }
+    println!("3D law in lanes: 600 steps bitwise the scalar law, sequential and 2 threads");
+}

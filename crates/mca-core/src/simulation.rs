@@ -646,6 +646,37 @@ fn law_step<D: Dim, const MOTION: bool>(
     [o.stored, o.damped, o.slip]
 }
 
+/// The lane kernel's inputs for the batch `pairs` (scratch `scratch`, the predicted
+/// mean-stress increments `dsm` of their finished automata): separations, distances, spins and
+/// both sides' coefficients, as [`law_step`] reads them.
+#[inline(always)]
+fn lane_inputs<D: Dim>(
+    c: &LawContext<'_, D>,
+    dsm: &[f64],
+    pairs: &[Pair<D>],
+    scratch: &[PairScratch],
+) -> crate::lanes::Inputs {
+    let mut inp = crate::lanes::Inputs::default();
+    for (l, (p, s)) in pairs.iter().zip(scratch).enumerate() {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let d1 = Simulation::<D>::min_image(&c.periodic, c.x[j] - c.x[i]);
+        D::set_lane_motion(&mut inp, l, &d1, s.r1, &c.w[i], &c.w[j]);
+        let (ki, kj) = (&c.coeffs[c.mat[i] as usize], &c.coeffs[c.mat[j] as usize]);
+        inp.gi.0[l] = ki.g;
+        inp.gj.0[l] = kj.g;
+        inp.di.0[l] = ki.d;
+        inp.dj.0[l] = kj.d;
+        inp.dsmi.0[l] = dsm[i];
+        inp.dsmj.0[l] = dsm[j];
+        inp.pmi.0[l] = ki.pm;
+        inp.pmj.0[l] = kj.pm;
+        if c.law.damping > 0.0 {
+            inp.mr.0[l] = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
+        }
+    }
+    inp
+}
+
 /// Pairs per chunk of the energy reduction: fixed, so sums are the same for any thread count.
 const CHUNK: usize = 2048;
 
@@ -2687,6 +2718,9 @@ impl<D: Dim> Simulation<D> {
                 mass,
                 law: &law,
             };
+            // The lane kernel of the bonded elastic law where the dimension has it and no bond
+            // can be partly broken (`lanes`; scenes with per-pair kinematics run `chunk_motion`).
+            let lanes = D::LANES && !law.partial_bonds && crate::lanes::enabled();
             let update =
                 |p: &mut Pair<D>, s: &mut PairScratch, m: Option<&mut PairMotion<D>>| match m {
                     Some(m) => law_step::<D, true>(
@@ -2714,6 +2748,29 @@ impl<D: Dim> Simulation<D> {
                     acc[2] += o[2];
                 };
                 match sl {
+                    None if lanes => {
+                        // Batches of bonded pairs in lanes (bitwise `update`); a batch the kernel
+                        // leaves runs pair by pair.
+                        const LW: usize = crate::lanes::W;
+                        let (mut k, mut scalar_until) = (0, 0);
+                        while k < pc.len() {
+                            if k >= scalar_until && k + LW <= pc.len() {
+                                let (pb, sb) = (&mut pc[k..k + LW], &mut sc[k..k + LW]);
+                                let inp = lane_inputs(&ctx, dsm, pb, sb);
+                                if let Some(o) = D::bonded_lanes(pb, &inp, &law) {
+                                    for (l, s) in sb.iter_mut().enumerate() {
+                                        s.fd = o.fd.0[l];
+                                        add([o.stored.0[l], o.damped.0[l], 0.0]);
+                                    }
+                                    k += LW;
+                                    continue;
+                                }
+                                scalar_until = k + LW;
+                            }
+                            add(update(&mut pc[k], &mut sc[k], None));
+                            k += 1;
+                        }
+                    }
                     None => {
                         for (p, s) in pc.iter_mut().zip(sc.iter_mut()) {
                             add(update(p, s, None));
@@ -2976,33 +3033,7 @@ impl<D: Dim> Simulation<D> {
                         finish(dsm, fin);
                         fin += 1;
                     }
-                    let mut inp = crate::lanes::Inputs::default();
-                    for l in 0..LW {
-                        let p = &pairs[k + l];
-                        let (i, j) = (p.i as usize, p.j as usize);
-                        let d1 = Simulation::<D>::min_image(&per, x[j] - x[i]);
-                        D::set_lane_motion(
-                            &mut inp,
-                            l,
-                            &d1,
-                            scratch[k + l].r1,
-                            &ctx.w[i],
-                            &ctx.w[j],
-                        );
-                        let (ki, kj) = (&coeffs[mat[i] as usize], &coeffs[mat[j] as usize]);
-                        inp.gi.0[l] = ki.g;
-                        inp.gj.0[l] = kj.g;
-                        inp.di.0[l] = ki.d;
-                        inp.dj.0[l] = kj.d;
-                        inp.dsmi.0[l] = dsm[i];
-                        inp.dsmj.0[l] = dsm[j];
-                        inp.pmi.0[l] = ki.pm;
-                        inp.pmj.0[l] = kj.pm;
-                        if law.damping > 0.0 {
-                            let m = ctx.mass;
-                            inp.mr.0[l] = m[i] * m[j] / (m[i] + m[j]);
-                        }
-                    }
+                    let inp = lane_inputs(&ctx, dsm, &pairs[k..k + LW], &scratch[k..k + LW]);
                     if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law) {
                         for l in 0..LW {
                             let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
