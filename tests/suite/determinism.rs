@@ -353,11 +353,14 @@ fn d3_stresses_on_demand_are_the_steps_own() {
     on_demand_case::<D3>();
 }
 
+/// Positions (m), spins (rad/s), stresses (Pa) and the stored energy (J) at the end of a run.
+type LanesState = (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<Sym3>, f64);
+
 /// Two bonded blocks, one gripped and one turned and dragged against it (so bonded pairs stretch,
 /// shear and twist, and contacts open and close across the interface), 600 steps; with
 /// `scalar_law` the scene records its heat sources, which keeps every pair's kinematics and so
 /// runs the scalar pair law (`update_pair`) instead of the lane kernel.
-fn lanes_run(par: Parallelism, scalar_law: bool) -> (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<Sym3>, f64) {
+fn lanes_run(par: Parallelism, scalar_law: bool) -> LanesState {
     let d = 1e-3;
     let mut b = SceneBuilder::<D3>::new();
     let m = b.material(Material::duralumin_d16());
