@@ -2855,11 +2855,7 @@ impl<D: Dim> Simulation<D> {
                 ),
             });
             if scatter {
-                if self.periodic.iter().any(Option::is_some) {
-                    self.wave_law::<true>(&law, !on_demand);
-                } else {
-                    self.wave_law::<false>(&law, !on_demand);
-                }
+                self.wave_law(&law, !on_demand);
             }
             // Energy accounts, summed chunk by chunk in pair order (deterministic).
             for c in &self.ws.sums3 {
@@ -2954,12 +2950,9 @@ impl<D: Dim> Simulation<D> {
     /// ordered scene). The law then scatters its terms of the gather (`scatter_pair`). Every sum
     /// is taken in the order of the separate passes, by the same operations — bitwise the same
     /// state — but each pair is read once per step, while in cache, instead of twice.
-    /// `homogenize`: scatter the stresses too (otherwise the forces only, [`StressOnDemand`]);
-    /// `PERIODIC`: the scene has a periodic axis.
-    fn wave_law<const PERIODIC: bool>(&mut self, law: &LawSettings, homogenize: bool) {
-        // Without a periodic axis the minimum image is the separation itself: the constant
-        // `[None; 3]` lets the compiler drop its tests from every pair.
-        let per = if PERIODIC { self.periodic } else { [None; 3] };
+    /// `homogenize`: scatter the stresses too (otherwise the forces only, [`StressOnDemand`]).
+    fn wave_law(&mut self, law: &LawSettings, homogenize: bool) {
+        let per = self.periodic;
         let elastic = self.plastic.is_none() && !self.fracture;
         let (x, diam, coeffs, mat, vol) = (
             &self.x,
