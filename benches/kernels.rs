@@ -1,5 +1,5 @@
 //! Criterion benchmarks of the contact kernels, in 2D and 3D: the pair update (normal +
-//! tangential + rotation), and the stages of a full step on a bonded block (geometry and
+//! tangential + rotation; in 3D also 8 pairs at a time in lanes), and the stages of a full step on a bonded block (geometry and
 //! mean-stress predictor, pair law, force/stress gather) for N = 1e4 and 1e5, elastic and
 //! elastic-plastic, one and two threads, plus the neighbour rebuild.
 //!
@@ -52,6 +52,50 @@ fn pair_update<D: Dim>(c: &mut Criterion) {
                         || 1.0,
                         &law,
                     ));
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+}
+
+/// The same 1000 3D pair updates as `pair_update_3d_x1000`, in batches of 8 through the lane
+/// kernel (`mca::core::lanes::bonded_3d`, bitwise the scalar law).
+fn pair_update_lanes(c: &mut Criterion) {
+    use mca::core::lanes::{bonded_3d, Inputs, W};
+    let d = 1e-3;
+    let n0 = D3::vec([0.8, 0.6, 0.0]);
+    let p0 = Pair::<D3>::new(0, 1, PairKind::Bonded, n0, d, d, d, 0.35 * d * d);
+    let d1 = n0 * d + D3::vec([1e-7, -2e-7, 0.5e-7]);
+    let r1 = d1.norm2().sqrt();
+    let w = D3::ang([10.0, -20.0, 30.0]);
+    let mut inp = Inputs::default();
+    for k in 0..W {
+        inp.set_motion(k, &d1, r1, &w, &w);
+        inp.gi.0[k] = 27e9;
+        inp.gj.0[k] = 27e9;
+        inp.di.0[k] = 0.6;
+        inp.dj.0[k] = 0.6;
+        inp.dsmi.0[k] = 1e5;
+        inp.dsmj.0[k] = 1e5;
+        inp.pmi.0[k] = 100e9;
+        inp.pmj.0[k] = 100e9;
+        inp.mr.0[k] = 1.0;
+    }
+    let law = LawSettings {
+        dt: 1e-8,
+        friction: 0.3,
+        rotational_resistance: true,
+        thickness_2d: 0.0,
+        damping: 0.0,
+        partial_bonds: false,
+    };
+    c.bench_function("pair_update_3d_lanes_x1000", |b| {
+        b.iter_batched_ref(
+            || vec![p0; 1000],
+            |ps| {
+                for batch in ps.chunks_exact_mut(W) {
+                    black_box(bonded_3d(batch, black_box(&inp), &law).is_some());
                 }
             },
             BatchSize::SmallInput,
@@ -156,6 +200,7 @@ fn neighbour_rebuild<D: Dim>(c: &mut Criterion) {
 fn benches(c: &mut Criterion) {
     pair_update::<D2>(c);
     pair_update::<D3>(c);
+    pair_update_lanes(c);
     full_step::<D2>(c);
     full_step::<D3>(c);
     neighbour_rebuild::<D2>(c);
