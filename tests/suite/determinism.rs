@@ -3,24 +3,31 @@
 use crate::common;
 use mca::prelude::*;
 
-fn run<D: Dim>(par: Parallelism) -> (Vec<D::Vector>, Vec<Sym3>, f64) {
+/// Two bonded D16 blocks of `w × w × 4 mm` side by side along x (automata 1 mm apart), with
+/// the groups `left` (the first block's outer face) and `right` (the second block from `x =
+/// right_from`, m).
+fn two_blocks<D: Dim>(
+    par: Parallelism,
+    w: f64,
+    right_from: f64,
+) -> (Simulation<D>, GroupId, GroupId) {
     let d = 1e-3;
     let packing = common::packing::<D>();
     let mut b = SceneBuilder::<D>::new();
     let m = b.material(Material::duralumin_d16());
     let lat = Lattice::new(packing, d).unwrap();
-    b.body("a", &Region::cuboid([0.0; 3], [6e-3, 6e-3, 4e-3]), &lat, m)
+    b.body("a", &Region::cuboid([0.0; 3], [w, w, 4e-3]), &lat, m)
         .unwrap();
     b.body(
         "b",
-        &Region::cuboid([6e-3, 0.0, 0.0], [12e-3, 6e-3, 4e-3]),
+        &Region::cuboid([w, 0.0, 0.0], [2.0 * w, w, 4e-3]),
         &lat,
         m,
     )
     .unwrap();
     let left = b.group("left", &Region::cuboid([-1.0; 3], [0.5e-3, 1.0, 1.0]));
-    let right = b.group("right", &Region::cuboid([11.0e-3, -1.0, -1.0], [1.0; 3]));
-    let mut sim = Simulation::new(
+    let right = b.group("right", &Region::cuboid([right_from, -1.0, -1.0], [1.0; 3]));
+    let sim = Simulation::new(
         b.build().unwrap(),
         Settings {
             parallelism: par,
@@ -28,6 +35,11 @@ fn run<D: Dim>(par: Parallelism) -> (Vec<D::Vector>, Vec<Sym3>, f64) {
         },
     )
     .unwrap();
+    (sim, left, right)
+}
+
+fn run<D: Dim>(par: Parallelism) -> (Vec<D::Vector>, Vec<Sym3>, f64) {
+    let (mut sim, left, right) = two_blocks::<D>(par, 6e-3, 11.0e-3);
     sim.fix(left).unwrap();
     sim.prescribe(
         right,
@@ -361,29 +373,7 @@ type LanesState = (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<Sym3>, f64);
 /// `scalar_law` the scene records its heat sources, which keeps every pair's kinematics and so
 /// runs the scalar pair law (`update_pair`) instead of the lane kernel.
 fn lanes_run(par: Parallelism, scalar_law: bool) -> LanesState {
-    let d = 1e-3;
-    let mut b = SceneBuilder::<D3>::new();
-    let m = b.material(Material::duralumin_d16());
-    let lat = Lattice::new(Packing::close_packed::<D3>(), d).unwrap();
-    b.body("a", &Region::cuboid([0.0; 3], [5e-3, 5e-3, 4e-3]), &lat, m)
-        .unwrap();
-    b.body(
-        "b",
-        &Region::cuboid([5e-3, 0.0, 0.0], [10e-3, 5e-3, 4e-3]),
-        &lat,
-        m,
-    )
-    .unwrap();
-    let left = b.group("left", &Region::cuboid([-1.0; 3], [0.5e-3, 1.0, 1.0]));
-    let right = b.group("right", &Region::cuboid([9.0e-3, -1.0, -1.0], [1.0; 3]));
-    let mut sim = Simulation::new(
-        b.build().unwrap(),
-        Settings {
-            parallelism: par,
-            ..Settings::default()
-        },
-    )
-    .unwrap();
+    let (mut sim, left, right) = two_blocks::<D3>(par, 5e-3, 9.0e-3);
     if scalar_law {
         sim.enable_heat_sources();
     }

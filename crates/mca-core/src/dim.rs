@@ -376,17 +376,21 @@ pub fn half_angle(c: f64) -> (f64, f64) {
     }
 }
 
+/// Nested factors of the small-angle series of [`small_sin_cos`] (also used, operation for
+/// operation, by the lane kernel `crate::lanes::bonded_3d`): sine `θ(1 − θ²S3(1 − θ²S5(1 − θ²S7)))`,
+/// cosine `1 − ½θ²(1 − θ²C4(1 − θ²C6))`.
+pub(crate) const S3: f64 = 1.0 / 6.0;
+pub(crate) const S5: f64 = 1.0 / 20.0;
+pub(crate) const S7: f64 = 1.0 / 42.0;
+pub(crate) const C4: f64 = 1.0 / 12.0;
+pub(crate) const C6: f64 = 1.0 / 30.0;
+
 /// `(sin θ, cos θ)`, by Taylor series for the small angles of one step (error < 1e-16 for
 /// |θ| < 1e-2), by the library function otherwise.
 #[inline(always)]
 fn small_sin_cos(t: f64) -> (f64, f64) {
     if t.abs() < 1e-2 {
         let t2 = t * t;
-        const S3: f64 = 1.0 / 6.0;
-        const S5: f64 = 1.0 / 20.0;
-        const S7: f64 = 1.0 / 42.0;
-        const C4: f64 = 1.0 / 12.0;
-        const C6: f64 = 1.0 / 30.0;
         (
             t * (1.0 - t2 * S3 * (1.0 - t2 * S5 * (1.0 - t2 * S7))),
             1.0 - 0.5 * t2 * (1.0 - t2 * C4 * (1.0 - t2 * C6)),

@@ -345,11 +345,7 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
         return None;
     }
     let t2 = twist * twist;
-    const S3: f64 = 1.0 / 6.0;
-    const S5: f64 = 1.0 / 20.0;
-    const S7: f64 = 1.0 / 42.0;
-    const C4: f64 = 1.0 / 12.0;
-    const C6: f64 = 1.0 / 30.0;
+    use crate::dim::{C4, C6, S3, S5, S7};
     let st = twist * (1.0 - t2 * S3 * (1.0 - t2 * S5 * (1.0 - t2 * S7)));
     let ct = 1.0 - 0.5 * t2 * (1.0 - t2 * C4 * (1.0 - t2 * C6));
     let a = n0.cross(n1);

@@ -3033,7 +3033,7 @@ impl<D: Dim> Simulation<D> {
                             s.fd = o.fd.0[l];
                             acc[0] += o.stored.0[l];
                             acc[1] += o.damped.0[l];
-                            acc[2] += 0.0;
+                            // (A bond slips nothing: the scalar path's +0 to acc[2] is a no-op.)
                             if homogenize {
                                 scatter_pair::<D, true, true, false, false>(
                                     p, s.fd, &p.n, f, torque, stress,
