@@ -12,10 +12,65 @@ use nalgebra::{Vector2, Vector3};
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Index, IndexMut, Mul, MulAssign, Neg, Sub, SubAssign};
 
-mod sealed {
-    pub trait Sealed {}
-    impl Sealed for super::D2 {}
-    impl Sealed for super::D3 {}
+/// The seal of [`Dim`], and the solver's monomorphic entry points.
+///
+/// A generic function is compiled in every crate that calls it, and the solver is large: each
+/// example, test and downstream binary used to compile its own copy of the step for each
+/// dimension it used (most of their build time). The heavy entry points therefore go through
+/// these methods, implemented for [`D2`] and [`D3`] by non-generic functions
+/// (`simulation::monomorphic`): the solver is compiled once, in this crate, and callers link
+/// to it. They are not callable or implementable outside the crate.
+pub(crate) mod sealed {
+    use crate::checkpoint::Reader;
+    use crate::error::Result;
+    use crate::plasticity::TemperatureFactor;
+    use crate::simulation::{Settings, Simulation};
+    use crate::Scene;
+
+    pub trait Sealed: Sized {
+        /// [`Simulation::new`].
+        fn new_simulation(scene: Scene<Self>, settings: Settings) -> Result<Simulation<Self>>
+        where
+            Self: super::Dim;
+        /// The first half of a step (kick, drift, contact search).
+        fn step_motion(sim: &mut Simulation<Self>) -> Result<()>
+        where
+            Self: super::Dim;
+        /// The second half of a step (forces, kick, checks).
+        fn step_forces(sim: &mut Simulation<Self>) -> Result<()>
+        where
+            Self: super::Dim;
+        /// [`Simulation::decode`].
+        fn decode_simulation(
+            r: &mut Reader<'_>,
+            factors: &[(usize, TemperatureFactor)],
+        ) -> Result<Simulation<Self>>
+        where
+            Self: super::Dim;
+        /// The constructor without the critical step.
+        fn unchecked_simulation(scene: Scene<Self>, settings: Settings) -> Result<Simulation<Self>>
+        where
+            Self: super::Dim;
+        /// The forces of the current state (steps 3–6 of the pipeline), `dt` in s.
+        fn compute_forces(sim: &mut Simulation<Self>, dt: f64)
+        where
+            Self: super::Dim;
+        /// The contact search.
+        fn rebuild_contacts(sim: &mut Simulation<Self>)
+        where
+            Self: super::Dim;
+        /// The stresses on demand (Pa).
+        fn homogenize_into(sim: &Simulation<Self>, out: &mut Vec<super::Sym3>)
+        where
+            Self: super::Dim;
+        /// [`Simulation::encode`] and [`Simulation::encode_canonical`].
+        fn encode_simulation(
+            sim: &Simulation<Self>,
+            w: &mut crate::checkpoint::Writer,
+            canonical: bool,
+        ) where
+            Self: super::Dim;
+    }
 }
 
 /// Arithmetic shared by the vector and angular types of a dimension.

@@ -1138,6 +1138,10 @@ impl<D: Dim> Simulation<D> {
     /// Start a simulation of `scene`. Computes the critical time step of the scene (formulation §7)
     /// and refuses a user step above it.
     pub fn new(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        D::new_simulation(scene, settings)
+    }
+
+    fn new_impl(scene: Scene<D>, settings: Settings) -> Result<Self> {
         let mut sim = Self::unchecked(scene, settings)?;
         let mut crit = crate::timestep::scene_critical_step(&sim)?;
         if sim.settings.mass_scaling != 1.0 {
@@ -1165,6 +1169,10 @@ impl<D: Dim> Simulation<D> {
 
     /// Build without computing the critical step (used by the critical-step probe itself).
     pub(crate) fn unchecked(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        D::unchecked_simulation(scene, settings)
+    }
+
+    fn unchecked_impl(scene: Scene<D>, settings: Settings) -> Result<Self> {
         settings.validate()?;
         for m in &scene.materials {
             Material::from_k_g(&m.name, m.bulk, m.shear, m.density)?;
@@ -1352,6 +1360,10 @@ impl<D: Dim> Simulation<D> {
     /// Rebuild the list of contact candidates (automata closer than the contact distance plus the
     /// skin that are not bonded), keeping the history of contacts that persist.
     fn rebuild_contacts(&mut self) {
+        D::rebuild_contacts(self)
+    }
+
+    fn rebuild_contacts_impl(&mut self) {
         let t0 = Instant::now();
         let n = self.x.len();
         let skin = self.skin_length();
@@ -1792,8 +1804,8 @@ impl<D: Dim> Simulation<D> {
         // external field, the caller's closure, runs between them on the caller's thread.
         let pool = self.pool.clone();
         match &pool {
-            Some(p) => p.install(|| self.step_motion())?,
-            None => self.step_motion()?,
+            Some(p) => p.install(|| D::step_motion(self))?,
+            None => D::step_motion(self)?,
         }
         if let Some(f) = field {
             let dt = self.dt;
@@ -1810,8 +1822,8 @@ impl<D: Dim> Simulation<D> {
             }
         }
         match &pool {
-            Some(p) => p.install(|| self.step_forces()),
-            None => self.step_forces(),
+            Some(p) => p.install(|| D::step_forces(self)),
+            None => D::step_forces(self),
         }
     }
 
@@ -2486,6 +2498,10 @@ impl<D: Dim> Simulation<D> {
 
     /// Steps 4–6 of the pipeline: pair geometry, mean-stress predictor, pair law, gather.
     fn compute_forces(&mut self, dt: f64) {
+        D::compute_forces(self, dt)
+    }
+
+    fn compute_forces_impl(&mut self, dt: f64) {
         let t0 = Instant::now();
         let elastic = self.plastic.is_none() && !self.fracture;
         // Nothing in the step reads the stresses of an elastic scene without faces or sleeping
@@ -3444,6 +3460,10 @@ impl<D: Dim> Simulation<D> {
     /// scene without faces or sleeping regions computes them: the gather (in adjacency order, the
     /// law's scatter order), the surface correction, plane strain's σ_zz.
     fn homogenize_into(&self, out: &mut Vec<Sym3>) {
+        D::homogenize_into(self, out)
+    }
+
+    fn homogenize_into_impl(&self, out: &mut Vec<Sym3>) {
         out.clear();
         out.resize(self.x.len(), Sym3::default());
         let (pairs, adj, start, vol) = (&self.pairs, &self.adj, &self.adj_start, &self.volume);
@@ -4660,13 +4680,13 @@ impl<D: Dim> Simulation<D> {
     /// Append the whole state to a checkpoint payload (for composite checkpoints: a weld writes
     /// its simulation, heat model and tool into one file).
     pub fn encode(&self, w: &mut crate::checkpoint::Writer) {
-        self.encode_with(w, false)
+        D::encode_simulation(self, w, false)
     }
 
     /// The state as [`Simulation::encode`] writes it, with the thread count left out: equal for
     /// runs that differ only in their parallelism (results do not depend on it).
     pub fn encode_canonical(&self, w: &mut crate::checkpoint::Writer) {
-        self.encode_with(w, true)
+        D::encode_simulation(self, w, true)
     }
 
     /// FNV-1a of [`Simulation::encode_canonical`]: two runs with the same fingerprint are in
@@ -4835,6 +4855,13 @@ impl<D: Dim> Simulation<D> {
     /// is refused. The thread pool is started from the stored parallelism (change it with
     /// [`Simulation::set_parallelism`]: results do not depend on it).
     pub fn decode(
+        r: &mut crate::checkpoint::Reader<'_>,
+        factors: &[(usize, crate::plasticity::TemperatureFactor)],
+    ) -> Result<Self> {
+        D::decode_simulation(r, factors)
+    }
+
+    fn decode_impl(
         r: &mut crate::checkpoint::Reader<'_>,
         factors: &[(usize, crate::plasticity::TemperatureFactor)],
     ) -> Result<Self> {
@@ -5119,4 +5146,65 @@ mod tests {
         println!("{checked} stresses, {near_over} reaching and {near_below} missing σ_c by ulps");
         assert!(near_over > 1000 && near_below > 1000);
     }
+}
+
+/// The solver's entry points for each dimension as non-generic functions (`dim::sealed`): the
+/// step and the constructor are compiled once, here, instead of in every calling crate.
+mod monomorphic {
+    use super::{Result, Settings, Simulation, Sym3};
+    use crate::checkpoint::{Reader, Writer};
+    use crate::dim::{sealed::Sealed, D2, D3};
+    use crate::plasticity::TemperatureFactor;
+    use crate::Scene;
+
+    macro_rules! entry_points {
+        ($d:ty) => {
+            impl Sealed for $d {
+                #[inline(never)]
+                fn new_simulation(scene: Scene<$d>, settings: Settings) -> Result<Simulation<$d>> {
+                    Simulation::new_impl(scene, settings)
+                }
+                #[inline(never)]
+                fn step_motion(sim: &mut Simulation<$d>) -> Result<()> {
+                    sim.step_motion()
+                }
+                #[inline(never)]
+                fn step_forces(sim: &mut Simulation<$d>) -> Result<()> {
+                    sim.step_forces()
+                }
+                #[inline(never)]
+                fn decode_simulation(
+                    r: &mut Reader<'_>,
+                    factors: &[(usize, TemperatureFactor)],
+                ) -> Result<Simulation<$d>> {
+                    Simulation::decode_impl(r, factors)
+                }
+                #[inline(never)]
+                fn unchecked_simulation(
+                    scene: Scene<$d>,
+                    settings: Settings,
+                ) -> Result<Simulation<$d>> {
+                    Simulation::unchecked_impl(scene, settings)
+                }
+                #[inline(never)]
+                fn compute_forces(sim: &mut Simulation<$d>, dt: f64) {
+                    sim.compute_forces_impl(dt)
+                }
+                #[inline(never)]
+                fn rebuild_contacts(sim: &mut Simulation<$d>) {
+                    sim.rebuild_contacts_impl()
+                }
+                #[inline(never)]
+                fn homogenize_into(sim: &Simulation<$d>, out: &mut Vec<Sym3>) {
+                    sim.homogenize_into_impl(out)
+                }
+                #[inline(never)]
+                fn encode_simulation(sim: &Simulation<$d>, w: &mut Writer, canonical: bool) {
+                    sim.encode_with(w, canonical)
+                }
+            }
+        };
+    }
+    entry_points!(D2);
+    entry_points!(D3);
 }
