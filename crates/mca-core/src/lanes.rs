@@ -11,6 +11,7 @@ use crate::dim::D3;
 use crate::pair::{LawSettings, Pair, PairKind};
 use nalgebra::Vector3;
 use std::ops::{Add, Mul, Neg, Sub};
+use wide::f64x8;
 
 /// Pairs per batch.
 pub const W: usize = 8;
@@ -27,44 +28,44 @@ pub fn enabled() -> bool {
 pub struct L(pub [f64; W]);
 
 impl L {
+    /// The lanes as a vector register (`wide::f64x8`: one 512-bit register where the CPU has
+    /// AVX-512, two of 256 or four of 128 bits elsewhere; IEEE operations lane by lane in every
+    /// case, so the result is the same bits).
+    #[inline(always)]
+    fn v(self) -> f64x8 {
+        f64x8::new(self.0)
+    }
+    #[inline(always)]
+    fn of(x: f64x8) -> L {
+        L(x.to_array())
+    }
     #[inline(always)]
     fn splat(v: f64) -> L {
         L([v; W])
     }
     #[inline(always)]
-    fn map(self, f: impl Fn(f64) -> f64) -> L {
-        let mut r = [0.0; W];
-        for k in 0..W {
-            r[k] = f(self.0[k]);
-        }
-        L(r)
-    }
-    #[inline(always)]
-    fn zip(self, o: L, f: impl Fn(f64, f64) -> f64) -> L {
-        let mut r = [0.0; W];
-        for k in 0..W {
-            r[k] = f(self.0[k], o.0[k]);
-        }
-        L(r)
-    }
-    #[inline(always)]
     fn sqrt(self) -> L {
-        self.map(f64::sqrt)
+        L::of(self.v().sqrt())
     }
     #[inline(always)]
     fn div(self, o: L) -> L {
-        self.zip(o, |a, b| a / b)
+        L::of(self.v() / o.v())
     }
-    /// Lane by lane: `a` where `self` is zero, `b` elsewhere.
+    /// Whether every lane is below `b` (false for a NaN lane, as `<` is).
+    #[inline(always)]
+    fn all_below(self, b: f64) -> bool {
+        self.v().simd_lt(f64x8::splat(b)).all()
+    }
+    /// Whether every lane's magnitude is below `b` (false for a NaN lane).
+    #[inline(always)]
+    fn all_abs_below(self, b: f64) -> bool {
+        self.v().abs().simd_lt(f64x8::splat(b)).all()
+    }
+    /// Lane by lane: `a` where `self` is zero (either sign), `b` elsewhere.
     #[inline(always)]
     fn select_zero(self, a: V, b: V) -> V {
-        let pick = |a: L, b: L| {
-            let mut r = [0.0; W];
-            for k in 0..W {
-                r[k] = if self.0[k] == 0.0 { a.0[k] } else { b.0[k] };
-            }
-            L(r)
-        };
+        let zero = self.v().simd_eq(f64x8::ZERO);
+        let pick = |a: L, b: L| L::of(zero.select(a.v(), b.v()));
         V {
             x: pick(a.x, b.x),
             y: pick(a.y, b.y),
@@ -79,21 +80,21 @@ macro_rules! lane_op {
             type Output = L;
             #[inline(always)]
             fn $f(self, o: L) -> L {
-                self.zip(o, |a, b| a $op b)
+                L::of(self.v() $op o.v())
             }
         }
         impl $tr<f64> for L {
             type Output = L;
             #[inline(always)]
             fn $f(self, o: f64) -> L {
-                self.map(|a| a $op o)
+                L::of(self.v() $op f64x8::splat(o))
             }
         }
         impl $tr<L> for f64 {
             type Output = L;
             #[inline(always)]
             fn $f(self, o: L) -> L {
-                o.map(|b| self $op b)
+                L::of(f64x8::splat(self) $op o.v())
             }
         }
     };
@@ -106,7 +107,7 @@ impl Neg for L {
     type Output = L;
     #[inline(always)]
     fn neg(self) -> L {
-        self.map(|a| -a)
+        L::of(-self.v())
     }
 }
 
@@ -324,7 +325,7 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
     let n1 = inp.d1 * one_over_r1;
     let c = n0.dot(n1);
     let u = 0.5 * (1.0 - c);
-    if !u.0.iter().all(|&u| u < 1e-4) {
+    if !u.all_below(1e-4) {
         return None;
     }
     // half_angle's two factors by their series.
@@ -341,7 +342,7 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
     // The pair rotation: minimal rotation n0 → n1, then the twist about n1.
     let wsum = inp.wi + inp.wj;
     let twist = 0.5 * wsum.dot(nh) * dt;
-    if !twist.0.iter().all(|&t| t.abs() < 1e-2) {
+    if !twist.all_abs_below(1e-2) {
         return None;
     }
     let t2 = twist * twist;

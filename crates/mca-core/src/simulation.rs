@@ -647,20 +647,21 @@ fn law_step<D: Dim, const MOTION: bool>(
 }
 
 /// The lane kernel's inputs for the batch `pairs` (scratch `scratch`, the predicted
-/// mean-stress increments `dsm` of their finished automata): separations, distances, spins and
-/// both sides' coefficients, as [`law_step`] reads them.
+/// mean-stress increments `dsm` of their finished automata) written into `inp`: separations,
+/// distances, spins and both sides' coefficients, as [`law_step`] reads them. (Filled in place:
+/// returned by value, the 1.2 kB of lanes went through `memcpy`, 6 % of the 3D step.)
 #[inline(always)]
 fn lane_inputs<D: Dim>(
     c: &LawContext<'_, D>,
     dsm: &[f64],
     pairs: &[Pair<D>],
     scratch: &[PairScratch],
-) -> crate::lanes::Inputs {
-    let mut inp = crate::lanes::Inputs::default();
+    inp: &mut crate::lanes::Inputs,
+) {
     for (l, (p, s)) in pairs.iter().zip(scratch).enumerate() {
         let (i, j) = (p.i as usize, p.j as usize);
         let d1 = Simulation::<D>::min_image(&c.periodic, c.x[j] - c.x[i]);
-        D::set_lane_motion(&mut inp, l, &d1, s.r1, &c.w[i], &c.w[j]);
+        D::set_lane_motion(inp, l, &d1, s.r1, &c.w[i], &c.w[j]);
         let (ki, kj) = (&c.coeffs[c.mat[i] as usize], &c.coeffs[c.mat[j] as usize]);
         inp.gi.0[l] = ki.g;
         inp.gj.0[l] = kj.g;
@@ -674,7 +675,6 @@ fn lane_inputs<D: Dim>(
             inp.mr.0[l] = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
         }
     }
-    inp
 }
 
 /// Pairs per chunk of the energy reduction: fixed, so sums are the same for any thread count.
@@ -2768,11 +2768,12 @@ impl<D: Dim> Simulation<D> {
                         // Batches of bonded pairs in lanes (bitwise `update`); a batch the kernel
                         // leaves runs pair by pair.
                         const LW: usize = crate::lanes::W;
+                        let mut inp = crate::lanes::Inputs::default();
                         let (mut k, mut scalar_until) = (0, 0);
                         while k < pc.len() {
                             if k >= scalar_until && k + LW <= pc.len() {
                                 let (pb, sb) = (&mut pc[k..k + LW], &mut sc[k..k + LW]);
-                                let inp = lane_inputs(&ctx, dsm, pb, sb);
+                                lane_inputs(&ctx, dsm, pb, sb, &mut inp);
                                 if let Some(o) = D::bonded_lanes(pb, &inp, &law) {
                                     for (l, s) in sb.iter_mut().enumerate() {
                                         s.fd = o.fd.0[l];
@@ -3025,6 +3026,7 @@ impl<D: Dim> Simulation<D> {
         // needs nothing else of the law (bitwise the scalar law: `lanes`).
         let lanes = D::LANES && elastic && !with_motion && crate::lanes::enabled();
         const LW: usize = crate::lanes::W;
+        let mut inp = crate::lanes::Inputs::default();
         for k0 in (0..np).step_by(CHUNK) {
             let mut acc = [0.0; 3];
             let k1 = (k0 + CHUNK).min(np);
@@ -3042,7 +3044,8 @@ impl<D: Dim> Simulation<D> {
                         finish(dsm, fin);
                         fin += 1;
                     }
-                    let inp = lane_inputs(&ctx, dsm, &pairs[k..k + LW], &scratch[k..k + LW]);
+                    let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
+                    lane_inputs(&ctx, dsm, pb, sb, &mut inp);
                     if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law) {
                         for l in 0..LW {
                             let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
