@@ -496,6 +496,9 @@ fn geometry_until<D: Dim>(
     const LW: usize = crate::lanes::W;
     while *g < need {
         let k = *g;
+        for p in pairs.iter().skip(k + PREFETCH_PAIRS).take(LW) {
+            prefetch_pair(p);
+        }
         if k + LW <= pairs.len() && pairs[k..k + LW].iter().all(|p| p.kind != PairKind::Open) {
             let mut gi = crate::lanes::GeometryInputs::default();
             for l in 0..LW {
@@ -519,6 +522,24 @@ fn geometry_until<D: Dim>(
             *g += 1;
         }
     }
+}
+
+/// How far ahead of the geometry's first touch the pairs are prefetched (pairs).
+const PREFETCH_PAIRS: usize = 32;
+
+/// Ask the memory system for the cache lines of pair `p` (a hint, no load: the first touch of
+/// each pair in a step otherwise waits on memory). Three fields 64 B apart cover the 160 B of a
+/// 3D pair whatever its alignment.
+#[inline(always)]
+fn prefetch_pair<D: Dim>(p: &Pair<D>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        safe_arch::prefetch_t0(&p.n);
+        safe_arch::prefetch_t0(&p.tau_i);
+        safe_arch::prefetch_t0(&p.i);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// Step 4b's finish for automaton `i`: `Δσ_m = K_m Σ q S Δr/r / Ω` (Pa) from its summed
