@@ -297,15 +297,14 @@ pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + '
     /// Whether this dimension has the lane kernel of the bonded elastic law
     /// ([`crate::lanes`]): 3D.
     const LANES: bool = false;
-    /// Lane `k` of a batch's inputs: the separation (m), its length (m) and both spins (rad/s).
+    /// A batch's separations `d1` (m) and both automata's spins `wi`, `wj` (rad/s), lane `k`
+    /// for pair `k`, into the kernel's inputs.
     #[inline(always)]
     fn set_lane_motion(
         _inp: &mut crate::lanes::Inputs,
-        _k: usize,
-        _d1: &Self::Vector,
-        _r1: f64,
-        _wi: &Self::Angular,
-        _wj: &Self::Angular,
+        _d1: &[Self::Vector; crate::lanes::W],
+        _wi: &[Self::Angular; crate::lanes::W],
+        _wj: &[Self::Angular; crate::lanes::W],
     ) {
     }
     /// The bonded elastic law of [`crate::lanes::W`] pairs at once where this dimension has the
@@ -580,13 +579,13 @@ impl Dim for D3 {
     #[inline(always)]
     fn set_lane_motion(
         inp: &mut crate::lanes::Inputs,
-        k: usize,
-        d1: &Self::Vector,
-        r1: f64,
-        wi: &Self::Angular,
-        wj: &Self::Angular,
+        d1: &[Self::Vector; crate::lanes::W],
+        wi: &[Self::Angular; crate::lanes::W],
+        wj: &[Self::Angular; crate::lanes::W],
     ) {
-        inp.set_motion(k, d1, r1, wi, wj);
+        inp.d1 = crate::lanes::V::gather(d1);
+        inp.wi = crate::lanes::V::gather(wi);
+        inp.wj = crate::lanes::V::gather(wj);
     }
     #[inline(always)]
     fn bonded_lanes(

@@ -149,6 +149,16 @@ impl V {
         self.y.0[k] = v[1];
         self.z.0[k] = v[2];
     }
+    /// The lanes of `W` vectors, lane `k` from `v[k]` (built in registers and stored whole:
+    /// lanes written one by one into memory and then loaded as a vector wait for the stores).
+    #[inline(always)]
+    pub fn gather(v: &[Vector3<f64>; W]) -> V {
+        V {
+            x: L(std::array::from_fn(|k| v[k].x)),
+            y: L(std::array::from_fn(|k| v[k].y)),
+            z: L(std::array::from_fn(|k| v[k].z)),
+        }
+    }
     #[inline(always)]
     fn get(&self, k: usize) -> Vector3<f64> {
         Vector3::new(self.x.0[k], self.y.0[k], self.z.0[k])

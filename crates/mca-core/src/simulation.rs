@@ -477,13 +477,25 @@ fn pair_geometry_scatter<D: Dim>(
     }
 }
 
+/// The minimum image of the separation `d` (m) on the periodic axes `per` — with `PER` false
+/// (no periodic axis: the common case, decided once per sweep) `d` itself, and no test per
+/// component in the sweep's inner loops.
+#[inline(always)]
+fn image<D: Dim, const PER: bool>(per: &[Option<PeriodicAxis>; 3], d: D::Vector) -> D::Vector {
+    if PER {
+        Simulation::<D>::min_image(per, d)
+    } else {
+        d
+    }
+}
+
 /// [`pair_geometry_scatter`] for the pairs from `*g` up to `need` (and a little beyond: the
 /// geometry may run ahead), batches of active pairs in lanes ([`crate::lanes::geometry`]: the
 /// same operations), the predictor terms added to the sums in pair order as the scalar loop adds
 /// them.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn geometry_until<D: Dim>(
+fn geometry_until<D: Dim, const PER: bool>(
     per: &[Option<PeriodicAxis>; 3],
     x: &[D::Vector],
     diam: &[f64],
@@ -500,15 +512,25 @@ fn geometry_until<D: Dim>(
             prefetch_pair(p);
         }
         if k + LW <= pairs.len() && pairs[k..k + LW].iter().all(|p| p.kind != PairKind::Open) {
-            let mut gi = crate::lanes::GeometryInputs::default();
-            for l in 0..LW {
-                let p = &pairs[k + l];
-                let (i, j) = (p.i as usize, p.j as usize);
-                gi.d.set3(l, D::to3(&Simulation::<D>::min_image(per, x[j] - x[i])));
-                gi.r0.0[l] = p.r;
-                gi.q.0[l] = p.q_ij;
-                gi.area.0[l] = p.area;
-            }
+            // The lanes built in registers (each written lane by lane into a struct and then
+            // loaded whole, the loads waited for the stores to drain).
+            use crate::lanes::{GeometryInputs, L, V};
+            use std::array::from_fn;
+            let pb = &pairs[k..k + LW];
+            let d: [[f64; 3]; LW] = from_fn(|l| {
+                let p = &pb[l];
+                D::to3(&image::<D, PER>(per, x[p.j as usize] - x[p.i as usize]))
+            });
+            let gi = GeometryInputs {
+                d: V {
+                    x: L(from_fn(|l| d[l][0])),
+                    y: L(from_fn(|l| d[l][1])),
+                    z: L(from_fn(|l| d[l][2])),
+                },
+                r0: L(from_fn(|l| pb[l].r)),
+                q: L(from_fn(|l| pb[l].q_ij)),
+                area: L(from_fn(|l| pb[l].area)),
+            };
             let (r1, t0, t1) = crate::lanes::geometry(&gi);
             for l in 0..LW {
                 let p = &pairs[k + l];
@@ -672,29 +694,39 @@ fn law_step<D: Dim, const MOTION: bool>(
 /// distances, spins and both sides' coefficients, as [`law_step`] reads them. (Filled in place:
 /// returned by value, the 1.2 kB of lanes went through `memcpy`, 6 % of the 3D step.)
 #[inline(always)]
-fn lane_inputs<D: Dim>(
+fn lane_inputs<D: Dim, const PER: bool>(
     c: &LawContext<'_, D>,
     dsm: &[f64],
     pairs: &[Pair<D>],
     scratch: &[PairScratch],
     inp: &mut crate::lanes::Inputs,
 ) {
-    for (l, (p, s)) in pairs.iter().zip(scratch).enumerate() {
-        let (i, j) = (p.i as usize, p.j as usize);
-        let d1 = Simulation::<D>::min_image(&c.periodic, c.x[j] - c.x[i]);
-        D::set_lane_motion(inp, l, &d1, s.r1, &c.w[i], &c.w[j]);
-        let (ki, kj) = (&c.coeffs[c.mat[i] as usize], &c.coeffs[c.mat[j] as usize]);
-        inp.gi.0[l] = ki.g;
-        inp.gj.0[l] = kj.g;
-        inp.di.0[l] = ki.d;
-        inp.dj.0[l] = kj.d;
-        inp.dsmi.0[l] = dsm[i];
-        inp.dsmj.0[l] = dsm[j];
-        inp.pmi.0[l] = ki.pm;
-        inp.pmj.0[l] = kj.pm;
-        if c.law.damping > 0.0 {
-            inp.mr.0[l] = c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
-        }
+    use crate::lanes::{L, W};
+    use std::array::from_fn;
+    let (Some(pairs), Some(scratch)) = (pairs.first_chunk::<W>(), scratch.first_chunk::<W>())
+    else {
+        return;
+    };
+    // Each quantity's lanes built in registers and stored whole (written lane by lane, the
+    // kernel's vector loads of them waited for the stores to drain).
+    let i: [usize; W] = from_fn(|l| pairs[l].i as usize);
+    let j: [usize; W] = from_fn(|l| pairs[l].j as usize);
+    let d1 = from_fn(|l| image::<D, PER>(&c.periodic, c.x[j[l]] - c.x[i[l]]));
+    D::set_lane_motion(inp, &d1, &from_fn(|l| c.w[i[l]]), &from_fn(|l| c.w[j[l]]));
+    inp.r1 = L(from_fn(|l| scratch[l].r1));
+    let ki: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[i[l]] as usize]);
+    let kj: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[j[l]] as usize]);
+    inp.gi = L(from_fn(|l| ki[l].g));
+    inp.gj = L(from_fn(|l| kj[l].g));
+    inp.di = L(from_fn(|l| ki[l].d));
+    inp.dj = L(from_fn(|l| kj[l].d));
+    inp.dsmi = L(from_fn(|l| dsm[i[l]]));
+    inp.dsmj = L(from_fn(|l| dsm[j[l]]));
+    inp.pmi = L(from_fn(|l| ki[l].pm));
+    inp.pmj = L(from_fn(|l| kj[l].pm));
+    if c.law.damping > 0.0 {
+        let m = c.mass;
+        inp.mr = L(from_fn(|l| m[i[l]] * m[j[l]] / (m[i[l]] + m[j[l]])));
     }
 }
 
@@ -2794,7 +2826,7 @@ impl<D: Dim> Simulation<D> {
                         while k < pc.len() {
                             if k >= scalar_until && k + LW <= pc.len() {
                                 let (pb, sb) = (&mut pc[k..k + LW], &mut sc[k..k + LW]);
-                                lane_inputs(&ctx, dsm, pb, sb, &mut inp);
+                                lane_inputs::<D, true>(&ctx, dsm, pb, sb, &mut inp);
                                 if let Some(o) = D::bonded_lanes(pb, &inp, &law) {
                                     for (l, s) in sb.iter_mut().enumerate() {
                                         s.fd = o.fd.0[l];
@@ -2990,6 +3022,15 @@ impl<D: Dim> Simulation<D> {
     /// state — but each pair is read once per step, while in cache, instead of twice.
     /// `homogenize`: scatter the stresses too (otherwise the forces only, [`StressOnDemand`]).
     fn wave_law(&mut self, law: &LawSettings, homogenize: bool) {
+        if self.periodic.iter().all(Option::is_none) {
+            self.wave_law_in::<false>(law, homogenize)
+        } else {
+            self.wave_law_in::<true>(law, homogenize)
+        }
+    }
+
+    /// [`Self::wave_law`] with (`PER`) or without periodic axes.
+    fn wave_law_in<const PER: bool>(&mut self, law: &LawSettings, homogenize: bool) {
         let per = self.periodic;
         let elastic = self.plastic.is_none() && !self.fracture;
         let (x, diam, coeffs, mat, vol) = (
@@ -3060,13 +3101,13 @@ impl<D: Dim> Simulation<D> {
                     for m in k..k + LW {
                         need = need.max((block_end[pairs[m].j as usize] as usize).max(m + 1));
                     }
-                    geometry_until(&per, x, diam, pairs, scratch, dsm, &mut g, need);
+                    geometry_until::<D, PER>(&per, x, diam, pairs, scratch, dsm, &mut g, need);
                     while fin < n && block_end[fin] as usize <= g {
                         finish(dsm, fin);
                         fin += 1;
                     }
                     let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
-                    lane_inputs(&ctx, dsm, pb, sb, &mut inp);
+                    lane_inputs::<D, PER>(&ctx, dsm, pb, sb, &mut inp);
                     if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law) {
                         for l in 0..LW {
                             let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
@@ -3090,7 +3131,7 @@ impl<D: Dim> Simulation<D> {
                     scalar_until = k + LW;
                 }
                 let need = (block_end[pairs[k].j as usize] as usize).max(k + 1);
-                geometry_until(&per, x, diam, pairs, scratch, dsm, &mut g, need);
+                geometry_until::<D, PER>(&per, x, diam, pairs, scratch, dsm, &mut g, need);
                 while fin < n && block_end[fin] as usize <= g {
                     finish(dsm, fin);
                     fin += 1;
