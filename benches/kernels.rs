@@ -95,7 +95,7 @@ fn pair_update_lanes(c: &mut Criterion) {
             || vec![p0; 1000],
             |ps| {
                 for batch in ps.chunks_exact_mut(W) {
-                    black_box(bonded_3d(batch, black_box(&inp), &law).is_some());
+                    black_box(bonded_3d(batch, black_box(&inp), &law, true).is_some());
                 }
             },
             BatchSize::SmallInput,

@@ -308,13 +308,14 @@ pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + '
     ) {
     }
     /// The bonded elastic law of [`crate::lanes::W`] pairs at once where this dimension has the
-    /// lane kernel ([`crate::lanes::bonded_3d`]); `None`, nothing done, where it has none or a
-    /// pair is outside it.
+    /// lane kernel ([`crate::lanes::bonded_3d`]; `forces`: with each pair's force and torques);
+    /// `None`, nothing done, where it has none or a pair is outside it.
     #[inline(always)]
     fn bonded_lanes(
         _pairs: &mut [crate::pair::Pair<Self>],
         _inp: &crate::lanes::Inputs,
         _law: &crate::pair::LawSettings,
+        _forces: bool,
     ) -> Option<crate::lanes::Outputs> {
         None
     }
@@ -592,8 +593,9 @@ impl Dim for D3 {
         pairs: &mut [crate::pair::Pair<Self>],
         inp: &crate::lanes::Inputs,
         law: &crate::pair::LawSettings,
+        forces: bool,
     ) -> Option<crate::lanes::Outputs> {
-        crate::lanes::bonded_3d(pairs, inp, law)
+        crate::lanes::bonded_3d(pairs, inp, law, forces)
     }
 }
 

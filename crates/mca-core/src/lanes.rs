@@ -159,8 +159,9 @@ impl V {
             z: L(std::array::from_fn(|k| v[k].z)),
         }
     }
+    /// Lane `k`.
     #[inline(always)]
-    fn get(&self, k: usize) -> Vector3<f64> {
+    pub fn get(&self, k: usize) -> Vector3<f64> {
         Vector3::new(self.x.0[k], self.y.0[k], self.z.0[k])
     }
 }
@@ -272,6 +273,12 @@ pub struct Outputs {
     pub stored: L,
     /// Energy dissipated by the pair damping (J).
     pub damped: L,
+    /// Force on i from j (N; j feels the opposite), `n (σ̄ S + fd) + τ̄ S`, with `forces`.
+    pub force: V,
+    /// Torque on i (N·m), `q_ij n × τ̄ S + M`, with `forces`.
+    pub torque_i: V,
+    /// Torque on j (N·m), `q_ji n × τ̄ S − M`, with `forces`.
+    pub torque_j: V,
 }
 
 /// What the geometry of a batch of [`W`] pairs reads: the new separation `d = x_j − x_i` (m; in
@@ -306,7 +313,12 @@ pub fn geometry(g: &GeometryInputs) -> (L, L, L) {
 /// `inp`); `None`, with nothing changed, when a pair is not bonded, a bond is partly broken
 /// (`law.partial_bonds`) or an angle is outside the series' range.
 #[inline(never)]
-pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Option<Outputs> {
+pub fn bonded_3d(
+    pairs: &mut [Pair<D3>],
+    inp: &Inputs,
+    law: &LawSettings,
+    forces: bool,
+) -> Option<Outputs> {
     if pairs.len() != W || law.partial_bonds || pairs.iter().any(|p| p.kind != PairKind::Bonded) {
         return None;
     }
@@ -429,7 +441,24 @@ pub fn bonded_3d(pairs: &mut [Pair<D3>], inp: &Inputs, law: &LawSettings) -> Opt
         p.tau_j = tau_j1.get(k);
         p.moment = m1.get(k);
     }
-    Some(Outputs { fd, stored, damped })
+    // The gather's terms of each pair at its new state, as `scatter_pair` computes them (the
+    // bonded weights are 1: `1·x = x`).
+    let (force, torque_i, torque_j) = if forces {
+        let tau = tau1 * area;
+        let force = n1 * (sig1 * area + fd) + tau;
+        let arm = n1.cross(tau);
+        (force, arm * q1 + m1, arm * (inp.r1 - q1) - m1)
+    } else {
+        Default::default()
+    };
+    Some(Outputs {
+        fd,
+        stored,
+        damped,
+        force,
+        torque_i,
+        torque_j,
+    })
 }
 
 #[cfg(test)]
@@ -540,7 +569,7 @@ mod tests {
             };
             let (mut lanes, sides, inp) = batch(&mut g, 1e-3, 1e4);
             let mut scalar = lanes.clone();
-            let o = bonded_3d(&mut lanes, &inp, &law).expect("small angles run in lanes");
+            let o = bonded_3d(&mut lanes, &inp, &law, true).expect("small angles run in lanes");
             for k in 0..W {
                 let mr = inp.mr.0[k];
                 let s = update_pair(
@@ -568,6 +597,19 @@ mod tests {
                     s.damped.to_bits(),
                     "case {case} lane {k}"
                 );
+                // The gather's terms, as the sweep's scatter computes them from the pair.
+                let p = &scalar[k];
+                let tau = p.tau_mean() * (1.0 * p.area);
+                let force = p.n * (1.0 * p.sigma_mean() * p.area + s.damping_force) + tau;
+                let arm = p.n.cross(&tau);
+                for (lane, scalar) in [
+                    (o.force.get(k), force),
+                    (o.torque_i.get(k), arm * p.q_ij + p.moment),
+                    (o.torque_j.get(k), arm * p.q_ji() - p.moment),
+                ] {
+                    let b = |v: Vector3<f64>| v.map(f64::to_bits);
+                    assert_eq!(b(lane), b(scalar), "case {case} lane {k}");
+                }
             }
         }
     }
@@ -586,14 +628,14 @@ mod tests {
         // A turn of up to 0.1 rad leaves the series' range.
         let (mut pairs, _, inp) = batch(&mut g, 0.1, 1e4);
         let before: Vec<_> = pairs.iter().map(bits).collect();
-        assert!(bonded_3d(&mut pairs, &inp, &law).is_none());
+        assert!(bonded_3d(&mut pairs, &inp, &law, true).is_none());
         assert_eq!(before, pairs.iter().map(bits).collect::<Vec<_>>());
         // So does a twist of more than 1e-2 rad in one step.
         let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e7);
-        assert!(bonded_3d(&mut pairs, &inp, &law).is_none());
+        assert!(bonded_3d(&mut pairs, &inp, &law, true).is_none());
         let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
         pairs[3].kind = PairKind::Contact;
-        assert!(bonded_3d(&mut pairs, &inp, &law).is_none());
+        assert!(bonded_3d(&mut pairs, &inp, &law, true).is_none());
         let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
         assert!(bonded_3d(
             &mut pairs,
@@ -601,9 +643,10 @@ mod tests {
             &LawSettings {
                 partial_bonds: true,
                 ..law
-            }
+            },
+            true
         )
         .is_none());
-        assert!(bonded_3d(&mut pairs[..W - 1], &inp, &law).is_none());
+        assert!(bonded_3d(&mut pairs[..W - 1], &inp, &law, true).is_none());
     }
 }

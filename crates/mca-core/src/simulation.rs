@@ -2827,7 +2827,7 @@ impl<D: Dim> Simulation<D> {
                             if k >= scalar_until && k + LW <= pc.len() {
                                 let (pb, sb) = (&mut pc[k..k + LW], &mut sc[k..k + LW]);
                                 lane_inputs::<D, true>(&ctx, dsm, pb, sb, &mut inp);
-                                if let Some(o) = D::bonded_lanes(pb, &inp, &law) {
+                                if let Some(o) = D::bonded_lanes(pb, &inp, &law, false) {
                                     for (l, s) in sb.iter_mut().enumerate() {
                                         s.fd = o.fd.0[l];
                                         add([o.stored.0[l], o.damped.0[l], 0.0]);
@@ -3108,19 +3108,23 @@ impl<D: Dim> Simulation<D> {
                     }
                     let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
                     lane_inputs::<D, PER>(&ctx, dsm, pb, sb, &mut inp);
-                    if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law) {
+                    if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law, true) {
                         for l in 0..LW {
                             let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
                             s.fd = o.fd.0[l];
                             acc[0] += o.stored.0[l];
                             acc[1] += o.damped.0[l];
                             // (A bond slips nothing: the scalar path's +0 to acc[2] is a no-op.)
+                            // The forces and torques the kernel computed as `scatter_pair`
+                            // does, added in its order.
+                            let (i, j) = (p.i as usize, p.j as usize);
+                            let force = D::vec(o.force.get(l).into());
+                            f[i] += force;
+                            torque[i] += D::ang(o.torque_i.get(l).into());
+                            f[j] -= force;
+                            torque[j] += D::ang(o.torque_j.get(l).into());
                             if homogenize {
-                                scatter_pair::<D, true, true, false, false>(
-                                    p, s.fd, &p.n, f, torque, stress,
-                                );
-                            } else {
-                                scatter_pair::<D, true, false, false, false>(
+                                scatter_pair::<D, false, true, false, false>(
                                     p, s.fd, &p.n, f, torque, stress,
                                 );
                             }
