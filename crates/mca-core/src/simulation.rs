@@ -714,16 +714,23 @@ fn lane_inputs<D: Dim, const PER: bool>(
     let d1 = from_fn(|l| image::<D, PER>(&c.periodic, c.x[j[l]] - c.x[i[l]]));
     D::set_lane_motion(inp, &d1, &from_fn(|l| c.w[i[l]]), &from_fn(|l| c.w[j[l]]));
     inp.r1 = L(from_fn(|l| scratch[l].r1));
-    let ki: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[i[l]] as usize]);
-    let kj: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[j[l]] as usize]);
-    inp.gi = L(from_fn(|l| ki[l].g));
-    inp.gj = L(from_fn(|l| kj[l].g));
-    inp.di = L(from_fn(|l| ki[l].d));
-    inp.dj = L(from_fn(|l| kj[l].d));
+    if let [k] = c.coeffs {
+        // One material: its coefficients in every lane, no look-up per automaton.
+        (inp.gi, inp.gj) = (L([k.g; W]), L([k.g; W]));
+        (inp.di, inp.dj) = (L([k.d; W]), L([k.d; W]));
+        (inp.pmi, inp.pmj) = (L([k.pm; W]), L([k.pm; W]));
+    } else {
+        let ki: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[i[l]] as usize]);
+        let kj: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[j[l]] as usize]);
+        inp.gi = L(from_fn(|l| ki[l].g));
+        inp.gj = L(from_fn(|l| kj[l].g));
+        inp.di = L(from_fn(|l| ki[l].d));
+        inp.dj = L(from_fn(|l| kj[l].d));
+        inp.pmi = L(from_fn(|l| ki[l].pm));
+        inp.pmj = L(from_fn(|l| kj[l].pm));
+    }
     inp.dsmi = L(from_fn(|l| dsm[i[l]]));
     inp.dsmj = L(from_fn(|l| dsm[j[l]]));
-    inp.pmi = L(from_fn(|l| ki[l].pm));
-    inp.pmj = L(from_fn(|l| kj[l].pm));
     if c.law.damping > 0.0 {
         let m = c.mass;
         inp.mr = L(from_fn(|l| m[i[l]] * m[j[l]] / (m[i[l]] + m[j[l]])));
