@@ -703,6 +703,7 @@ fn lane_inputs<D: Dim, const PER: bool>(
 ) {
     use crate::lanes::{L, W};
     use std::array::from_fn;
+    // (Called with batches of exactly `W`; the kernel refuses a batch of any other length.)
     let (Some(pairs), Some(scratch)) = (pairs.first_chunk::<W>(), scratch.first_chunk::<W>())
     else {
         return;
