@@ -142,13 +142,6 @@ impl V {
         self.y.0[k] = v.y;
         self.z.0[k] = v.z;
     }
-    /// Lane `k` from three components.
-    #[inline(always)]
-    pub fn set3(&mut self, k: usize, v: [f64; 3]) {
-        self.x.0[k] = v[0];
-        self.y.0[k] = v[1];
-        self.z.0[k] = v[2];
-    }
     /// The lanes of `W` vectors, lane `k` from `v[k]` (built in registers and stored whole:
     /// lanes written one by one into memory and then loaded as a vector wait for the stores).
     #[inline(always)]
@@ -597,15 +590,22 @@ mod tests {
                     s.damped.to_bits(),
                     "case {case} lane {k}"
                 );
-                // The gather's terms, as the sweep's scatter computes them from the pair.
+                // The gather's terms, as the sweep's scatter computes them from the pair (its
+                // two automata are 0 and 1; every sum starts at +0, which adds exactly).
                 let p = &scalar[k];
-                let tau = p.tau_mean() * (1.0 * p.area);
-                let force = p.n * (1.0 * p.sigma_mean() * p.area + s.damping_force) + tau;
-                let arm = p.n.cross(&tau);
+                let (mut f, mut t) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2]);
+                crate::simulation::scatter_pair::<D3, true, false, false, false>(
+                    p,
+                    s.damping_force,
+                    &p.n,
+                    &mut f,
+                    &mut t,
+                    &mut [],
+                );
                 for (lane, scalar) in [
-                    (o.force.get(k), force),
-                    (o.torque_i.get(k), arm * p.q_ij + p.moment),
-                    (o.torque_j.get(k), arm * p.q_ji() - p.moment),
+                    (o.force.get(k), f[0]),
+                    (o.torque_i.get(k), t[0]),
+                    (o.torque_j.get(k), t[1]),
                 ] {
                     let b = |v: Vector3<f64>| v.map(f64::to_bits);
                     assert_eq!(b(lane), b(scalar), "case {case} lane {k}");

@@ -601,7 +601,7 @@ fn predictor_terms<D: Dim>(p: &Pair<D>, r1: f64) -> [f64; 2] {
 /// bond; `FACES`: finite-strain faces, whose arm `b` (the unit bond vector, [`arm`]) differs from
 /// the face normal `n` (without faces `b` is not read).
 #[inline(always)]
-fn scatter_pair<
+pub(crate) fn scatter_pair<
     D: Dim,
     const FORCE: bool,
     const STRESS: bool,
