@@ -30,6 +30,9 @@ struct Args {
     resume: bool,
     plastic: bool,
     order: Order,
+    /// Run exactly this many steps (after the warm-up) instead of `seconds`, and print the
+    /// state fingerprint: the check that a change of the code left the state bitwise the same.
+    steps: Option<u64>,
 }
 
 /// The numbering of the automata the block is stepped in.
@@ -53,6 +56,7 @@ fn parse() -> std::result::Result<Args, String> {
         resume: false,
         plastic: false,
         order: Order::Lattice,
+        steps: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -69,6 +73,9 @@ fn parse() -> std::result::Result<Args, String> {
             "--threads" => a.threads = val()?.parse().map_err(|e| format!("--threads: {e}"))?,
             "--seconds" => a.seconds = val()?.parse().map_err(|e| format!("--seconds: {e}"))?,
             "--out" => a.out = val()?,
+            "--steps" => {
+                a.steps = Some(val()?.parse().map_err(|e| format!("--steps: {e}"))?);
+            }
             "--law" => {
                 a.plastic = match val()?.as_str() {
                     "elastic" => false,
@@ -95,7 +102,8 @@ fn parse() -> std::result::Result<Args, String> {
             "-h" | "--help" => {
                 println!(
                     "throughput [--dim 2|3] [--n N1,N2,...] [--threads T] [--seconds S per size] \
-                     [--law elastic|plastic] [--order lattice|morton|shuffled] [--out DIR (default out/throughput)] [--resume DIR]"
+                     [--law elastic|plastic] [--order lattice|morton|shuffled] [--steps N (exactly N steps, \
+                     and the state fingerprint)] [--out DIR (default out/throughput)] [--resume DIR]"
                 );
                 std::process::exit(0);
             }
@@ -166,6 +174,7 @@ fn measure<D: Dim>(
     seconds: f64,
     plastic: bool,
     order: Order,
+    fixed: Option<u64>,
 ) -> Result<String> {
     let t_build = Instant::now();
     let mut sim = block::<D>(n, threads, plastic, order)?;
@@ -174,16 +183,28 @@ fn measure<D: Dim>(
     let t0 = sim.stage_times();
     let start = Instant::now();
     let mut steps = 0u64;
-    while start.elapsed().as_secs_f64() < seconds || steps < 10 {
-        sim.run_steps(5)?;
-        steps += 5;
+    match fixed {
+        Some(n) => {
+            sim.run_steps(n)?;
+            steps = n;
+        }
+        None => {
+            while start.elapsed().as_secs_f64() < seconds || steps < 10 {
+                sim.run_steps(5)?;
+                steps += 5;
+            }
+        }
     }
     let wall = start.elapsed().as_secs_f64();
     let t1 = sim.stage_times();
     let share = |a: f64, b: f64| 100.0 * (a - b) / (t1.total() - t0.total());
+    let fingerprint = match fixed {
+        Some(_) => format!(" | state fingerprint {:016x}", sim.fingerprint()),
+        None => String::new(),
+    };
     Ok(format!(
         "{}D {} {:>8} automata ({order:?} order), {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
-         integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s",
+         integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s{fingerprint}",
         D::N, if plastic { "elastic-plastic" } else { "elastic" }, sim.len(), threads, steps, wall, sim.len() as f64 * steps as f64 / wall,
         sim.memory_bytes() as f64 / sim.len() as f64,
         share(t1.integrate, t0.integrate), share(t1.neighbours, t0.neighbours), share(t1.geometry, t0.geometry),
@@ -215,9 +236,10 @@ fn main() {
 fn sizes(args: &Args) -> std::result::Result<(), String> {
     let out = common::output_dir(&args.out)?;
     let key = format!(
-        "throughput threads {} seconds {} plastic {} order {:?} (build {})",
+        "throughput threads {} seconds {} steps {:?} plastic {} order {:?} (build {})",
         args.threads,
         args.seconds,
+        args.steps,
         args.plastic,
         args.order,
         env!("CARGO_PKG_VERSION")
@@ -228,9 +250,9 @@ fn sizes(args: &Args) -> std::result::Result<(), String> {
         for &n in &args.ns {
             let line = done.case(&format!("{dim}D N {n}"), || {
                 let r = if dim == 2 {
-                    measure::<D2>(n, args.threads, args.seconds, args.plastic, args.order)
+                    measure::<D2>(n, args.threads, args.seconds, args.plastic, args.order, args.steps)
                 } else {
-                    measure::<D3>(n, args.threads, args.seconds, args.plastic, args.order)
+                    measure::<D3>(n, args.threads, args.seconds, args.plastic, args.order, args.steps)
                 };
                 r.map_err(|e| e.to_string())
             })?;
