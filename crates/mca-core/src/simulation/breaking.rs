@@ -1,0 +1,184 @@
+use super::*;
+
+/// Whether the contact stress `c` (Pa) reaches the Drucker–Prager criterion
+/// `σ_eq = ½(a+1) σ_int + (3/2)(a−1) σ_m ≥ σ_c`, with `k = [½(a+1), (3/2)(a−1)]` and σ_c (Pa).
+///
+/// `σ_int = √J`, `J = (3/2) s:s`. Most bonds are far below the criterion: when `½(a+1)√J` stays
+/// below `σ_c − (3/2)(a−1)σ_m` by a relative margin (1e-8) far above the rounding of either side
+/// (squared, without the square root), the root could not reach it — so the decision is bitwise
+/// that of `k₀ σ_int + k₁ σ_m ≥ σ_c` evaluated in full, which is what is computed otherwise.
+#[inline(always)]
+pub(super) fn drucker_prager_reached(c: &Sym3, k: [f64; 2], sigma_c: f64) -> bool {
+    let y = k[1] * c.mean();
+    let jv = 1.5 * c.deviator().ddot_self();
+    let room = sigma_c - y;
+    let below = room > 1e-6 * y.abs() && k[0] * k[0] * jv < room * room * (1.0 - 1e-8);
+    !below && k[0] * jv.sqrt() + y >= sigma_c
+}
+
+impl<D: Dim> BreakContext<'_, D> {
+    pub(super) fn event(&self, p: &Pair<D>, kind: EventKind) -> BondEvent {
+        BondEvent {
+            step: self.step,
+            time: self.time,
+            i: p.i,
+            j: p.j,
+            kind,
+        }
+    }
+
+    /// Breaking of bond `k` (or formation, for a contact).
+    #[inline]
+    pub(super) fn pair(&self, k: usize, pk: &mut Pair<D>, out: &mut BreakChunk) {
+        if !pk.crack && !crate::sleep::active(self.sleep, pk.i, pk.j) {
+            // Both ends asleep: no stress or plastic work changed (a running crack still grows).
+            return;
+        }
+        if pk.kind == PairKind::Contact {
+            self.weld(pk, out);
+            return;
+        }
+        if pk.kind != PairKind::Bonded {
+            return;
+        }
+        let (i, j) = (pk.i as usize, pk.j as usize);
+        let (ki, kj) = (self.material[i] as usize, self.material[j] as usize);
+        let (fr, kf) = match (&self.materials[ki].fracture, &self.materials[kj].fracture) {
+            (Some(a), Some(b)) => {
+                if a.tensile <= b.tensile {
+                    (a, self.criterion[ki])
+                } else {
+                    (b, self.criterion[kj])
+                }
+            }
+            (Some(a), None) => (a, self.criterion[ki]),
+            (None, Some(b)) => (b, self.criterion[kj]),
+            (None, None) => return,
+        };
+        let r = pk.r;
+        let sc = self.stress[i]
+            .scale(pk.q_ji() / r)
+            .add(&self.stress[j].scale(pk.q_ij / r));
+        // The face carries the bonded part's own specific forces (the bridge that breaks).
+        let tp = pk.n * pk.sigma_mean() + pk.tau_mean();
+        let diff = tp - D::tensor_dot(&sc, &pk.n);
+        let mut c = sc;
+        D::add_sym_outer(&mut c, 2.0, &diff, &pk.n);
+        D::add_sym_outer(&mut c, -diff.dot(&pk.n), &pk.n, &pk.n);
+        let over = drucker_prager_reached(&c, kf, fr.compressive);
+        if !over && !pk.crack && pk.aux != 0.0 {
+            // Nothing changes (no breaking step, no running crack, not fully broken).
+            return;
+        }
+        let p = *pk;
+        let mut q = p;
+        let before = q.aux;
+        match fr.law {
+            BreakLaw::Instantaneous => {
+                if over {
+                    q.aux = 0.0;
+                }
+            }
+            BreakLaw::Stable { rate } => {
+                if over {
+                    q.aux = (q.aux - rate * self.motion[k].deq).max(0.0);
+                }
+            }
+            BreakLaw::Unstable { crack_speed } => {
+                if over {
+                    q.crack = true;
+                }
+                if q.crack {
+                    let l = if D::N == 2 {
+                        q.area / self.thickness
+                    } else {
+                        q.area.sqrt()
+                    };
+                    q.aux = (q.aux - crack_speed / l * self.dt).max(0.0);
+                }
+            }
+        }
+        if q.aux != before && before == 1.0 || q.aux == 0.0 {
+            // Mode by the stress triaxiality η = σ_m/σ_int of the contact: uniaxial
+            // tension has η = 1/3, pure shear 0, uniaxial compression −1/3; split halfway.
+            let eta = c.mean() / c.von_mises().max(1e-300);
+            let mode = if eta > 1.0 / 6.0 {
+                BreakMode::Tension
+            } else if eta < -1.0 / 6.0 {
+                BreakMode::Compression
+            } else {
+                BreakMode::Shear
+            };
+            if before == 1.0 && q.aux < 1.0 {
+                out.events
+                    .push(self.event(&p, EventKind::BreakStarted(mode)));
+            }
+            if q.aux == 0.0 {
+                out.events.push(self.event(&p, EventKind::Broken(mode)));
+                out.broken += 1;
+                // Fully broken: a contact if compressed, otherwise a candidate.
+                q.aux = 0.0;
+                q.crack = false;
+                q.moment = D::Angular::default();
+                if q.sigma_mean() < 0.0 {
+                    q.kind = PairKind::Contact;
+                } else {
+                    q.kind = PairKind::Open;
+                    q.reset_stress();
+                }
+            }
+        }
+        if q.aux != before {
+            let (wn0, wt0) = p.weights();
+            let (wn1, wt1) = q.weights();
+            let m = &self.motion[k];
+            out.back += 0.5
+                * p.area
+                * ((wn0 * p.sigma_mean() - wn1 * q.sigma_mean()) * m.dr
+                    + (p.tau_mean() * wt0 - q.tau_mean() * wt1).dot(&m.dut));
+            // The moment of resistance to rotation, dropped on a full break: its work was
+            // booked as −(M₀ + M₁)·Δφ/2 with Δφ = (ω_i − ω_j)Δt at mid-step.
+            let dphi = (self.w[i] - self.w[j]) * self.dt;
+            out.back -= 0.5 * (p.moment - q.moment).dot(&dphi);
+        }
+        *pk = q;
+    }
+
+    /// Bond formation (formulation §6): an unbonded pair compressed to yield (`|σ̄| ≥ σ_Y` of
+    /// the weaker side) accumulates the mean plastic work density of its two automata; at the
+    /// bond energy `W_b` it becomes a bond with its current (compressive) forces, free to carry
+    /// tension.
+    #[inline]
+    pub(super) fn weld(&self, p: &mut Pair<D>, out: &mut BreakChunk) {
+        let Some(pl) = self.plastic else {
+            return;
+        };
+        let (i, j) = (p.i as usize, p.j as usize);
+        let (mi, mj) = (
+            &self.materials[self.material[i] as usize],
+            &self.materials[self.material[j] as usize],
+        );
+        let (Some(wi), Some(wj)) = (mi.bond_energy, mj.bond_energy) else {
+            return;
+        };
+        let yield_of = |m: &Material, e: f64| {
+            m.plasticity
+                .as_ref()
+                .map(|pp| pp.hardening.yield_stress(e))
+                .unwrap_or(f64::INFINITY)
+        };
+        let sy = yield_of(mi, pl.ep[i]).min(yield_of(mj, pl.ep[j]));
+        let s = p.sigma_mean();
+        if s < 0.0 && -s >= sy {
+            p.aux += 0.5 * (pl.dwp[i] + pl.dwp[j]);
+            if p.aux >= wi.max(wj) {
+                p.kind = PairKind::Bonded;
+                p.aux = 1.0;
+                p.crack = false;
+                p.moment = D::Angular::default();
+                out.formed += 1;
+                out.events.push(self.event(p, EventKind::Bonded));
+            }
+        }
+    }
+}

@@ -1,0 +1,258 @@
+use super::*;
+
+impl<D: Dim> Simulation<D> {
+    /// Start a simulation of `scene`. Computes the critical time step of the scene (formulation §7)
+    /// and refuses a user step above it.
+    pub fn new(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        D::new_simulation(scene, settings)
+    }
+
+    pub(super) fn new_impl(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        let mut sim = Self::unchecked(scene, settings)?;
+        let mut crit = crate::timestep::scene_critical_step(&sim)?;
+        if sim.settings.mass_scaling != 1.0 {
+            crit.dt *= sim.settings.mass_scaling.sqrt();
+            crit.mode = format!("{}, mass scaled ×{}", crit.mode, sim.settings.mass_scaling);
+        }
+        let dt = match sim.settings.dt {
+            Some(dt) => {
+                if dt > crit.dt && !sim.settings.allow_supercritical {
+                    return Err(McaError::StepTooLarge {
+                        dt,
+                        critical: crit.dt,
+                        mode: crit.mode.clone(),
+                        fraction: Settings::default().step_fraction,
+                    });
+                }
+                dt
+            }
+            None => sim.settings.step_fraction * crit.dt,
+        };
+        sim.dt = dt;
+        sim.critical = Some(crit);
+        Ok(sim)
+    }
+
+    /// Build without computing the critical step (used by the critical-step probe itself).
+    pub(crate) fn unchecked(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        D::unchecked_simulation(scene, settings)
+    }
+
+    pub(super) fn unchecked_impl(scene: Scene<D>, settings: Settings) -> Result<Self> {
+        settings.validate()?;
+        for m in &scene.materials {
+            Material::from_k_g(&m.name, m.bulk, m.shear, m.density)?;
+            if let Some(p) = &m.plasticity {
+                p.hardening.validate()?;
+            }
+            if let Some(f) = &m.fracture {
+                crate::material::Fracture::new(f.tensile, f.compressive, f.law)?;
+            }
+            if let Some(w) = m.bond_energy {
+                if !(w.is_finite() && w >= 0.0) {
+                    return Err(McaError::OutOfRange {
+                        name: "bond energy W_b (J/m³)",
+                        value: w,
+                        allowed: "finite and ≥ 0",
+                    });
+                }
+                if m.plasticity.is_none() {
+                    return Err(McaError::Invalid(format!(
+                        "material '{}': bond formation needs plasticity (the bond forms from plastic work)",
+                        m.name
+                    )));
+                }
+            }
+        }
+        let n = scene.sites.len();
+        let plane = scene.plane;
+        let coeffs: Vec<LawCoefficients> = scene
+            .materials
+            .iter()
+            .map(|m| LawCoefficients::new(m, D::N, plane))
+            .collect();
+        let mut x = Vec::with_capacity(n);
+        let mut mass = Vec::with_capacity(n);
+        let mut inertia = Vec::with_capacity(n);
+        for s in &scene.sites {
+            x.push(D::vec(s.x));
+            let m =
+                scene.materials[s.material.0 as usize].density * s.volume * settings.mass_scaling;
+            mass.push(m);
+            inertia.push(s.inertia_factor * m * s.diameter * s.diameter);
+        }
+        let track_zz = D::N == 2 && plane == PlaneMode::Strain;
+        let pool = make_pool(settings.parallelism)?;
+        let finite_strain = settings.finite_strain;
+        let mut sim = Simulation {
+            materials: scene.materials.clone(),
+            coeffs,
+            bodies: scene.bodies.clone(),
+            groups: scene.groups.clone(),
+            periodic: scene.periodic,
+            plane,
+            thickness: scene.thickness,
+            settings,
+            x_ref: x.clone(),
+            x_build: x.clone(),
+            x,
+            v: vec![D::zero(); n],
+            f: vec![D::zero(); n],
+            rot: vec![D::rot_identity(); n],
+            w: vec![D::Angular::default(); n],
+            torque: vec![D::Angular::default(); n],
+            inv_mass: mass.iter().map(|m| 1.0 / m).collect(),
+            mass,
+            inertia,
+            volume: scene.sites.iter().map(|s| s.volume).collect(),
+            diameter: scene.sites.iter().map(|s| s.diameter).collect(),
+            face_area: scene.sites.iter().map(|s| s.face_area).collect(),
+            packing: scene.sites.iter().map(|s| s.packing).collect(),
+            material: scene.sites.iter().map(|s| s.material.0).collect(),
+            body: scene.sites.iter().map(|s| s.body.0).collect(),
+            scene_index: (0..n as u32).collect(),
+            stress: vec![Sym3::default(); n],
+            szz: if track_zz { vec![0.0; n] } else { Vec::new() },
+            dsm: vec![0.0; n],
+            kind: vec![FREE; n],
+            f_ext: Vec::new(),
+            f_field: Vec::new(),
+            plastic: if scene.materials.iter().any(|m| m.plasticity.is_some()) {
+                Some(PlasticState {
+                    ep: vec![0.0; n],
+                    wp: vec![0.0; n],
+                    dwp: vec![0.0; n],
+                    alpha: vec![1.0; n],
+                    beta: vec![0.0; n],
+                    temperature: Vec::new(),
+                    dissipated: 0.0,
+                })
+            } else {
+                None
+            },
+            faces: if finite_strain && scene.materials.iter().any(|m| m.plasticity.is_some()) {
+                Some(FaceState::default())
+            } else {
+                None
+            },
+            face_kin: Vec::new(),
+            fracture: scene
+                .materials
+                .iter()
+                .any(|m| m.fracture.is_some() || m.bond_energy.is_some()),
+            events: Vec::new(),
+            broken: 0,
+            formed: 0,
+            pairs: Vec::new(),
+            heat: None,
+            scratch: Vec::new(),
+            face_d1: Vec::new(),
+            motion: Vec::new(),
+            adj_start: Vec::new(),
+            adj: Vec::new(),
+            grid: CellGrid::default(),
+            max_disp2: 0.0,
+            rebuilds: 0,
+            domain: [[f64::NEG_INFINITY; 3], [f64::INFINITY; 3]],
+            motions: Vec::new(),
+            forces: Vec::new(),
+            time: 0.0,
+            steps: 0,
+            dt: 0.0,
+            critical: None,
+            ledger: EnergyLedger::default(),
+            reaction_work: 0.0,
+            cell_deformed: false,
+            times: StageTimes::default(),
+            ws: Workspace::default(),
+            on_demand: StressOnDemand::default(),
+            sleep: None,
+            pool,
+        };
+        if sim.settings.sleep.is_some() {
+            sim.sleep = Some(SleepState::new(n));
+        }
+        sim.set_domain();
+        let mut pairs = Vec::with_capacity(scene.bonds.len());
+        for b in &scene.bonds {
+            let d: D::Vector = sim.separation(b.i as usize, b.j as usize);
+            let r = d.norm2().sqrt();
+            pairs.push(Pair::new(
+                b.i,
+                b.j,
+                PairKind::Bonded,
+                d * (1.0 / r),
+                r,
+                sim.diameter[b.i as usize],
+                sim.diameter[b.j as usize],
+                b.area,
+            ));
+        }
+        sim.pairs = pairs;
+        if let Some(f) = sim.faces.as_mut() {
+            // Mark the first build: faces come from the reference bonds.
+            f.pairs.clear();
+        }
+        // The contact search reads the bonded pairs from the adjacency lists.
+        sim.rebuild_adjacency();
+        sim.rebuild_contacts();
+        if sim.faces.is_some() {
+            sim.init_faces();
+        }
+        Ok(sim)
+    }
+
+    /// The guard's domain: the bounding box now, grown by its extent or 100 automaton sizes.
+    pub(super) fn set_domain(&mut self) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &self.x {
+            let c = D::to3(p);
+            for k in 0..D::N {
+                lo[k] = lo[k].min(c[k]);
+                hi[k] = hi[k].max(c[k]);
+            }
+        }
+        let dmax = self.diameter.iter().fold(0.0f64, |a, &d| a.max(d));
+        let ext = (0..D::N).fold(0.0f64, |a, k| a.max(hi[k] - lo[k]));
+        let margin = ext.max(100.0 * dmax);
+        for k in 0..3 {
+            if k < D::N && self.periodic[k].is_none() && lo[k] <= hi[k] {
+                self.domain[0][k] = lo[k] - margin;
+                self.domain[1][k] = hi[k] + margin;
+            } else {
+                self.domain[0][k] = f64::NEG_INFINITY;
+                self.domain[1][k] = f64::INFINITY;
+            }
+        }
+    }
+}
+
+pub(super) fn make_pool(
+    parallelism: Parallelism,
+) -> Result<Option<std::sync::Arc<rayon::ThreadPool>>> {
+    Ok(match parallelism {
+        Parallelism::Sequential => None,
+        Parallelism::Threads(t) => Some(std::sync::Arc::new(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|e| McaError::Invalid(format!("cannot start {t} threads: {e}")))?,
+        )),
+    })
+}
+impl<D: Dim> Simulation<D> {
+    /// Change the parallelism of the step (results are bitwise the same for any thread count).
+    pub fn set_parallelism(&mut self, parallelism: Parallelism) -> Result<()> {
+        if let Parallelism::Threads(0) = parallelism {
+            return Err(McaError::OutOfRange {
+                name: "thread count",
+                value: 0.0,
+                allowed: "≥ 1",
+            });
+        }
+        self.pool = make_pool(parallelism)?;
+        self.settings.parallelism = parallelism;
+        Ok(())
+    }
+}

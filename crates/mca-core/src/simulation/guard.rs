@@ -1,0 +1,133 @@
+use super::*;
+
+impl<D: Dim> Simulation<D> {
+    /// Automata far outside the scene: an automaton flung away is a numerical failure (or a
+    /// boundary condition that throws it), never physics the run can continue with.
+    pub(super) fn check_domain(&self) -> Result<()> {
+        let [lo, hi] = self.domain;
+        for (i, p) in self.x.iter().enumerate() {
+            let c = D::to3(p);
+            if let Some(k) = (0..D::N).find(|&k| c[k] < lo[k] || c[k] > hi[k]) {
+                return Err(McaError::Unstable {
+                    step: self.steps + 1,
+                    automaton: i,
+                    quantity: ["x (m)", "y (m)", "z (m)"][k],
+                    value: c[k],
+                    cause: format!(
+                        "the automaton left the domain [{:.3e}, {:.3e}] m on that axis (the \
+                         scene's extent grown by its size); a body was flung away by a too large \
+                         force or velocity; {}",
+                        lo[k],
+                        hi[k],
+                        self.step_hint()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Pairs closer than `overlap_limit` of their contact distance: a compression no material
+    /// allows.
+    pub(super) fn check_overlaps(&self) -> Result<()> {
+        let limit = self.settings.overlap_limit;
+        if limit == 0.0 {
+            return Ok(());
+        }
+        for p in &self.pairs {
+            let (i, j) = (p.i as usize, p.j as usize);
+            let contact = 0.5 * (self.diameter[i] + self.diameter[j]);
+            if p.kind != PairKind::Open && p.r < limit * contact {
+                return Err(McaError::Unstable {
+                    step: self.steps + 1,
+                    automaton: i,
+                    quantity: "pair distance (m)",
+                    value: p.r,
+                    cause: format!(
+                        "automata {i} and {j} overlap: distance {:.3e} m is below {limit} of their \
+                         contact distance {:.3e} m; likely a too large step or a load faster than \
+                         the material can carry; {}",
+                        p.r,
+                        contact,
+                        self.step_hint()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    pub(super) fn step_hint(&self) -> String {
+        match &self.critical {
+            Some(c) => format!(
+                "time step {:.3e} s against the critical {:.3e} s ({})",
+                self.dt, c.dt, c.mode
+            ),
+            None => format!("time step {:.3e} s", self.dt),
+        }
+    }
+
+    pub(super) fn fastest(&self) -> (usize, f64) {
+        let mut best = (0, 0.0);
+        for (i, v) in self.v.iter().enumerate() {
+            let s = v.norm2().sqrt();
+            if s.is_nan() || s > best.1 {
+                best = (i, s);
+            }
+        }
+        best
+    }
+
+    pub(super) fn diagnose_nonfinite(&self) -> McaError {
+        let hint = self.step_hint();
+        // Quantity by quantity in the order of the step, so the automaton named is where the
+        // fault started (a NaN velocity spreads to the neighbours' forces within the step).
+        let found = (0..self.x.len())
+            .find(|&i| !self.x[i].is_finite())
+            .map(|i| (i, "position (m)", self.x[i][0]))
+            .or_else(|| {
+                (0..self.x.len())
+                    .find(|&i| !self.v[i].is_finite())
+                    .map(|i| (i, "velocity (m/s)", self.v[i].norm2().sqrt()))
+            })
+            .or_else(|| {
+                (0..self.x.len())
+                    .find(|&i| !self.w[i].is_finite())
+                    .map(|i| (i, "angular velocity (rad/s)", self.w[i].norm2().sqrt()))
+            })
+            .or_else(|| {
+                (0..self.x.len())
+                    .find(|&i| !self.f[i].is_finite())
+                    .map(|i| (i, "force (N)", self.f[i].norm2().sqrt()))
+            });
+        match found {
+            Some((i, q, val)) => McaError::Unstable {
+                step: self.steps,
+                automaton: i,
+                quantity: q,
+                value: val,
+                cause: format!("a non-finite value appeared; {hint}"),
+            },
+            None => McaError::Unstable {
+                step: self.steps,
+                automaton: 0,
+                quantity: "kinetic energy (J)",
+                value: f64::NAN,
+                cause: hint,
+            },
+        }
+    }
+
+    /// `Σ |F|²/m + |T|²/J` over free automata (W/s... in J/s²).
+    pub(super) fn force_norm2(&self) -> f64 {
+        let mut s = 0.0;
+        let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
+        for i in 0..self.x.len() {
+            if self.kind[i] == FREE && crate::sleep::awake(asleep, i) {
+                s +=
+                    self.f[i].norm2() * self.inv_mass[i] + self.torque[i].norm2() / self.inertia[i];
+            }
+        }
+        s
+    }
+}

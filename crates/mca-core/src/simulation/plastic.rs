@@ -1,0 +1,360 @@
+use super::*;
+
+impl<D: Dim> Simulation<D> {
+    /// Wilkins' radial return of every plastic automaton (formulation §4). Sets the affine
+    /// correction `σ_side ← α σ_side + β`, `τ_side ← α τ_side` of its pair forces. In plane stress
+    /// the return is repeated with the elastic removal of the σ_zz it creates until the state is
+    /// on the yield surface with σ_zz = 0.
+    pub(super) fn radial_return(&mut self) {
+        let Some(pl) = self.plastic.as_mut() else {
+            return;
+        };
+        let plane_stress = D::N == 2 && self.plane == PlaneMode::Stress;
+        let n = self.x.len();
+        let PlasticState {
+            ep,
+            wp,
+            dwp,
+            alpha,
+            beta,
+            temperature,
+            ..
+        } = pl;
+        let temperature = &*temperature;
+        // The optional per-automaton outputs, chunked alike (none where absent).
+        let szz = Some(&mut self.szz[..]).filter(|z| !z.is_empty());
+        let heat = self.heat.as_mut().map(|h| &mut h.plastic[..]);
+        type Job<'a> = (
+            usize,
+            (
+                (
+                    (
+                        (
+                            ((&'a mut [Sym3], &'a mut [f64]), &'a mut [f64]),
+                            &'a mut [f64],
+                        ),
+                        &'a mut [f64],
+                    ),
+                    &'a mut [f64],
+                ),
+                (Option<&'a mut [f64]>, Option<&'a mut [f64]>),
+            ),
+        );
+        let materials = &self.materials;
+        let material = &self.material;
+        let volume = &self.volume;
+        let body = |(c, ((((((stress, ep), wp), dwp), alpha), beta), (mut szz, mut heat))): Job<
+            '_,
+        >|
+         -> f64 {
+            let mut dissipated = 0.0;
+            for l in 0..stress.len() {
+                let i = c * RETURN_CHUNK + l;
+                let mat = &materials[material[i] as usize];
+                let Some(p) = mat.plasticity.as_ref() else {
+                    alpha[l] = 1.0;
+                    beta[l] = 0.0;
+                    continue;
+                };
+                let g = mat.shear;
+                let temp = temperature.get(i).copied().unwrap_or(293.15);
+                let tf = match &p.temperature_factor {
+                    Some(f) => f(temp),
+                    None => 1.0,
+                };
+                dwp[l] = 0.0;
+                let mut s = stress[l];
+                let (mut al, mut be) = (1.0, 0.0);
+                let lam = mat.lame();
+                let zz_coupling = lam / (lam + 2.0 * g);
+                for _ in 0..if plane_stress { 12 } else { 1 } {
+                    let r = match &p.thermal_curves {
+                        Some(tc) => crate::plasticity::radial_return_with(
+                            |e| tc.segment(e, temp),
+                            s.von_mises(),
+                            ep[l],
+                            g,
+                        ),
+                        None => crate::plasticity::radial_return(
+                            &p.hardening,
+                            s.von_mises(),
+                            ep[l],
+                            g,
+                            tf,
+                        ),
+                    };
+                    if r.dep == 0.0 {
+                        break;
+                    }
+                    ep[l] += r.dep;
+                    wp[l] += r.work;
+                    dwp[l] += r.work;
+                    dissipated += r.work * volume[i];
+                    if let Some(h) = heat.as_deref_mut() {
+                        h[l] += r.work * volume[i];
+                    }
+                    let m = s.mean();
+                    let dev = s.deviator().scale(r.factor);
+                    s = dev.add(&Sym3::iso(m));
+                    al *= r.factor;
+                    be = be * r.factor + m * (1.0 - r.factor);
+                    if plane_stress {
+                        // Remove the σ_zz the return created by an elastic ε_zz: in-plane
+                        // Δσ = −σ_zz λ/(λ + 2G), isotropic in the plane.
+                        let c = -s.zz * zz_coupling;
+                        s.xx += c;
+                        s.yy += c;
+                        s.zz = 0.0;
+                        be += c;
+                    }
+                }
+                if let Some(z) = szz.as_deref_mut() {
+                    z[l] = s.zz;
+                }
+                stress[l] = s;
+                alpha[l] = al;
+                beta[l] = be;
+            }
+            dissipated
+        };
+        let par = self.pool.is_some();
+        let (stress, sums) = (&mut self.stress, &mut self.ws.sums1);
+        Self::run(&self.pool, || {
+            if par {
+                stress
+                    .par_chunks_mut(RETURN_CHUNK)
+                    .zip(ep.par_chunks_mut(RETURN_CHUNK))
+                    .zip(wp.par_chunks_mut(RETURN_CHUNK))
+                    .zip(dwp.par_chunks_mut(RETURN_CHUNK))
+                    .zip(alpha.par_chunks_mut(RETURN_CHUNK))
+                    .zip(beta.par_chunks_mut(RETURN_CHUNK))
+                    .zip(opt_par_chunks(szz, n, RETURN_CHUNK).zip(opt_par_chunks(
+                        heat,
+                        n,
+                        RETURN_CHUNK,
+                    )))
+                    .enumerate()
+                    .map(body)
+                    .collect_into_vec(sums)
+            } else {
+                sums.clear();
+                sums.extend(
+                    stress
+                        .chunks_mut(RETURN_CHUNK)
+                        .zip(ep.chunks_mut(RETURN_CHUNK))
+                        .zip(wp.chunks_mut(RETURN_CHUNK))
+                        .zip(dwp.chunks_mut(RETURN_CHUNK))
+                        .zip(alpha.chunks_mut(RETURN_CHUNK))
+                        .zip(beta.chunks_mut(RETURN_CHUNK))
+                        .zip(opt_chunks(szz, RETURN_CHUNK).zip(opt_chunks(heat, RETURN_CHUNK)))
+                        .enumerate()
+                        .map(body),
+                )
+            }
+        });
+        // Summed chunk by chunk in automaton order (the same for any thread count).
+        let dissipated = self.ws.sums1.iter().fold(0.0, |a, x| a + x);
+        pl.dissipated += dissipated;
+        self.ledger.plastic += dissipated;
+        self.ledger.stored -= dissipated;
+    }
+
+    /// The passes over the pairs after the radial return (step 6 of the pipeline):
+    ///
+    /// 1. **Plastic correction** (scenes with plasticity): each automaton's radial return applied
+    ///    to its side of every pair. The step's stored work was booked with the trial forces at
+    ///    its end; the return happens at fixed geometry after it, so half the drop of the end
+    ///    force times the step's displacement is taken back (the trapezoid then uses the forces
+    ///    the automata actually felt).
+    /// 2. **Drucker–Prager bond breaking** (scenes with fracture, formulation §5): the contact
+    ///    stress (the two automata's tensors interpolated to the contact point, with the pair's
+    ///    own traction on the face) is checked against `σ_eq = ½(a+1)σ_int + (3/2)(a−1)σ_m ≥ σ_c`,
+    ///    `a = σ_c/σ_t`; the bonded fraction φ then falls by the material's breaking law, and
+    ///    contacts compressed to yield accumulate plastic work toward a bond (§6). Events are
+    ///    recorded in pair order. The break happens at fixed geometry after the step's work was
+    ///    booked with the pair's end force, so, as in 1, half the drop of the end force times
+    ///    the step's displacement is taken back. (Without it a bond that opens within one step —
+    ///    a fast tear moves a pair farther in a step than its elastic stretch at the break —
+    ///    leaves half its last force's work booked and the ledger open by several per cent.)
+    /// 3. `fuse` (sequential, every pair computed): each pair, once corrected and checked, also
+    ///    scatters its force and torques to its two automata in the same pass (`scatter_pair`,
+    ///    with the face arm in finite-strain scenes): bitwise the force gather's sums, which it
+    ///    replaces — one pass over the pairs instead of three. Otherwise the caller gathers.
+    ///
+    /// The pairs are visited in fixed chunks (in parallel when the simulation has a pool and
+    /// `fuse` is off); each chunk's ledger corrections, events and counts are merged in chunk
+    /// order — all of the corrections' first, then the breaks' — so the events come in pair
+    /// order and every sum is the same for any thread count, fused or not.
+    pub(super) fn finish_pairs(&mut self, dt: f64, fuse: bool) {
+        let plastic = self.plastic.as_ref();
+        let fracture = self.fracture;
+        if plastic.is_none() && !fracture {
+            return;
+        }
+        self.ws.criterion.clear();
+        self.ws
+            .criterion
+            .extend(self.materials.iter().map(|m| match &m.fracture {
+                Some(fr) => {
+                    let a = fr.compressive / fr.tensile;
+                    [0.5 * (a + 1.0), 1.5 * (a - 1.0)]
+                }
+                None => [0.0; 2],
+            }));
+        let ctx = BreakContext::<D> {
+            criterion: &self.ws.criterion,
+            stress: &self.stress,
+            materials: &self.materials,
+            material: &self.material,
+            motion: &self.motion,
+            w: &self.w,
+            plastic,
+            thickness: self.thickness,
+            dt,
+            step: self.steps + 1,
+            time: self.time + dt,
+            sleep: self.sleep.as_ref().and_then(SleepState::view),
+        };
+        let ab = plastic.map(|pl| (&pl.alpha[..], &pl.beta[..]));
+        let correct = |(pc, sc): (&mut [Pair<D>], &[PairMotion<D>])| -> f64 {
+            let Some((alpha, beta)) = ab else {
+                return 0.0;
+            };
+            let mut back = 0.0;
+            for (p, s) in pc.iter_mut().zip(sc) {
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let (i, j) = (p.i as usize, p.j as usize);
+                if alpha[i] == 1.0 && alpha[j] == 1.0 {
+                    continue;
+                }
+                let (s0, t0) = (p.sigma_mean(), p.tau_mean());
+                if alpha[i] != 1.0 {
+                    p.sig_i = alpha[i] * p.sig_i + beta[i];
+                    p.tau_i *= alpha[i];
+                }
+                if alpha[j] != 1.0 {
+                    p.sig_j = alpha[j] * p.sig_j + beta[j];
+                    p.tau_j *= alpha[j];
+                }
+                let (wn, wt) = p.weights();
+                back += 0.5
+                    * p.area
+                    * (wn * (s0 - p.sigma_mean()) * s.dr + wt * (t0 - p.tau_mean()).dot(&s.dut));
+            }
+            back
+        };
+        // Each chunk's results go to its own buffer, kept from step to step (its event list
+        // keeps its capacity: breaking allocates nothing once sized either).
+        let brk = |(c, (pc, out)): (usize, (&mut [Pair<D>], &mut BreakChunk))| {
+            out.back = 0.0;
+            out.broken = 0;
+            out.formed = 0;
+            out.events.clear();
+            for (l, p) in pc.iter_mut().enumerate() {
+                ctx.pair(c * CHUNK + l, p, out);
+            }
+        };
+        let par = self.pool.is_some();
+        let faces = self.faces.is_some();
+        let motion = &self.motion;
+        let (pairs, backs, outs) = (&mut self.pairs, &mut self.ws.sums1, &mut self.ws.breaks);
+        if fracture {
+            outs.resize_with(pairs.len().div_ceil(CHUNK), BreakChunk::default);
+        }
+        if fuse {
+            let (f, torque) = (&mut self.f, &mut self.torque);
+            let (fd, face_d1) = (&self.scratch, &self.face_d1[..]);
+            f.fill(D::zero());
+            torque.fill(D::Angular::default());
+            backs.clear();
+            for (c, (pc, sc)) in pairs
+                .chunks_mut(CHUNK)
+                .zip(motion.chunks(CHUNK))
+                .enumerate()
+            {
+                if plastic.is_some() {
+                    backs.push(correct((&mut *pc, sc)));
+                }
+                if fracture {
+                    brk((c, (&mut *pc, &mut outs[c])));
+                }
+                for (l, p) in pc.iter().enumerate() {
+                    if p.kind == PairKind::Open {
+                        continue;
+                    }
+                    let k = c * CHUNK + l;
+                    if faces {
+                        let b = arm(p, k, face_d1, &fd[k], true);
+                        scatter_pair::<D, true, false, true, true>(
+                            p,
+                            fd[k].fd,
+                            &b,
+                            f,
+                            torque,
+                            &mut [],
+                        );
+                    } else {
+                        scatter_pair::<D, true, false, true, false>(
+                            p,
+                            fd[k].fd,
+                            &p.n,
+                            f,
+                            torque,
+                            &mut [],
+                        );
+                    }
+                }
+            }
+        } else {
+            Self::run(&self.pool, || {
+                if plastic.is_some() {
+                    if par {
+                        pairs
+                            .par_chunks_mut(CHUNK)
+                            .zip(motion.par_chunks(CHUNK))
+                            .map(correct)
+                            .collect_into_vec(backs)
+                    } else {
+                        backs.clear();
+                        backs.extend(
+                            pairs
+                                .chunks_mut(CHUNK)
+                                .zip(motion.chunks(CHUNK))
+                                .map(correct),
+                        )
+                    }
+                }
+                if fracture {
+                    if par {
+                        pairs
+                            .par_chunks_mut(CHUNK)
+                            .zip(outs.par_iter_mut())
+                            .enumerate()
+                            .for_each(brk)
+                    } else {
+                        pairs
+                            .chunks_mut(CHUNK)
+                            .zip(outs.iter_mut())
+                            .enumerate()
+                            .for_each(brk)
+                    }
+                }
+            });
+        }
+        if plastic.is_some() {
+            for &b in &self.ws.sums1 {
+                self.ledger.stored -= b;
+            }
+        }
+        if fracture {
+            for o in &mut self.ws.breaks {
+                self.ledger.stored -= o.back;
+                self.broken += o.broken;
+                self.formed += o.formed;
+                self.events.extend_from_slice(&o.events);
+            }
+        }
+    }
+}

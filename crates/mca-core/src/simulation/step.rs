@@ -1,0 +1,142 @@
+use super::*;
+
+impl<D: Dim> Simulation<D> {
+    // ----- the step ----------------------------------------------------------------------
+
+    pub(super) fn run<R: Send>(
+        pool: &Option<std::sync::Arc<rayon::ThreadPool>>,
+        f: impl FnOnce() -> R + Send,
+    ) -> R {
+        match pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Advance one time step.
+    pub fn step(&mut self) -> Result<()> {
+        self.step_inner(None)
+    }
+
+    /// One step with an external force field (a rigid tool, say): after the drift, `field`
+    /// receives the time at the end of the step (s), the new positions (m), the half-step
+    /// velocities (m/s) and a zeroed force per automaton (N) to fill. Its forces act like applied
+    /// forces (their work is external work in the ledger) until the next call.
+    pub fn step_with(&mut self, field: &mut ExternalField<'_, D>) -> Result<()> {
+        if self.f_field.is_empty() {
+            self.f_field = vec![D::zero(); self.x.len()];
+        }
+        self.step_inner(Some(field))
+    }
+
+    pub(super) fn step_inner(&mut self, field: Option<&mut ExternalField<'_, D>>) -> Result<()> {
+        // With a pool, each half of the step runs inside it (one hand-over to the pool per
+        // half instead of one per stage; the stages' own `install` then runs in place). The
+        // external field, the caller's closure, runs between them on the caller's thread.
+        let pool = self.pool.clone();
+        match &pool {
+            Some(p) => p.install(|| D::step_motion(self))?,
+            None => D::step_motion(self)?,
+        }
+        if let Some(f) = field {
+            let dt = self.dt;
+            self.f_field.fill(D::zero());
+            f(self.time + dt, &self.x, &self.v, &mut self.f_field);
+            if let Some(i) = self.f_field.iter().position(|f| !f.is_finite()) {
+                return Err(McaError::Unstable {
+                    step: self.steps + 1,
+                    automaton: i,
+                    quantity: "external field force (N)",
+                    value: self.f_field[i].norm2().sqrt(),
+                    cause: "the external field (tool) returned a non-finite force".into(),
+                });
+            }
+        }
+        match &pool {
+            Some(p) => p.install(|| D::step_forces(self)),
+            None => D::step_forces(self),
+        }
+    }
+
+    /// The first half of a step: half kick, drift, the contact search when due.
+    pub(super) fn step_motion(&mut self) -> Result<()> {
+        let dt = self.dt;
+        let t0 = Instant::now();
+        let (_, _, free_d2) = self.kick::<false, true>(0.5 * dt, dt);
+        self.drift_groups(dt, free_d2);
+        self.times.integrate += t0.elapsed().as_secs_f64();
+        let skin = self.skin_length();
+        if self.max_disp2 > 0.25 * skin * skin {
+            self.rebuild_contacts();
+            self.check_domain()?;
+            self.check_overlaps()?;
+        } else if self.steps % 64 == 63 {
+            self.check_overlaps()?;
+        }
+        Ok(())
+    }
+
+    /// The second half of a step: forces, the second half kick, sleeping, the checks.
+    pub(super) fn step_forces(&mut self) -> Result<()> {
+        let dt = self.dt;
+        self.compute_forces(dt);
+        let t1 = Instant::now();
+        self.finish_motions();
+        let (ke, f2, _) = self.kick::<true, false>(0.5 * dt, dt);
+        let ts = Instant::now();
+        let ke = ke + self.sleep_update();
+        let t_sleep = ts.elapsed().as_secs_f64();
+        self.times.sleep += t_sleep;
+        self.times.integrate -= t_sleep;
+        // Σ |F|²/m + |T|²/J over the free automata awake: summed by the kick, unless the sleep
+        // pass has just changed who is awake.
+        let f2 = if self.sleep.is_some() {
+            self.force_norm2()
+        } else {
+            f2
+        };
+        self.ledger.verlet = -0.125 * dt * dt * f2;
+        self.time += dt;
+        self.steps += 1;
+        self.ledger.kinetic = ke;
+        self.times.integrate += t1.elapsed().as_secs_f64();
+        if !ke.is_finite() {
+            return Err(self.diagnose_nonfinite());
+        }
+        let scale = self.ledger.external.abs();
+        // Round-off kinetic energy at the very start (contacts touching at zero overlap) is not
+        // a runaway: the check starts above the energy of every automaton moving at 1 nm/s.
+        // (Summed only when the cheap tests fire: not a pass over the automata every step.)
+        if !self.cell_deformed
+            && scale > 0.0
+            && ke > 1e2 * scale
+            && ke > 0.5e-18 * self.mass.iter().sum::<f64>()
+        {
+            let (i, v) = self.fastest();
+            return Err(McaError::Unstable {
+                step: self.steps,
+                automaton: i,
+                quantity: "speed (m/s)",
+                value: v,
+                cause: format!(
+                    "runaway kinetic energy {ke:.3e} J against {scale:.3e} J of work put in; {}",
+                    self.step_hint()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Advance `n` steps.
+    pub fn run_steps(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Steps 4–6 of the pipeline: pair geometry, mean-stress predictor, pair law, gather.
+    pub(super) fn compute_forces(&mut self, dt: f64) {
+        D::compute_forces(self, dt)
+    }
+}

@@ -1,0 +1,307 @@
+use super::*;
+
+impl<D: Dim> Simulation<D> {
+    /// Plane strain: σ_zz follows Δσ_zz = D Δσ_m (tracked in `szz`; written into the stresses
+    /// `into_stress`).
+    pub(super) fn plane_strain_zz(&mut self, into_stress: bool) {
+        if !self.szz.is_empty() {
+            for i in 0..self.x.len() {
+                let c = &self.coeffs[self.material[i] as usize];
+                self.szz[i] += c.d * self.dsm[i];
+                if into_stress {
+                    self.stress[i].zz = self.szz[i];
+                }
+            }
+        }
+    }
+
+    /// Per automaton over its pairs: the force and torque (`FORCE`) and the homogenized
+    /// stress `σ_i = (1/Ω_i) Σ q S n ⊗ (σ_i n + τ_i)` (`STRESS`); `PARTIAL` weighs partly broken
+    /// bonds (scenes with fracture). Const parameters, so each variant is compiled without the
+    /// branches of the others.
+    pub(super) fn gather<
+        const FORCE: bool,
+        const STRESS: bool,
+        const PARTIAL: bool,
+        const FACES: bool,
+    >(
+        &mut self,
+    ) {
+        let (want_force, want_stress) = (FORCE, STRESS);
+        let par = self.pool.is_some();
+        let pairs = &self.pairs;
+        let scratch = &self.scratch;
+        let face_d1 = &self.face_d1[..];
+        let adj = &self.adj;
+        let start = &self.adj_start;
+        let vol = &self.volume;
+        let sl = self.sleep.as_ref().and_then(SleepState::view);
+        let body = |(i, ((f, t), s)): GatherItem<'_, D>| {
+            if !crate::sleep::gathered(sl, i) {
+                // None of its pairs changed: force, torque and stress stand.
+                return;
+            }
+            let mut fi = D::zero();
+            let mut ti = D::Angular::default();
+            let mut si = Sym3::default();
+            for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                let k = (e >> 1) as usize;
+                let p = &pairs[k];
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let side_j = e & 1 == 1;
+                let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
+                let b = arm(p, k, face_d1, &scratch[k], FACES);
+                if want_force {
+                    let tau = p.tau_mean() * (wt * p.area);
+                    let force = p.n * (wn * p.sigma_mean() * p.area + scratch[k].fd) + tau;
+                    let arm = if FACES {
+                        D::cross_ab(&b, &force)
+                    } else {
+                        D::cross_ab(&p.n, &tau)
+                    };
+                    if side_j {
+                        fi -= force;
+                        ti += arm * p.q_ji() - p.moment;
+                    } else {
+                        fi += force;
+                        ti += arm * p.q_ij + p.moment;
+                    }
+                }
+                if want_stress {
+                    let (q, tr) = side_traction(p, side_j, wn, wt);
+                    D::add_sym_outer(&mut si, q * p.area, &b, &tr);
+                }
+            }
+            if want_force {
+                *f = fi;
+                *t = ti;
+            }
+            if want_stress {
+                *s = si.scale(1.0 / vol[i]);
+            }
+        };
+        let f = &mut self.f;
+        let torque = &mut self.torque;
+        let stress = &mut self.stress;
+        // Forces only: the stress array is not touched (it is empty while the stresses are
+        // computed on demand).
+        let forces = |(i, (f, t)): (usize, (&mut D::Vector, &mut D::Angular))| {
+            body((i, ((f, t), &mut Sym3::default())))
+        };
+        Self::run(&self.pool, || {
+            if !want_stress {
+                if par {
+                    f.par_iter_mut()
+                        .zip(torque.par_iter_mut())
+                        .enumerate()
+                        .for_each(forces)
+                } else {
+                    f.iter_mut()
+                        .zip(torque.iter_mut())
+                        .enumerate()
+                        .for_each(forces)
+                }
+            } else if par {
+                f.par_iter_mut()
+                    .zip(torque.par_iter_mut())
+                    .zip(stress.par_iter_mut())
+                    .enumerate()
+                    .for_each(body)
+            } else {
+                f.iter_mut()
+                    .zip(torque.iter_mut())
+                    .zip(stress.iter_mut())
+                    .enumerate()
+                    .for_each(body)
+            }
+        });
+    }
+
+    /// Leave this step's stresses to be computed when read ([`StressOnDemand`]): the eager array's
+    /// buffer (or the last step's cache) becomes the spare the next read computes into.
+    pub(super) fn defer_stresses(&mut self) {
+        let od = &mut self.on_demand;
+        let spare = od
+            .spare
+            .get_mut()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if !od.stale {
+            *spare = std::mem::take(&mut self.stress);
+            od.stale = true;
+        } else if let Some(v) = od.cache.take() {
+            *spare = v;
+        }
+    }
+
+    /// Make the stress array current: stresses left to be computed on demand are computed (or
+    /// taken from this step's cache) into it.
+    pub(super) fn settle_stresses(&mut self) {
+        if !self.on_demand.stale {
+            return;
+        }
+        let out = match self.on_demand.cache.take() {
+            Some(v) => v,
+            None => {
+                let mut v = std::mem::take(
+                    self.on_demand
+                        .spare
+                        .get_mut()
+                        .unwrap_or_else(std::sync::PoisonError::into_inner),
+                );
+                self.homogenize_into(&mut v);
+                v
+            }
+        };
+        self.stress = out;
+        self.on_demand.stale = false;
+    }
+
+    /// The homogenized stresses of the pairs' current state into `out`, as the step of an elastic
+    /// scene without faces or sleeping regions computes them: the gather (in adjacency order, the
+    /// law's scatter order), the surface correction, plane strain's σ_zz.
+    pub(super) fn homogenize_into(&self, out: &mut Vec<Sym3>) {
+        D::homogenize_into(self, out)
+    }
+
+    pub(super) fn homogenize_into_impl(&self, out: &mut Vec<Sym3>) {
+        out.clear();
+        out.resize(self.x.len(), Sym3::default());
+        let (pairs, adj, start, vol) = (&self.pairs, &self.adj, &self.adj_start, &self.volume);
+        let body = |(i, s): (usize, &mut Sym3)| {
+            let mut si = Sym3::default();
+            for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                let p = &pairs[(e >> 1) as usize];
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let (q, tr) = side_traction(p, e & 1 == 1, 1.0, 1.0);
+                D::add_sym_outer(&mut si, q * p.area, &p.n, &tr);
+            }
+            *s = si.scale(1.0 / vol[i]);
+        };
+        let par = self.pool.is_some();
+        Self::run(&self.pool, || {
+            if par {
+                out.par_iter_mut().enumerate().for_each(body)
+            } else {
+                out.iter_mut().enumerate().for_each(body)
+            }
+        });
+        self.surface_correct_into(out);
+        for (s, &z) in out.iter_mut().zip(&self.szz) {
+            s.zz = z;
+        }
+    }
+
+    /// The surface correction of the homogenized stress ([`Settings::surface_correction`]):
+    /// `σ_i = sym(A_i⁻¹ T_i)`, `A_i = Σ q S b⊗m`, `T_i = Σ q S b⊗t` over the faces `i` has (the
+    /// in-plane block in 2D). For a homogeneous σ, `t = σ m` and `T = A σ`, so this recovers σ
+    /// from any set of faces that spans the space; where `A_i = Ω_i I` (interior) the gather's
+    /// value is kept bitwise.
+    pub(super) fn surface_correct(&mut self) {
+        let mut stress = std::mem::take(&mut self.stress);
+        self.surface_correct_into(&mut stress);
+        self.stress = stress;
+    }
+
+    /// [`Simulation::surface_correct`] of the stresses `stress`.
+    pub(super) fn surface_correct_into(&self, stress: &mut [Sym3]) {
+        if !self.settings.surface_correction {
+            return;
+        }
+        let n = D::N;
+        let faces = self.faces.is_some();
+        let fracture = self.fracture;
+        let (pairs, scratch, face_d1, adj, start, vol) = (
+            &self.pairs,
+            &self.scratch,
+            &self.face_d1[..],
+            &self.adj,
+            &self.adj_start,
+            &self.volume,
+        );
+        let sl = self.sleep.as_ref().and_then(SleepState::view);
+        let body = |(i, st): (usize, &mut Sym3)| {
+            if !crate::sleep::gathered(sl, i) {
+                return;
+            }
+            let mut a = [[0.0f64; 3]; 3];
+            let mut t = [[0.0f64; 3]; 3];
+            for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                let k = (e >> 1) as usize;
+                let p = &pairs[k];
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                let side_j = e & 1 == 1;
+                let (wn, wt) = if fracture { p.weights() } else { (1.0, 1.0) };
+                let b = arm(p, k, face_d1, &scratch[k], faces);
+                let (q, tr) = side_traction(p, side_j, wn, wt);
+                let (b3, m3, t3) = (D::to3(&b), D::to3(&p.n), D::to3(&tr));
+                let w = q * p.area;
+                for r in 0..n {
+                    for c in 0..n {
+                        a[r][c] += w * b3[r] * m3[c];
+                        t[r][c] += w * b3[r] * t3[c];
+                    }
+                }
+            }
+            let om = vol[i];
+            let mut dev: f64 = 0.0;
+            let mut tr_a = 0.0;
+            for r in 0..n {
+                tr_a += a[r][r];
+                for c in 0..n {
+                    let id = if r == c { om } else { 0.0 };
+                    dev = dev.max((a[r][c] - id).abs());
+                }
+            }
+            if dev <= 1e-9 * om {
+                return;
+            }
+            // det and inverse of the n×n block.
+            let (det, inv) = if n == 2 {
+                let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+                let mut inv = [[0.0; 3]; 3];
+                inv[0][0] = a[1][1] / det;
+                inv[0][1] = -a[0][1] / det;
+                inv[1][0] = -a[1][0] / det;
+                inv[1][1] = a[0][0] / det;
+                (det, inv)
+            } else {
+                let m = nalgebra::Matrix3::from_fn(|r, c| a[r][c]);
+                let det = m.determinant();
+                let inv = m.try_inverse().unwrap_or_else(nalgebra::Matrix3::zeros);
+                (det, [0, 1, 2].map(|r| [0, 1, 2].map(|c| inv[(r, c)])))
+            };
+            let iso = (tr_a / n as f64).powi(n as i32);
+            if det.is_nan() || det <= 0.05 * iso {
+                return;
+            }
+            let mut sg = [[0.0; 3]; 3];
+            for r in 0..n {
+                for c in 0..n {
+                    sg[r][c] = (0..n).map(|k| inv[r][k] * t[k][c]).sum();
+                }
+            }
+            st.xx = sg[0][0];
+            st.yy = sg[1][1];
+            st.xy = 0.5 * (sg[0][1] + sg[1][0]);
+            if n == 3 {
+                st.zz = sg[2][2];
+                st.yz = 0.5 * (sg[1][2] + sg[2][1]);
+                st.xz = 0.5 * (sg[0][2] + sg[2][0]);
+            }
+        };
+        let par = self.pool.is_some();
+        Self::run(&self.pool, || {
+            if par {
+                stress.par_iter_mut().enumerate().for_each(body)
+            } else {
+                stress.iter_mut().enumerate().for_each(body)
+            }
+        });
+    }
+}

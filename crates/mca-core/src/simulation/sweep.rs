@@ -1,0 +1,284 @@
+use super::*;
+
+/// [`pair_geometry_scatter`] for the pairs from `*g` up to `need` (and a little beyond: the
+/// geometry may run ahead), batches of active pairs in lanes ([`crate::lanes::geometry`]: the
+/// same operations), the predictor terms added to the sums in pair order as the scalar loop adds
+/// them.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn geometry_until<D: Dim, const PER: bool>(
+    per: &[Option<PeriodicAxis>; 3],
+    x: &[D::Vector],
+    diam: &[f64],
+    pairs: &mut [Pair<D>],
+    scratch: &mut [PairScratch],
+    dsm: &mut [f64],
+    g: &mut usize,
+    need: usize,
+) {
+    const LW: usize = crate::lanes::W;
+    while *g < need {
+        let k = *g;
+        for p in pairs.iter().skip(k + PREFETCH_PAIRS).take(LW) {
+            prefetch_pair(p);
+        }
+        if k + LW <= pairs.len() && pairs[k..k + LW].iter().all(|p| p.kind != PairKind::Open) {
+            // The lanes built in registers (each written lane by lane into a struct and then
+            // loaded whole, the loads waited for the stores to drain).
+            use crate::lanes::{GeometryInputs, L, V};
+            use std::array::from_fn;
+            let pb = &pairs[k..k + LW];
+            let d: [[f64; 3]; LW] = from_fn(|l| {
+                let p = &pb[l];
+                D::to3(&image::<D, PER>(per, x[p.j as usize] - x[p.i as usize]))
+            });
+            let gi = GeometryInputs {
+                d: V {
+                    x: L(from_fn(|l| d[l][0])),
+                    y: L(from_fn(|l| d[l][1])),
+                    z: L(from_fn(|l| d[l][2])),
+                },
+                r0: L(from_fn(|l| pb[l].r)),
+                q: L(from_fn(|l| pb[l].q_ij)),
+                area: L(from_fn(|l| pb[l].area)),
+            };
+            let (r1, t0, t1) = crate::lanes::geometry(&gi);
+            for l in 0..LW {
+                let p = &pairs[k + l];
+                scratch[k + l].r1 = r1.0[l];
+                dsm[p.i as usize] += t0.0[l];
+                dsm[p.j as usize] += t1.0[l];
+            }
+            *g += LW;
+        } else {
+            pair_geometry_scatter(per, x, diam, &mut pairs[k], &mut scratch[k], dsm);
+            *g += 1;
+        }
+    }
+}
+
+/// How far ahead of the geometry's first touch the pairs are prefetched (pairs).
+pub(super) const PREFETCH_PAIRS: usize = 32;
+
+/// Ask the memory system for the cache lines of pair `p` (a hint, no load: the first touch of
+/// each pair in a step otherwise waits on memory). Three fields 64 B apart cover the 160 B of a
+/// 3D pair whatever its alignment.
+#[inline(always)]
+pub(super) fn prefetch_pair<D: Dim>(p: &Pair<D>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        safe_arch::prefetch_t0(&p.n);
+        safe_arch::prefetch_t0(&p.tau_i);
+        safe_arch::prefetch_t0(&p.i);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// The lane kernel's inputs for the batch `pairs` (scratch `scratch`, the predicted
+/// mean-stress increments `dsm` of their finished automata) written into `inp`: separations,
+/// distances, spins and both sides' coefficients, as [`law_step`] reads them. (Filled in place:
+/// returned by value, the 1.2 kB of lanes went through `memcpy`, 6 % of the 3D step.)
+#[inline(always)]
+pub(super) fn lane_inputs<D: Dim, const PER: bool>(
+    c: &LawContext<'_, D>,
+    dsm: &[f64],
+    pairs: &[Pair<D>],
+    scratch: &[PairScratch],
+    inp: &mut crate::lanes::Inputs,
+) {
+    use crate::lanes::{L, W};
+    use std::array::from_fn;
+    // (Called with batches of exactly `W`; the kernel refuses a batch of any other length.)
+    let (Some(pairs), Some(scratch)) = (pairs.first_chunk::<W>(), scratch.first_chunk::<W>())
+    else {
+        return;
+    };
+    // Each quantity's lanes built in registers and stored whole (written lane by lane, the
+    // kernel's vector loads of them waited for the stores to drain).
+    let i: [usize; W] = from_fn(|l| pairs[l].i as usize);
+    let j: [usize; W] = from_fn(|l| pairs[l].j as usize);
+    let d1 = from_fn(|l| image::<D, PER>(&c.periodic, c.x[j[l]] - c.x[i[l]]));
+    D::set_lane_motion(inp, &d1, &from_fn(|l| c.w[i[l]]), &from_fn(|l| c.w[j[l]]));
+    inp.r1 = L(from_fn(|l| scratch[l].r1));
+    if let [k] = c.coeffs {
+        // One material: its coefficients in every lane, no look-up per automaton.
+        (inp.gi, inp.gj) = (L([k.g; W]), L([k.g; W]));
+        (inp.di, inp.dj) = (L([k.d; W]), L([k.d; W]));
+        (inp.pmi, inp.pmj) = (L([k.pm; W]), L([k.pm; W]));
+    } else {
+        let ki: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[i[l]] as usize]);
+        let kj: [&LawCoefficients; W] = from_fn(|l| &c.coeffs[c.mat[j[l]] as usize]);
+        inp.gi = L(from_fn(|l| ki[l].g));
+        inp.gj = L(from_fn(|l| kj[l].g));
+        inp.di = L(from_fn(|l| ki[l].d));
+        inp.dj = L(from_fn(|l| kj[l].d));
+        inp.pmi = L(from_fn(|l| ki[l].pm));
+        inp.pmj = L(from_fn(|l| kj[l].pm));
+    }
+    inp.dsmi = L(from_fn(|l| dsm[i[l]]));
+    inp.dsmj = L(from_fn(|l| dsm[j[l]]));
+    if c.law.damping > 0.0 {
+        let m = c.mass;
+        inp.mr = L(from_fn(|l| m[i[l]] * m[j[l]] / (m[i[l]] + m[j[l]])));
+    }
+}
+impl<D: Dim> Simulation<D> {
+    /// Steps 4–5 of the sequential step in one sweep over the pairs: their geometry and
+    /// mean-stress predictor (4) run just ahead of the pair law (5), far enough that both
+    /// automata of the pair being updated have every predictor term summed. The pairs are sorted
+    /// by (i, j), so automaton `x` is complete once every pair whose first automaton is ≤ `x`
+    /// has had its geometry (`block_end[x]` pairs: one lattice layer ahead in a spatially
+    /// ordered scene). The law then scatters its terms of the gather (`scatter_pair`). Every sum
+    /// is taken in the order of the separate passes, by the same operations — bitwise the same
+    /// state — but each pair is read once per step, while in cache, instead of twice.
+    /// `homogenize`: scatter the stresses too (otherwise the forces only, [`StressOnDemand`]).
+    pub(super) fn wave_law(&mut self, law: &LawSettings, homogenize: bool) {
+        if self.periodic.iter().all(Option::is_none) {
+            self.wave_law_in::<false>(law, homogenize)
+        } else {
+            self.wave_law_in::<true>(law, homogenize)
+        }
+    }
+
+    /// [`Self::wave_law`] with (`PER`) or without periodic axes.
+    pub(super) fn wave_law_in<const PER: bool>(&mut self, law: &LawSettings, homogenize: bool) {
+        let per = self.periodic;
+        let elastic = self.plastic.is_none() && !self.fracture;
+        let (x, diam, coeffs, mat, vol) = (
+            &self.x,
+            &self.diameter,
+            &self.coeffs,
+            &self.material,
+            &self.volume,
+        );
+        let ctx = LawContext {
+            x,
+            periodic: per,
+            coeffs,
+            mat,
+            w: &self.w,
+            mass: &self.mass,
+            law,
+        };
+        let (block_end, sums) = (&self.ws.block_end, &mut self.ws.sums3);
+        let (pairs, scratch, motion, dsm) = (
+            &mut self.pairs,
+            &mut self.scratch,
+            &mut self.motion,
+            &mut self.dsm,
+        );
+        let (f, torque, stress) = (&mut self.f, &mut self.torque, &mut self.stress);
+        // Stresses on demand: plane strain's σ_zz history advances as each Δσ_m is finished
+        // (`plane_strain_zz`'s operation; the eager path sets it with the division by Ω).
+        let szz = if homogenize {
+            &mut [][..]
+        } else {
+            &mut self.szz[..]
+        };
+        sums.clear();
+        if elastic {
+            f.fill(D::zero());
+            torque.fill(D::Angular::default());
+        }
+        if homogenize {
+            stress.fill(Sym3::default());
+        }
+        dsm.fill(0.0);
+        let with_motion = !motion.is_empty();
+        let (np, n) = (pairs.len(), x.len());
+        // Δσ_m = K_m Σ q S Δr/r / Ω of an automaton whose terms are all summed (as 4b).
+        let mut finish = |dsm: &mut [f64], i: usize| {
+            dsm[i] = predictor_increment(coeffs, mat, vol, i, dsm[i]);
+            if !szz.is_empty() {
+                szz[i] += coeffs[mat[i] as usize].d * dsm[i];
+            }
+        };
+        // Next pair for the geometry, next automaton whose predictor is finished.
+        let (mut g, mut fin) = (0usize, 0usize);
+        // The lane kernel of the bonded elastic law, where the dimension has it and the scene
+        // needs nothing else of the law (bitwise the scalar law: `lanes`).
+        let lanes = D::LANES && elastic && !with_motion && crate::lanes::enabled();
+        const LW: usize = crate::lanes::W;
+        let mut inp = crate::lanes::Inputs::default();
+        for k0 in (0..np).step_by(CHUNK) {
+            let mut acc = [0.0; 3];
+            let k1 = (k0 + CHUNK).min(np);
+            let mut k = k0;
+            // A batch the kernel left to the scalar law runs pair by pair up to here.
+            let mut scalar_until = k0;
+            while k < k1 {
+                if lanes && k >= scalar_until && k + LW <= k1 {
+                    let mut need = k + 1;
+                    for m in k..k + LW {
+                        need = need.max((block_end[pairs[m].j as usize] as usize).max(m + 1));
+                    }
+                    geometry_until::<D, PER>(&per, x, diam, pairs, scratch, dsm, &mut g, need);
+                    while fin < n && block_end[fin] as usize <= g {
+                        finish(dsm, fin);
+                        fin += 1;
+                    }
+                    let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
+                    lane_inputs::<D, PER>(&ctx, dsm, pb, sb, &mut inp);
+                    if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law, true) {
+                        for l in 0..LW {
+                            let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
+                            s.fd = o.fd.0[l];
+                            acc[0] += o.stored.0[l];
+                            acc[1] += o.damped.0[l];
+                            // (A bond slips nothing: the scalar path's +0 to acc[2] is a no-op.)
+                            // The forces and torques the kernel computed as `scatter_pair`
+                            // does, added in its order.
+                            let (i, j) = (p.i as usize, p.j as usize);
+                            let force = D::vec(o.force.get(l).into());
+                            f[i] += force;
+                            torque[i] += D::ang(o.torque_i.get(l).into());
+                            f[j] -= force;
+                            torque[j] += D::ang(o.torque_j.get(l).into());
+                            if homogenize {
+                                scatter_pair::<D, false, true, false, false>(
+                                    p, s.fd, &p.n, f, torque, stress,
+                                );
+                            }
+                        }
+                        k += LW;
+                        continue;
+                    }
+                    scalar_until = k + LW;
+                }
+                let need = (block_end[pairs[k].j as usize] as usize).max(k + 1);
+                geometry_until::<D, PER>(&per, x, diam, pairs, scratch, dsm, &mut g, need);
+                while fin < n && block_end[fin] as usize <= g {
+                    finish(dsm, fin);
+                    fin += 1;
+                }
+                let (p, s) = (&mut pairs[k], &mut scratch[k]);
+                let ds = [dsm[p.i as usize], dsm[p.j as usize]];
+                let o = if with_motion {
+                    law_step::<D, true>(&ctx, p, s, Some(&mut motion[k]), ds)
+                } else {
+                    law_step::<D, false>(&ctx, p, s, None, ds)
+                };
+                acc[0] += o[0];
+                acc[1] += o[1];
+                acc[2] += o[2];
+                k += 1;
+                if p.kind == PairKind::Open {
+                    continue;
+                }
+                if elastic && !homogenize {
+                    scatter_pair::<D, true, false, false, false>(p, s.fd, &p.n, f, torque, stress);
+                } else if elastic {
+                    scatter_pair::<D, true, true, false, false>(p, s.fd, &p.n, f, torque, stress);
+                } else {
+                    scatter_pair::<D, false, true, true, false>(p, s.fd, &p.n, f, torque, stress);
+                }
+            }
+            sums.push(acc);
+        }
+        while fin < n {
+            finish(dsm, fin);
+            fin += 1;
+        }
+    }
+}
