@@ -1,5 +1,5 @@
 //! Study B: friction stir welding of two Al 2017-T451 plates with the DEM thermo-mechanical law
-//! of the first seed (formulation §9): particles with linear repulsion, adhesion from the three
+//! of the first seed (docs/theory.md §8): particles with linear repulsion, adhesion from the three
 //! surfaces A/B/C in (T, U), damping whose power is heat, seed conduction (`2λh` per pair in 2D);
 //! the two walls that bound the field are fixed and at ambient temperature (heat leaves only
 //! there); a rigid rotating disc tool stirs. Writes the cohesion map in three classes (raw /

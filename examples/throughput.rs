@@ -204,11 +204,11 @@ fn measure<D: Dim>(
     };
     Ok(format!(
         "{}D {} {:>8} automata ({order:?} order), {} thread(s): {:>6} steps in {:6.2} s = {:.3e} automaton-steps/s | {:4.0} B/automaton | \
-         integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s{fingerprint}",
+         integrate {:4.1} %, neighbours {:4.1} %, geometry {:4.1} %, pairs {:4.1} %, gather {:4.1} % | build {:.2} s | plan: {}{fingerprint}",
         D::N, if plastic { "elastic-plastic" } else { "elastic" }, sim.len(), threads, steps, wall, sim.len() as f64 * steps as f64 / wall,
         sim.memory_bytes() as f64 / sim.len() as f64,
         share(t1.integrate, t0.integrate), share(t1.neighbours, t0.neighbours), share(t1.geometry, t0.geometry),
-        share(t1.pairs, t0.pairs), share(t1.gather, t0.gather), build
+        share(t1.pairs, t0.pairs), share(t1.gather, t0.gather), build, sim.plan()
     ))
 }
 
@@ -250,9 +250,23 @@ fn sizes(args: &Args) -> std::result::Result<(), String> {
         for &n in &args.ns {
             let line = done.case(&format!("{dim}D N {n}"), || {
                 let r = if dim == 2 {
-                    measure::<D2>(n, args.threads, args.seconds, args.plastic, args.order, args.steps)
+                    measure::<D2>(
+                        n,
+                        args.threads,
+                        args.seconds,
+                        args.plastic,
+                        args.order,
+                        args.steps,
+                    )
                 } else {
-                    measure::<D3>(n, args.threads, args.seconds, args.plastic, args.order, args.steps)
+                    measure::<D3>(
+                        n,
+                        args.threads,
+                        args.seconds,
+                        args.plastic,
+                        args.order,
+                        args.steps,
+                    )
                 };
                 r.map_err(|e| e.to_string())
             })?;

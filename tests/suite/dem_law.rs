@@ -1,4 +1,4 @@
-//! The DEM thermo-mechanical law (formulation §9): adhesive equilibrium at δ = γ/K, a damped
+//! The DEM thermo-mechanical law (docs/theory.md §8): adhesive equilibrium at δ = γ/K, a damped
 //! collision whose lost kinetic energy is exactly the heat made, irreversible switching of a
 //! between-plates pair to the welded surface, and clear errors for tables that do not cover the
 //! temperatures reached.

@@ -31,6 +31,7 @@ mod public_api;
 mod rigid_rotation;
 mod scene_file;
 mod sleeping;
+mod step_plans;
 mod step_stability;
 mod uniaxial_stress;
 mod vtk_output;

@@ -1,4 +1,4 @@
-//! Finite strain: faces that follow the deformation (formulation §3, "Nanson").
+//! Finite strain: faces that follow the deformation (docs/theory.md §6, "Nanson").
 //!
 //! With fixed volumes and face areas and the face normal taken along the bond, the
 //! homogenization identity `Σ q S n⊗n = Ω I` drifts by O(ε) (17 % along the load at 10 % stretch in

@@ -29,7 +29,7 @@ pub mod region;
 pub mod scene;
 pub mod simulation;
 pub mod sleep;
-pub mod timestep;
+pub use simulation::timestep;
 
 pub use dim::{Dim, Linear, Sym3, D2, D3};
 pub use energy::EnergyLedger;
@@ -42,8 +42,8 @@ pub use plasticity::{Hardening, Plasticity};
 pub use region::Region;
 pub use scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
 pub use simulation::{
-    BondEvent, BreakMode, EventKind, ExternalField, HeatSources, Motion, Parallelism, Settings,
-    Simulation, StageTimes,
+    BondEvent, BreakMode, EventKind, Exec, ExternalField, HeatSources, Kernel, Motion, Parallelism,
+    Settings, Simulation, StageTimes, StepPlan, Stresses,
 };
 pub use sleep::Sleep;
 pub use timestep::{lattice_critical_step, CriticalStep};

@@ -138,7 +138,7 @@ impl Material {
         }
     }
 
-    /// Duralumin D16 with its plastic response function (formulation §4): yield 274 MPa, linear
+    /// Duralumin D16 with its plastic response function (docs/theory.md §6): yield 274 MPa, linear
     /// hardening to σ_t = 800 MPa at total uniaxial strain 0.15, i.e. `H = 526 MPa / ε_p(σ_t)`
     /// with `ε_p(σ_t) = 0.15 − σ_t/E ≈ 0.1389`, `H ≈ 3.79 GPa`.
     pub fn duralumin_d16_plastic() -> Self {

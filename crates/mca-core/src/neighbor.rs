@@ -6,7 +6,7 @@
 //! the last build exceeds half the skin, so no contact can be missed in between.
 
 use crate::dim::Dim;
-use crate::scene::PeriodicAxis;
+use crate::dim::PeriodicAxis;
 
 /// A reusable cell grid over points (m).
 #[derive(Default, Clone, Debug)]

@@ -1,4 +1,4 @@
-//! Regular packings of automata and their Voronoi cells (formulation §1).
+//! Regular packings of automata and their Voronoi cells (docs/theory.md §1).
 //!
 //! | packing | Ω | S | Z | J/(m d²) |
 //! |---|---|---|---|---|

@@ -1,4 +1,4 @@
-//! Pairs of automata and the many-body elastic pair law (formulation §2).
+//! Pairs of automata and the many-body elastic pair law (docs/theory.md §2).
 //!
 //! A pair `(i, j)`, `i < j`, keeps the specific forces (force per contact area, Pa) **seen from
 //! each side**: normal `σ_i(j)`, `σ_j(i)` and tangential `τ_i(j)`, `τ_j(i)` (vectors ⟂ `n`, both

@@ -1,5 +1,5 @@
 //! Plasticity: the material's response function (uniaxial hardening curve `σ_Y(ε_p)`) and Wilkins'
-//! radial return in automata (formulation §4).
+//! radial return in automata (docs/theory.md §6).
 //!
 //! After the elastic predictor of a step, an automaton whose von Mises stress `σ_int` exceeds
 //! `σ_Y(ε_p)` returns radially to the yield surface: `Δε_p` solves

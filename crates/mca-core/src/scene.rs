@@ -71,14 +71,7 @@ pub struct BondSpec {
     pub area: f64,
 }
 
-/// A periodic axis: positions are taken modulo `length` (m) from `origin` (m).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PeriodicAxis {
-    /// Start of the periodic cell (m).
-    pub origin: f64,
-    /// Length of the periodic cell (m).
-    pub length: f64,
-}
+pub use crate::dim::PeriodicAxis;
 
 /// A finished scene: automata, bonds, materials and settings. Hand it to
 /// [`crate::Simulation::new`].
@@ -504,8 +497,6 @@ impl<D: Dim> SceneBuilder<D> {
         })
     }
 }
-
-crate::codec_struct!([] PeriodicAxis { origin, length });
 
 macro_rules! id_codec {
     ($($t:ident($inner:ty)),*) => {$(

@@ -8,7 +8,7 @@ use faer::sparse::{Argsort, Pair as Idx, SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
 use mca_core::{Dim, McaError, PairKind, Result, Simulation};
 
-/// How the conductance of a pair is computed (formulation §8).
+/// How the conductance of a pair is computed (docs/theory.md §8).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum ConductanceModel {
     /// Two-point flux through the contact face, the two halves in series:

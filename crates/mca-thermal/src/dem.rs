@@ -1,4 +1,4 @@
-//! The DEM thermo-mechanical law of the first FSW model (formulation §9): discs/spheres with a
+//! The DEM thermo-mechanical law of the first FSW model (docs/theory.md §8): discs/spheres with a
 //! pairwise contact force
 //!
 //! `F = K δ − γ(T, U) + 2α √(K M_ij) δ̇` (repulsive positive, along the line of centres)

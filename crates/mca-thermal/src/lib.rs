@@ -1,6 +1,6 @@
 //! # mca-thermal
 //!
-//! Heat for movable cellular automata (formulation §8): temperature per automaton, heat from the
+//! Heat for movable cellular automata (docs/theory.md §8): temperature per automaton, heat from the
 //! mechanical energy the core dissipates (plastic work, contact friction, damping), conduction
 //! through bonded and contact pairs (explicit with automatic super-/sub-cycling against the
 //! mechanical step, or implicit backward Euler with a sparse Cholesky factorization kept while

@@ -55,7 +55,7 @@ impl<D: Dim> Simulation<D> {
     pub fn torques(&self) -> &[D::Angular] {
         &self.torque
     }
-    /// Stress tensors (Pa), homogenized from the pairs (formulation §3); in 2D plane strain with
+    /// Stress tensors (Pa), homogenized from the pairs (docs/theory.md §3); in 2D plane strain with
     /// the tracked σ_zz. A scene whose step does not read them (elastic, without finite-strain
     /// faces or sleeping regions) has them computed here from the pairs' current state, the
     /// first time they are read after a step: bitwise the values the step would have computed,

@@ -144,7 +144,7 @@ impl<D: Dim> BreakContext<'_, D> {
         *pk = q;
     }
 
-    /// Bond formation (formulation §6): an unbonded pair compressed to yield (`|σ̄| ≥ σ_Y` of
+    /// Bond formation (docs/theory.md §7): an unbonded pair compressed to yield (`|σ̄| ≥ σ_Y` of
     /// the weaker side) accumulates the mean plastic work density of its two automata; at the
     /// bond energy `W_b` it becomes a bond with its current (compressive) forces, free to carry
     /// tension.

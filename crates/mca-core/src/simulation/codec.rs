@@ -32,13 +32,13 @@ impl<D: Dim> Simulation<D> {
     /// Append the whole state to a checkpoint payload (for composite checkpoints: a weld writes
     /// its simulation, heat model and tool into one file).
     pub fn encode(&self, w: &mut crate::checkpoint::Writer) {
-        D::encode_simulation(self, w, false)
+        monomorphic::encode_simulation::<D>(self, w, false)
     }
 
     /// The state as [`Simulation::encode`] writes it, with the thread count left out: equal for
     /// runs that differ only in their parallelism (results do not depend on it).
     pub fn encode_canonical(&self, w: &mut crate::checkpoint::Writer) {
-        D::encode_simulation(self, w, true)
+        monomorphic::encode_simulation::<D>(self, w, true)
     }
 
     /// FNV-1a of [`Simulation::encode_canonical`]: two runs with the same fingerprint are in
@@ -116,6 +116,7 @@ impl<D: Dim> Simulation<D> {
             on_demand,
             sleep,
             pool: _,
+            plan_override: _,
         } = self;
         (D::N as u8).put(w);
         materials.put(w);
@@ -210,7 +211,7 @@ impl<D: Dim> Simulation<D> {
         r: &mut crate::checkpoint::Reader<'_>,
         factors: &[(usize, crate::plasticity::TemperatureFactor)],
     ) -> Result<Self> {
-        D::decode_simulation(r, factors)
+        monomorphic::decode_simulation::<D>(r, factors)
     }
 
     pub(super) fn decode_impl(
@@ -317,6 +318,7 @@ impl<D: Dim> Simulation<D> {
             on_demand: StressOnDemand::default(),
             sleep: Codec::get(r)?,
             pool: None,
+            plan_override: None,
         }
         .checked(r)?;
         pair_blocks(&sim.pairs, sim.x.len(), &mut sim.ws.block_end);

@@ -1,15 +1,15 @@
 use super::*;
 
 impl<D: Dim> Simulation<D> {
-    /// Start a simulation of `scene`. Computes the critical time step of the scene (formulation §7)
+    /// Start a simulation of `scene`. Computes the critical time step of the scene (docs/theory.md §4)
     /// and refuses a user step above it.
     pub fn new(scene: Scene<D>, settings: Settings) -> Result<Self> {
-        D::new_simulation(scene, settings)
+        monomorphic::new_simulation::<D>(scene, settings)
     }
 
     pub(super) fn new_impl(scene: Scene<D>, settings: Settings) -> Result<Self> {
         let mut sim = Self::unchecked(scene, settings)?;
-        let mut crit = crate::timestep::scene_critical_step(&sim)?;
+        let mut crit = super::timestep::scene_critical_step(&sim)?;
         if sim.settings.mass_scaling != 1.0 {
             crit.dt *= sim.settings.mass_scaling.sqrt();
             crit.mode = format!("{}, mass scaled ×{}", crit.mode, sim.settings.mass_scaling);
@@ -35,7 +35,7 @@ impl<D: Dim> Simulation<D> {
 
     /// Build without computing the critical step (used by the critical-step probe itself).
     pub(crate) fn unchecked(scene: Scene<D>, settings: Settings) -> Result<Self> {
-        D::unchecked_simulation(scene, settings)
+        monomorphic::unchecked_simulation::<D>(scene, settings)
     }
 
     pub(super) fn unchecked_impl(scene: Scene<D>, settings: Settings) -> Result<Self> {
@@ -168,6 +168,7 @@ impl<D: Dim> Simulation<D> {
             on_demand: StressOnDemand::default(),
             sleep: None,
             pool,
+            plan_override: None,
         };
         if sim.settings.sleep.is_some() {
             sim.sleep = Some(SleepState::new(n));
@@ -242,7 +243,8 @@ pub(super) fn make_pool(
     })
 }
 impl<D: Dim> Simulation<D> {
-    /// Change the parallelism of the step (results are bitwise the same for any thread count).
+    /// Change the parallelism of the step (results are bitwise the same for any thread count);
+    /// the step returns to the automatic [`Self::plan`].
     pub fn set_parallelism(&mut self, parallelism: Parallelism) -> Result<()> {
         if let Parallelism::Threads(0) = parallelism {
             return Err(McaError::OutOfRange {
@@ -253,6 +255,8 @@ impl<D: Dim> Simulation<D> {
         }
         self.pool = make_pool(parallelism)?;
         self.settings.parallelism = parallelism;
+        // The plan follows the pool (a plan set for the old one may not apply).
+        self.plan_override = None;
         Ok(())
     }
 }

@@ -110,7 +110,7 @@ impl<D: Dim> Simulation<D> {
     /// Rebuild the list of contact candidates (automata closer than the contact distance plus the
     /// skin that are not bonded), keeping the history of contacts that persist.
     pub(super) fn rebuild_contacts(&mut self) {
-        D::rebuild_contacts(self)
+        monomorphic::rebuild_contacts::<D>(self)
     }
 
     pub(super) fn rebuild_contacts_impl(&mut self) {

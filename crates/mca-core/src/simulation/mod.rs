@@ -29,9 +29,9 @@ use crate::order::Permutation;
 use crate::pair::{update_pair, update_pair_with, Kinematics, LawSettings, Pair, PairKind, Side};
 use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
 use crate::sleep::{Sleep, SleepState, AWAKE, HELD};
-use crate::timestep::CriticalStep;
 use rayon::prelude::*;
 use std::time::Instant;
+use timestep::CriticalStep;
 
 mod access;
 mod boundary;
@@ -47,19 +47,23 @@ mod integrate;
 mod kernels;
 mod monomorphic;
 mod permute;
+mod plan;
 mod plastic;
 mod settings;
 mod sleeping;
 mod step;
 mod stresses;
 mod sweep;
+pub mod timestep;
 
 use contacts::*;
 pub use events::{BondEvent, BreakMode, EventKind};
 use integrate::*;
-use kernels::*;
 #[cfg(test)]
 pub(crate) use kernels::scatter_pair;
+use kernels::*;
+use plan::Route;
+pub use plan::{Exec, Kernel, StepPlan, Stresses};
 pub use settings::{Parallelism, Settings};
 use sweep::*;
 
@@ -359,6 +363,9 @@ pub struct Simulation<D: Dim> {
     /// Sleeping regions ([`Settings::sleep`]); `None` when off.
     sleep: Option<SleepState>,
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// The plan set by [`Simulation::set_plan`] (`None`: the automatic one). Not part of the
+    /// state: every plan gives the same.
+    plan_override: Option<StepPlan>,
 }
 crate::codec_struct!([D: Dim] Motion<D> { velocity, angular_velocity, center });
 crate::codec_struct!([D: Dim] MotionGroup<D> { members, x_ref, dx, motion, t_start });

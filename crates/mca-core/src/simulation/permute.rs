@@ -106,6 +106,7 @@ impl<D: Dim> Simulation<D> {
             on_demand: _,
             sleep,
             pool: _,
+            plan_override: _,
         } = self;
         p.gather(x);
         p.gather(x_ref);

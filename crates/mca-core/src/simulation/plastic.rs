@@ -1,7 +1,7 @@
 use super::*;
 
 impl<D: Dim> Simulation<D> {
-    /// Wilkins' radial return of every plastic automaton (formulation §4). Sets the affine
+    /// Wilkins' radial return of every plastic automaton (docs/theory.md §6). Sets the affine
     /// correction `σ_side ← α σ_side + β`, `τ_side ← α τ_side` of its pair forces. In plane stress
     /// the return is repeated with the elastic removal of the σ_zz it creates until the state is
     /// on the yield surface with σ_zz = 0.
@@ -166,7 +166,7 @@ impl<D: Dim> Simulation<D> {
     ///    its end; the return happens at fixed geometry after it, so half the drop of the end
     ///    force times the step's displacement is taken back (the trapezoid then uses the forces
     ///    the automata actually felt).
-    /// 2. **Drucker–Prager bond breaking** (scenes with fracture, formulation §5): the contact
+    /// 2. **Drucker–Prager bond breaking** (scenes with fracture, docs/theory.md §7): the contact
     ///    stress (the two automata's tensors interpolated to the contact point, with the pair's
     ///    own traction on the face) is checked against `σ_eq = ½(a+1)σ_int + (3/2)(a−1)σ_m ≥ σ_c`,
     ///    `a = σ_c/σ_t`; the bonded fraction φ then falls by the material's breaking law, and

@@ -35,8 +35,8 @@ impl<D: Dim> Simulation<D> {
         // external field, the caller's closure, runs between them on the caller's thread.
         let pool = self.pool.clone();
         match &pool {
-            Some(p) => p.install(|| D::step_motion(self))?,
-            None => D::step_motion(self)?,
+            Some(p) => p.install(|| monomorphic::step_motion::<D>(self))?,
+            None => monomorphic::step_motion::<D>(self)?,
         }
         if let Some(f) = field {
             let dt = self.dt;
@@ -53,8 +53,8 @@ impl<D: Dim> Simulation<D> {
             }
         }
         match &pool {
-            Some(p) => p.install(|| D::step_forces(self)),
-            None => D::step_forces(self),
+            Some(p) => p.install(|| monomorphic::step_forces::<D>(self)),
+            None => monomorphic::step_forces::<D>(self),
         }
     }
 
@@ -137,6 +137,6 @@ impl<D: Dim> Simulation<D> {
 
     /// Steps 4–6 of the pipeline: pair geometry, mean-stress predictor, pair law, gather.
     pub(super) fn compute_forces(&mut self, dt: f64) {
-        D::compute_forces(self, dt)
+        monomorphic::compute_forces::<D>(self, dt)
     }
 }

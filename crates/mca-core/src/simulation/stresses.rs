@@ -162,7 +162,7 @@ impl<D: Dim> Simulation<D> {
     /// scene without faces or sleeping regions computes them: the gather (in adjacency order, the
     /// law's scatter order), the surface correction, plane strain's σ_zz.
     pub(super) fn homogenize_into(&self, out: &mut Vec<Sym3>) {
-        D::homogenize_into(self, out)
+        monomorphic::homogenize_into::<D>(self, out)
     }
 
     pub(super) fn homogenize_into_impl(&self, out: &mut Vec<Sym3>) {

@@ -132,17 +132,23 @@ impl<D: Dim> Simulation<D> {
     /// ordered scene). The law then scatters its terms of the gather (`scatter_pair`). Every sum
     /// is taken in the order of the separate passes, by the same operations — bitwise the same
     /// state — but each pair is read once per step, while in cache, instead of twice.
-    /// `homogenize`: scatter the stresses too (otherwise the forces only, [`StressOnDemand`]).
-    pub(super) fn wave_law(&mut self, law: &LawSettings, homogenize: bool) {
+    /// `homogenize`: scatter the stresses too (otherwise the forces only, [`StressOnDemand`]);
+    /// `lanes`: the bonded elastic law in lanes ([`Kernel::Lanes`]).
+    pub(super) fn wave_law(&mut self, law: &LawSettings, homogenize: bool, lanes: bool) {
         if self.periodic.iter().all(Option::is_none) {
-            self.wave_law_in::<false>(law, homogenize)
+            self.wave_law_in::<false>(law, homogenize, lanes)
         } else {
-            self.wave_law_in::<true>(law, homogenize)
+            self.wave_law_in::<true>(law, homogenize, lanes)
         }
     }
 
     /// [`Self::wave_law`] with (`PER`) or without periodic axes.
-    pub(super) fn wave_law_in<const PER: bool>(&mut self, law: &LawSettings, homogenize: bool) {
+    pub(super) fn wave_law_in<const PER: bool>(
+        &mut self,
+        law: &LawSettings,
+        homogenize: bool,
+        lanes: bool,
+    ) {
         let per = self.periodic;
         let elastic = self.plastic.is_none() && !self.fracture;
         let (x, diam, coeffs, mat, vol) = (
@@ -196,9 +202,6 @@ impl<D: Dim> Simulation<D> {
         };
         // Next pair for the geometry, next automaton whose predictor is finished.
         let (mut g, mut fin) = (0usize, 0usize);
-        // The lane kernel of the bonded elastic law, where the dimension has it and the scene
-        // needs nothing else of the law (bitwise the scalar law: `lanes`).
-        let lanes = D::LANES && elastic && !with_motion && crate::lanes::enabled();
         const LW: usize = crate::lanes::W;
         let mut inp = crate::lanes::Inputs::default();
         for k0 in (0..np).step_by(CHUNK) {
@@ -220,7 +223,9 @@ impl<D: Dim> Simulation<D> {
                     }
                     let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
                     lane_inputs::<D, PER>(&ctx, dsm, pb, sb, &mut inp);
-                    if let Some(o) = D::bonded_lanes(&mut pairs[k..k + LW], &inp, law, true) {
+                    if let Some(o) =
+                        crate::lanes::bonded::<D>(&mut pairs[k..k + LW], &inp, law, true)
+                    {
                         for l in 0..LW {
                             let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
                             s.fd = o.fd.0[l];

@@ -1,4 +1,4 @@
-//! The critical time step (formulation §7).
+//! The critical time step (docs/theory.md §4).
 //!
 //! The papers bound the step by `d/c_p`; the true limit of velocity Verlet is `2/ω_max` over the
 //! modes of the lattice. Two modes compete: all automata spinning together against their
@@ -11,13 +11,13 @@
 //! rectangular cells, ...) contains the high-symmetry points of the Brillouin zone, so the result
 //! is the lattice's exact limit. Free surfaces only lower the frequencies.
 
+use super::{Settings, Simulation};
 use crate::dim::{Dim, Linear};
 use crate::error::Result;
 use crate::material::{Material, PlaneMode};
 use crate::packing::{Lattice, Packing};
 use crate::region::Region;
 use crate::scene::SceneBuilder;
-use crate::simulation::{Settings, Simulation};
 
 /// The critical step of a scene.
 #[derive(Clone, Debug, PartialEq)]

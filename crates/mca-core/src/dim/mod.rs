@@ -8,70 +8,37 @@
 //!
 //! Nothing outside this module names `Vector2` or `Vector3`.
 
+pub mod lane;
+
 use nalgebra::{Vector2, Vector3};
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Index, IndexMut, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// The seal of [`Dim`], and the solver's monomorphic entry points.
-///
-/// A generic function is compiled in every crate that calls it, and the solver is large: each
-/// example, test and downstream binary used to compile its own copy of the step for each
-/// dimension it used (most of their build time). The heavy entry points therefore go through
-/// these methods, implemented for [`D2`] and [`D3`] by non-generic functions
-/// (`simulation::monomorphic`): the solver is compiled once, in this crate, and callers link
-/// to it. They are not callable or implementable outside the crate.
+/// The seal of [`Dim`]: implemented for [`D2`] and [`D3`] only.
 pub(crate) mod sealed {
-    use crate::checkpoint::Reader;
-    use crate::error::Result;
-    use crate::plasticity::TemperatureFactor;
-    use crate::simulation::{Settings, Simulation};
-    use crate::Scene;
-
-    pub trait Sealed: Sized {
-        /// [`Simulation::new`].
-        fn new_simulation(scene: Scene<Self>, settings: Settings) -> Result<Simulation<Self>>
-        where
-            Self: super::Dim;
-        /// The first half of a step (kick, drift, contact search).
-        fn step_motion(sim: &mut Simulation<Self>) -> Result<()>
-        where
-            Self: super::Dim;
-        /// The second half of a step (forces, kick, checks).
-        fn step_forces(sim: &mut Simulation<Self>) -> Result<()>
-        where
-            Self: super::Dim;
-        /// [`Simulation::decode`].
-        fn decode_simulation(
-            r: &mut Reader<'_>,
-            factors: &[(usize, TemperatureFactor)],
-        ) -> Result<Simulation<Self>>
-        where
-            Self: super::Dim;
-        /// The constructor without the critical step.
-        fn unchecked_simulation(scene: Scene<Self>, settings: Settings) -> Result<Simulation<Self>>
-        where
-            Self: super::Dim;
-        /// The forces of the current state (steps 3–6 of the pipeline), `dt` in s.
-        fn compute_forces(sim: &mut Simulation<Self>, dt: f64)
-        where
-            Self: super::Dim;
-        /// The contact search.
-        fn rebuild_contacts(sim: &mut Simulation<Self>)
-        where
-            Self: super::Dim;
-        /// The stresses on demand (Pa).
-        fn homogenize_into(sim: &Simulation<Self>, out: &mut Vec<super::Sym3>)
-        where
-            Self: super::Dim;
-        /// [`Simulation::encode`] and [`Simulation::encode_canonical`].
-        fn encode_simulation(
-            sim: &Simulation<Self>,
-            w: &mut crate::checkpoint::Writer,
-            canonical: bool,
-        ) where
-            Self: super::Dim;
-    }
+    pub trait Sealed {}
+    impl Sealed for super::D2 {}
+    impl Sealed for super::D3 {}
 }
+
+/// A family of types indexed by the dimension (`Of<D2>`, `Of<D3>`), for [`Dim::select`]: for
+/// instance `fn(&mut T<D>)`, so that a generic function can call a non-generic one written for
+/// each dimension.
+pub trait PerDim {
+    /// The member of the family for dimension `D`.
+    type Of<D: Dim>;
+}
+
+/// A periodic axis: positions are taken modulo `length` (m) from `origin` (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PeriodicAxis {
+    /// Start of the periodic cell (m).
+    pub origin: f64,
+    /// Length of the periodic cell (m).
+    pub length: f64,
+}
+
+crate::codec_struct!([] PeriodicAxis { origin, length });
 
 /// Arithmetic shared by the vector and angular types of a dimension.
 pub trait Linear:
@@ -237,6 +204,10 @@ impl Sym3 {
 
 /// The dimension of a scene: [`D2`] or [`D3`]. Sealed: the solver is written for these two.
 pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + 'static {
+    /// `two` in 2D, `three` in 3D: a compile-time switch between values of a type that depends
+    /// on the dimension ([`PerDim`]). The solver uses it to call its entry points compiled once
+    /// per dimension, in this crate, instead of a generic copy in every calling crate.
+    fn select<F: PerDim>(two: F::Of<D2>, three: F::Of<D3>) -> F::Of<Self>;
     /// Number of spatial dimensions (2 or 3).
     const N: usize;
     /// A spatial vector (m, m/s, N, ... depending on use).
@@ -301,23 +272,11 @@ pub trait Dim: sealed::Sealed + Copy + Clone + Default + Debug + Send + Sync + '
     /// for pair `k`, into the kernel's inputs.
     #[inline(always)]
     fn set_lane_motion(
-        _inp: &mut crate::lanes::Inputs,
-        _d1: &[Self::Vector; crate::lanes::W],
-        _wi: &[Self::Angular; crate::lanes::W],
-        _wj: &[Self::Angular; crate::lanes::W],
+        _inp: &mut lane::Inputs,
+        _d1: &[Self::Vector; lane::W],
+        _wi: &[Self::Angular; lane::W],
+        _wj: &[Self::Angular; lane::W],
     ) {
-    }
-    /// The bonded elastic law of [`crate::lanes::W`] pairs at once where this dimension has the
-    /// lane kernel ([`crate::lanes::bonded_3d`]; `forces`: with each pair's force and torques);
-    /// `None`, nothing done, where it has none or a pair is outside it.
-    #[inline(always)]
-    fn bonded_lanes(
-        _pairs: &mut [crate::pair::Pair<Self>],
-        _inp: &crate::lanes::Inputs,
-        _law: &crate::pair::LawSettings,
-        _forces: bool,
-    ) -> Option<crate::lanes::Outputs> {
-        None
     }
 }
 
@@ -329,6 +288,10 @@ pub struct D2;
 pub struct D3;
 
 impl Dim for D2 {
+    #[inline(always)]
+    fn select<F: PerDim>(two: F::Of<D2>, _three: F::Of<D3>) -> F::Of<D2> {
+        two
+    }
     const N: usize = 2;
     type Vector = Vector2<f64>;
     type Angular = f64;
@@ -462,6 +425,10 @@ fn rodrigues(v: &Vector3<f64>, axis: &Vector3<f64>, angle: f64) -> Vector3<f64> 
 }
 
 impl Dim for D3 {
+    #[inline(always)]
+    fn select<F: PerDim>(_two: F::Of<D2>, three: F::Of<D3>) -> F::Of<D3> {
+        three
+    }
     const N: usize = 3;
     type Vector = Vector3<f64>;
     type Angular = Vector3<f64>;
@@ -579,23 +546,14 @@ impl Dim for D3 {
     const LANES: bool = true;
     #[inline(always)]
     fn set_lane_motion(
-        inp: &mut crate::lanes::Inputs,
-        d1: &[Self::Vector; crate::lanes::W],
-        wi: &[Self::Angular; crate::lanes::W],
-        wj: &[Self::Angular; crate::lanes::W],
+        inp: &mut lane::Inputs,
+        d1: &[Self::Vector; lane::W],
+        wi: &[Self::Angular; lane::W],
+        wj: &[Self::Angular; lane::W],
     ) {
-        inp.d1 = crate::lanes::V::gather(d1);
-        inp.wi = crate::lanes::V::gather(wi);
-        inp.wj = crate::lanes::V::gather(wj);
-    }
-    #[inline(always)]
-    fn bonded_lanes(
-        pairs: &mut [crate::pair::Pair<Self>],
-        inp: &crate::lanes::Inputs,
-        law: &crate::pair::LawSettings,
-        forces: bool,
-    ) -> Option<crate::lanes::Outputs> {
-        crate::lanes::bonded_3d(pairs, inp, law, forces)
+        inp.d1 = lane::V::gather(d1);
+        inp.wi = lane::V::gather(wi);
+        inp.wj = lane::V::gather(wj);
     }
 }
 
