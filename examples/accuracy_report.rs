@@ -12,9 +12,10 @@ mod common;
 mod fsw_common;
 
 use fsw_common::Config;
-use mca::core::experiments::{confined_wave_speed, TensionRun, TensionSetup};
 use mca::prelude::*;
-use mca::thermal::{experiments as hx, Heat, HeatSettings, Solver, ThermalMaterial};
+use mca::thermal::{Heat, HeatSettings, Solver, ThermalMaterial};
+use mca_fixtures::experiments::{confined_wave_speed, TensionRun, TensionSetup};
+use mca_fixtures::heat as hx;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -282,7 +283,7 @@ fn fmt(x: f64) -> String {
 /// plane stress, so that the targets are E and ν themselves): (interior E error, interior ν
 /// error, block-level E error, automata, steps, wall s).
 fn e2_run<D: Dim>(d: f64, width: f64, fraction: f64) -> R<(f64, f64, f64, usize, u64, f64)> {
-    use mca::core::experiments::{uniaxial_stress, UniaxialSetup};
+    use mca_fixtures::experiments::{uniaxial_stress, UniaxialSetup};
     let (e, nu) = (72e9, 0.32);
     let m = Material::from_e_nu("D16, elastic", e, nu, 2780.0).map_err(|e| e.to_string())?;
     let packing = Packing::close_packed::<D>();
@@ -655,7 +656,7 @@ fn step_fraction(level: Level, _: &Ctx) -> R<Study> {
     );
     // Up to instability: at and beyond the critical step (allowed explicitly), the same wave,
     // then stepping on to 20 000 steps in all; the stability guard names what blew up.
-    use mca::core::experiments::{confined_wave_beyond_critical, StepOutcome};
+    use mca_fixtures::experiments::{confined_wave_beyond_critical, StepOutcome};
     let beyond: Vec<f64> = match level {
         Level::Smoke => vec![1.1],
         _ => vec![1.0, 1.02, 1.1, 1.5],
@@ -1308,13 +1309,13 @@ fn weld_skin(level: Level, _: &Ctx) -> R<Study> {
 }
 
 fn pulse_sleep(level: Level, _: &Ctx) -> R<Study> {
-    use mca::core::experiments::{probe_error, pulse_through_bar};
+    use mca_fixtures::experiments::{probe_error, pulse_through_bar};
     let (length, thresholds): (f64, Vec<f64>) = match level {
         Level::Full => (400.0, vec![1e-2, 1e-3, 1e-4, 1e-5]),
         _ => (100.0, vec![1e-2, 1e-3]),
     };
     let (d, v0) = (1e-3, 1.0);
-    let run = |vs: Option<f64>| -> R<mca::core::experiments::PulseRun> {
+    let run = |vs: Option<f64>| -> R<mca_fixtures::experiments::PulseRun> {
         let settings = Settings {
             sleep: match vs {
                 Some(v) => Some(Sleep::new(v * v0, 20).map_err(|e| e.to_string())?),

@@ -11,8 +11,8 @@
 //!          --no-surface-correction (surface automata read their stress as (1/Ω) Σ q S b⊗t)
 //! ```
 mod common;
-use mca::core::experiments::{TensionRun, TensionSample, TensionSetup};
 use mca::prelude::*;
+use mca_fixtures::experiments::{TensionRun, TensionSample, TensionSetup};
 use std::io::Write;
 
 type R<T> = std::result::Result<T, String>;

@@ -14,7 +14,8 @@
 mod common;
 
 use mca::prelude::*;
-use mca::thermal::{experiments, ConductanceModel, Heat, HeatSettings, Solver, ThermalMaterial};
+use mca::thermal::{ConductanceModel, Heat, HeatSettings, Solver, ThermalMaterial};
+use mca_fixtures::heat as hx;
 use std::io::Write;
 use std::time::Instant;
 
@@ -100,7 +101,7 @@ fn slab_run<D: Dim>(
     model: ConductanceModel,
     solver: Solver,
 ) -> R<Run> {
-    let s = experiments::slab_of::<D>(packing, 1e-4, layers).map_err(|e| e.to_string())?;
+    let s = hx::slab_of::<D>(packing, 1e-4, layers).map_err(|e| e.to_string())?;
     let (mut sim, axis) = (s.sim, s.axis);
     let th = ThermalMaterial::d16();
     let alpha = th.conductivity / (sim.materials()[0].density * th.specific_heat);
@@ -139,8 +140,8 @@ fn run<D: Dim>(a: &Args, done: &mut common::Finished, out: &std::path::Path) -> 
         },
     )?;
     let (alpha, time) = (cons.alpha, cons.time);
-    let err = |r: &Run| experiments::slab_error(&r.x, &r.t, time, alpha, T0, T1);
-    let fit = |r: &Run| experiments::fit_diffusivity(&r.x, &r.t, time, alpha, T0, T1);
+    let err = |r: &Run| hx::slab_error(&r.x, &r.t, time, alpha, T0, T1);
+    let fit = |r: &Run| hx::fit_diffusivity(&r.x, &r.t, time, alpha, T0, T1);
     let packing = if D::N == 2 { "hexagonal" } else { "fcc" };
     println!(
         "{}D {packing}, {} automata, λ/(ρc) = {alpha:.4e} m²/s, t = {time:.4e} s",
@@ -173,7 +174,7 @@ fn run<D: Dim>(a: &Args, done: &mut common::Finished, out: &std::path::Path) -> 
     for &p in packings {
         for model in [ConductanceModel::Consistent, ConductanceModel::Seed] {
             let r = run_on::<D>(done, p, a.layers, model, explicit)?;
-            let (af, resid) = experiments::fit_diffusivity(&r.x, &r.t, r.time, r.alpha, T0, T1);
+            let (af, resid) = hx::fit_diffusivity(&r.x, &r.t, r.time, r.alpha, T0, T1);
             println!(
                 "  {:?} packing, {:?} model: effective α = {:.4} λ/(ρc) (fit residual {:.1e})",
                 p,
@@ -194,7 +195,7 @@ fn run<D: Dim>(a: &Args, done: &mut common::Finished, out: &std::path::Path) -> 
         writeln!(
             f,
             "{x:.6e},{:.6},{:.6},{:.6}",
-            experiments::slab_profile(x, time, alpha, T0, T1),
+            hx::slab_profile(x, time, alpha, T0, T1),
             cons.t[i],
             seed.t[i]
         )
@@ -218,10 +219,7 @@ fn run<D: Dim>(a: &Args, done: &mut common::Finished, out: &std::path::Path) -> 
     let exact: Vec<(f64, f64)> = (0..=300)
         .map(|k| {
             let x = xmax * k as f64 / 300.0;
-            (
-                x * 1e3,
-                experiments::slab_profile(x, time, alpha, T0, T1) - T0,
-            )
+            (x * 1e3, hx::slab_profile(x, time, alpha, T0, T1) - T0)
         })
         .collect();
     let png = out.join(format!("profile_{}d.png", D::N));

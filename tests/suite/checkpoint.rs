@@ -223,7 +223,7 @@ fn checkpoint_dir_keeps_the_newest_complete_file() {
 #[test]
 fn d2_tension_run_restart_is_bitwise() {
     use mca::core::checkpoint::{Reader, Writer};
-    use mca::core::experiments::{TensionRun, TensionSetup};
+    use mca_fixtures::experiments::{TensionRun, TensionSetup};
     let setup = TensionSetup {
         width: 9e-3,
         max_strain: 0.2,

@@ -257,7 +257,7 @@ fn d3_finite_strain_plastic_scatter_is_the_gather() {
 /// factors are rounding, not inertia.)
 #[test]
 fn mass_scaling_by_four_is_bitwise_the_unscaled_run() {
-    use mca::core::experiments::{TensionRun, TensionSetup};
+    use mca_fixtures::experiments::{TensionRun, TensionSetup};
     let run = |s: f64| {
         let setup = TensionSetup {
             spacing: 1e-3,

@@ -5,7 +5,8 @@
 //! and so does the super-cycled thermo-mechanical coupling. 2D hexagonal, 3D fcc.
 use crate::common;
 use mca::prelude::*;
-use mca::thermal::{experiments, ConductanceModel, Heat, HeatSettings, Solver, ThermalMaterial};
+use mca::thermal::{ConductanceModel, Heat, HeatSettings, Solver, ThermalMaterial};
+use mca_fixtures::heat as hx;
 
 const T0: f64 = 293.15;
 const T1: f64 = 393.15;
@@ -13,7 +14,7 @@ const T1: f64 = 393.15;
 const LAYERS: usize = 70;
 
 fn slab<D: Dim>(d: f64, layers: usize) -> (Simulation<D>, GroupId, GroupId, f64) {
-    let s = experiments::slab::<D>(d, layers).unwrap();
+    let s = hx::slab::<D>(d, layers).unwrap();
     (s.sim, s.face, s.far, s.length)
 }
 
@@ -35,7 +36,7 @@ fn diffusivity<D: Dim>(sim: &Simulation<D>) -> f64 {
 }
 
 fn erf_error<D: Dim>(sim: &Simulation<D>, t: &[f64], alpha: f64, time: f64) -> f64 {
-    experiments::slab_error(&coords(sim), t, time, alpha, T0, T1)
+    hx::slab_error(&coords(sim), t, time, alpha, T0, T1)
 }
 
 fn run_h1<D: Dim>(model: ConductanceModel, solver: Solver, chunks: usize) -> (f64, f64, Vec<f64>) {
@@ -59,7 +60,7 @@ fn run_h1<D: Dim>(model: ConductanceModel, solver: Solver, chunks: usize) -> (f6
 
 fn fit_alpha<D: Dim>(t: &[f64], time: f64) -> (f64, f64) {
     let (sim, _, _, _) = slab::<D>(1e-4, LAYERS);
-    experiments::fit_diffusivity(&coords(&sim), t, time, diffusivity(&sim), T0, T1)
+    hx::fit_diffusivity(&coords(&sim), t, time, diffusivity(&sim), T0, T1)
 }
 
 fn h1<D: Dim>() {

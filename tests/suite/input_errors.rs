@@ -267,7 +267,7 @@ fn settings_and_boundary_conditions() {
 
 #[test]
 fn uniaxial_stress_experiment() {
-    use mca::core::experiments::{uniaxial_stress, UniaxialSetup};
+    use mca_fixtures::experiments::{uniaxial_stress, UniaxialSetup};
     let d = 1e-3;
     let lattice = Lattice::new(Packing::Hexagonal, d).unwrap();
     let setup = |width: f64, strain: f64| UniaxialSetup {

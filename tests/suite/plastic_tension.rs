@@ -20,7 +20,7 @@ fn target(e: f64, strain: f64) -> f64 {
 }
 
 fn case<D: Dim>(finite_strain: bool) {
-    let setup = mca::core::experiments::TensionSetup {
+    let setup = mca_fixtures::experiments::TensionSetup {
         max_strain: 0.10,
         increments: 2000,
         relax: 10,
@@ -32,12 +32,13 @@ fn case<D: Dim>(finite_strain: bool) {
 
 /// The P1 figures of `setup`'s bar; asserted with finite strain (the block-level elastic slope
 /// too if `block_slope`).
-fn run_case<D: Dim>(setup: &mca::core::experiments::TensionSetup, block_slope: bool) {
+fn run_case<D: Dim>(setup: &mca_fixtures::experiments::TensionSetup, block_slope: bool) {
     let finite_strain = setup.finite_strain;
     let m = Material::duralumin_d16_plastic();
     let e = m.young();
     let k = m.bulk;
-    let samples = mca::core::experiments::periodic_bar_tension::<D>(m, setup, |_, _| {}).unwrap();
+    let samples =
+        mca_fixtures::experiments::periodic_bar_tension::<D>(m, setup, |_, _| {}).unwrap();
     let tag = format!(
         "{}, {:.0} d wide{}",
         if finite_strain {
@@ -112,7 +113,7 @@ fn d3() {
 /// deficit falls as d/W: −4.9 % at 13 d uncorrected).
 #[test]
 fn d3_wide_bar_by_both_measures() {
-    let setup = mca::core::experiments::TensionSetup {
+    let setup = mca_fixtures::experiments::TensionSetup {
         width: 21e-3,
         max_strain: 0.10,
         increments: 2000,
@@ -135,14 +136,15 @@ fn fixed_faces_gap_is_printed() {
 /// Without the correction the bars break at their edges first (3D −17 %, 2D −7 %).
 fn fracture<D: Dim>(surface_correction: bool) -> (f64, f64) {
     let m = Material::duralumin_d16_plastic().with_fracture(Fracture::d16());
-    let setup = mca::core::experiments::TensionSetup {
+    let setup = mca_fixtures::experiments::TensionSetup {
         max_strain: 0.20,
         increments: 2000,
         relax: 10,
         surface_correction,
         ..Default::default()
     };
-    let samples = mca::core::experiments::periodic_bar_tension::<D>(m, &setup, |_, _| {}).unwrap();
+    let samples =
+        mca_fixtures::experiments::periodic_bar_tension::<D>(m, &setup, |_, _| {}).unwrap();
     let peak = samples
         .iter()
         .map(|s| s.stress_force)

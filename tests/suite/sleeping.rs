@@ -3,9 +3,9 @@
 //! within an error first order in the threshold; the ledger is as closed as the awake bar's;
 //! the same state for any thread count and after a checkpoint.
 use crate::common;
-use mca::core::experiments::{probe_error, pulse_through_bar, PulseRun};
 use mca::core::sleep::Sleep;
 use mca::prelude::*;
+use mca_fixtures::experiments::{probe_error, pulse_through_bar, PulseRun};
 
 const D_SIZE: f64 = 1e-3;
 /// Bar length in automaton sizes.

@@ -4,7 +4,7 @@
 use crate::common;
 use mca::prelude::*;
 
-use mca::core::experiments::{confined_wave_speed, standing_wave};
+use mca_fixtures::experiments::{confined_wave_speed, standing_wave};
 
 /// Measured wave speed (m/s) for a wavelength of `cells` lattice periods along x.
 fn wave_speed<D: Dim>(m: &Material, cells: usize) -> (f64, f64) {

@@ -15,7 +15,6 @@ pub mod checkpoint;
 pub mod dim;
 pub mod energy;
 pub mod error;
-pub mod experiments;
 pub mod finite_strain;
 pub mod lanes;
 pub mod material;

@@ -31,7 +31,6 @@
 
 mod conduction;
 pub mod dem;
-pub mod experiments;
 mod heat;
 mod material;
 

@@ -38,11 +38,11 @@ pub fn interior<D: Dim>(sim: &Simulation<D>, z: usize) -> Vec<usize> {
         .collect()
 }
 
-pub use mca::core::experiments::UniaxialStress as Uniaxial;
+pub use mca_fixtures::experiments::UniaxialStress as Uniaxial;
 
 /// Uniaxial stress along x: a bar periodic along x with period `length` (m), free laterally,
 /// `width` (m) wide in y (and z), stretched by `strain` by affine remaps and relaxed with local
-/// damping (`mca::core::experiments::uniaxial_stress`).
+/// damping (`mca_fixtures::experiments::uniaxial_stress`).
 pub fn uniaxial<D: Dim>(
     m: Material,
     lattice: Lattice,
@@ -51,7 +51,7 @@ pub fn uniaxial<D: Dim>(
     plane: PlaneMode,
     strain: f64,
 ) -> Uniaxial {
-    let setup = mca::core::experiments::UniaxialSetup {
+    let setup = mca_fixtures::experiments::UniaxialSetup {
         lattice,
         length,
         width,
@@ -59,7 +59,7 @@ pub fn uniaxial<D: Dim>(
         strain,
         step_fraction: Settings::default().step_fraction,
     };
-    mca::core::experiments::uniaxial_stress::<D>(m, &setup).unwrap()
+    mca_fixtures::experiments::uniaxial_stress::<D>(m, &setup).unwrap()
 }
 
 /// In-plane (E, ν) a 2D uniaxial-stress test must show for a material's (E, ν).
@@ -71,9 +71,9 @@ pub fn effective_e_nu<D: Dim>(e: f64, nu: f64, plane: PlaneMode) -> (f64, f64) {
     }
 }
 
-pub use mca::core::experiments::TensionSample;
+pub use mca_fixtures::experiments::TensionSample;
 
-/// Quasi-static uniaxial tension of a periodic bar: see `mca::core::experiments`.
+/// Quasi-static uniaxial tension of a periodic bar: see `mca_fixtures::experiments`.
 pub fn tension<D: Dim>(
     m: Material,
     width: f64,
@@ -81,14 +81,14 @@ pub fn tension<D: Dim>(
     increments: usize,
     relax: u64,
 ) -> Vec<TensionSample> {
-    let setup = mca::core::experiments::TensionSetup {
+    let setup = mca_fixtures::experiments::TensionSetup {
         width,
         max_strain,
         increments,
         relax,
         ..Default::default()
     };
-    mca::core::experiments::periodic_bar_tension::<D>(m, &setup, |_, _| {}).unwrap()
+    mca_fixtures::experiments::periodic_bar_tension::<D>(m, &setup, |_, _| {}).unwrap()
 }
 
 /// A small fully periodic cell (4 × 3 × 2 lattice periods, d = 1 mm) of one material: a

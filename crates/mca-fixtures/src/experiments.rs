@@ -1,12 +1,10 @@
-//! Standard numerical experiments shared by the validation tests and the examples.
+//! Standard mechanical experiments shared by the validation tests and the examples.
 
-use crate::dim::Dim;
-use crate::error::Result;
-use crate::material::{Material, PlaneMode};
-use crate::packing::{Lattice, Packing};
-use crate::region::Region;
-use crate::scene::SceneBuilder;
-use crate::simulation::{Settings, Simulation};
+use mca_core::checkpoint::{Codec, Reader, Writer};
+use mca_core::{
+    Dim, Lattice, Material, McaError, Motion, Packing, PlaneMode, Region, Result, SceneBuilder,
+    Settings, Simulation,
+};
 
 /// One sample of a uniaxial tension test.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,7 +171,7 @@ impl<D: Dim> TensionRun<D> {
         let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
         let inner = interior::<D>(&x0, 3.0 * d);
         if inner.len() < 3 {
-            return Err(crate::McaError::Invalid(format!(
+            return Err(McaError::Invalid(format!(
                 "bar width {w} m leaves no interior 3 automata from the faces (d = {d} m)"
             )));
         }
@@ -253,8 +251,7 @@ impl<D: Dim> TensionRun<D> {
     }
 
     /// Append the experiment to a checkpoint payload.
-    pub fn encode(&self, w: &mut crate::checkpoint::Writer) {
-        use crate::checkpoint::Codec;
+    pub fn encode(&self, w: &mut Writer) {
         let TensionRun {
             sim,
             setup,
@@ -282,8 +279,7 @@ impl<D: Dim> TensionRun<D> {
     }
 
     /// Read an experiment written by [`TensionRun::encode`].
-    pub fn decode(r: &mut crate::checkpoint::Reader<'_>) -> Result<Self> {
-        use crate::checkpoint::Codec;
+    pub fn decode(r: &mut Reader<'_>) -> Result<Self> {
         let sim = Simulation::decode(r, &[])?;
         let run = TensionRun {
             sim,
@@ -305,8 +301,8 @@ impl<D: Dim> TensionRun<D> {
     }
 }
 
-crate::codec_struct!([] TensionSample { strain, stress_interior, stress_force, volumetric, mean_stress, broken });
-crate::codec_struct!([] TensionSetup {
+mca_core::codec_struct!([] TensionSample { strain, stress_interior, stress_force, volumetric, mean_stress, broken });
+mca_core::codec_struct!([] TensionSetup {
     spacing, width, max_strain, increments, relax, finite_strain, surface_correction,
     stop_after_drop, mass_scaling, step_fraction,
 });
@@ -358,13 +354,13 @@ pub fn uniaxial_stress<D: Dim>(
     let d = lattice.spacing;
     for (what, v) in [("length", length), ("width", width)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(crate::McaError::Invalid(format!(
+            return Err(McaError::Invalid(format!(
                 "uniaxial stress: the bar's {what} must be a positive length in m, got {v}"
             )));
         }
     }
     if !(setup.strain.is_finite() && setup.strain > -1.0 && setup.strain != 0.0) {
-        return Err(crate::McaError::Invalid(format!(
+        return Err(McaError::Invalid(format!(
             "uniaxial stress: the strain must be finite, non-zero and above −1, got {}",
             setup.strain
         )));
@@ -392,7 +388,7 @@ pub fn uniaxial_stress<D: Dim>(
     let x0: Vec<[f64; 3]> = sim.positions().iter().map(|p| D::to3(p)).collect();
     let inner = interior::<D>(&x0, 3.0 * d);
     if inner.len() <= 5 {
-        return Err(crate::McaError::Invalid(format!(
+        return Err(McaError::Invalid(format!(
             "uniaxial stress: a bar {width} m wide at d = {d} m has {} automata farther than 3 d \
              from its free faces; at least 6 are needed (widen it)",
             inner.len()
@@ -416,14 +412,14 @@ pub fn uniaxial_stress<D: Dim>(
         last = s;
     }
     if !settled {
-        return Err(crate::McaError::Invalid(format!(
+        return Err(McaError::Invalid(format!(
             "uniaxial stress: the bar ({n} automata, {width} m wide at d = {d} m) did not settle \
              within 20 000 relaxation steps (interior σ_xx still changing by more than 1e-7 \
              per 100 steps): its E and ν would not be static values"
         )));
     }
     let periodic = sim.periodic()[0].ok_or_else(|| {
-        crate::McaError::Invalid("uniaxial stress: the bar lost its periodic axis".into())
+        McaError::Invalid("uniaxial stress: the bar lost its periodic axis".into())
     })?;
     let exx = (periodic.length / length).ln().exp() - 1.0;
     let sxx: f64 = inner.iter().map(|&i| sim.stresses()[i].xx).sum::<f64>() / inner.len() as f64;
@@ -473,7 +469,7 @@ pub fn standing_wave<D: Dim>(sim: &mut Simulation<D>, lambda: f64) -> Result<f64
     let limit = 1_000_000u64;
     while crossings.len() < 5 {
         if sim.steps() > limit {
-            return Err(crate::McaError::Invalid(format!(
+            return Err(McaError::Invalid(format!(
                 "no wave period found in {limit} steps"
             )));
         }
@@ -634,7 +630,7 @@ pub fn pulse_through_bar<D: Dim>(
         .collect();
     sim.prescribe(
         left,
-        crate::simulation::Motion {
+        Motion {
             velocity: D::vec([v0, 0.0, 0.0]),
             angular_velocity: Default::default(),
             center: D::zero(),
