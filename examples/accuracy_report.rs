@@ -1,11 +1,14 @@
 //! Speed against error: for each shortcut — coarser automata, longer steps, mass scaling,
 //! implicit heat steps — how much error it costs and how much time it saves, on the validation
-//! cases and on the welding metrics. Writes `docs/accuracy.md` with tables and PNG plots of error
-//! against wall time, the machine and the command in the header.
+//! cases and on the welding metrics. Writes `accuracy.md` with tables and PNG plots of error
+//! against wall time, the machine and the command in the header, to `--out DIR` (default
+//! `target/accuracy_report/`, figures beside it); only `--write-docs` writes over the checked-in
+//! `docs/accuracy.md` (figures in `docs/figures`).
 //!
 //! ```text
 //! cargo run --release --example accuracy_report -- --quick    # the studies at CI-like sizes (~11 min)
 //! cargo run --release --example accuracy_report               # the full studies (~4 h)
+//! cargo run --release --example accuracy_report -- --write-docs   # the full studies, regenerating docs/accuracy.md
 //! cargo run --release --example accuracy_report -- --smoke --out target/accuracy   # seconds: finite numbers, orders
 //! ```
 mod common;
@@ -87,9 +90,27 @@ fn observed_order(h: &[f64], e: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// Where a report goes unless told: under `target/`, never over the checked-in docs.
+const DEFAULT_OUT: &str = "target/accuracy_report";
+/// The checked-in report's folder (`--write-docs`); its figures go in `docs/figures`.
+const DOCS: &str = "docs";
+
+/// Whether `dir` is the checked-in docs folder (`docs`, however spelled: `./docs/`, an absolute
+/// path), which gets the docs layout (figures in `docs/figures`) whichever option named it.
+fn is_docs(dir: &str) -> bool {
+    match (
+        Path::new(dir).canonicalize(),
+        Path::new(DOCS).canonicalize(),
+    ) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
 fn go() -> R<()> {
     let mut level = Level::Full;
     let mut out: Option<String> = None;
+    let mut write_docs = false;
     let mut resume = false;
     let mut jobs = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -102,6 +123,7 @@ fn go() -> R<()> {
             "--quick" => level = Level::Quick,
             "--full" => level = Level::Full,
             "--out" => out = Some(it.next().ok_or("--out needs a value")?),
+            "--write-docs" => write_docs = true,
             "--only" => {
                 let v = it
                     .next()
@@ -120,22 +142,46 @@ fn go() -> R<()> {
                 resume = true;
             }
             "--help" | "-h" => {
-                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~4 h, half of it the welding resolution study at d = 0.1 mm)\n  --out DIR  where accuracy.md and its figures go (default docs/, figures in docs/figures)\n  --resume DIR  reuse the studies a killed run writing to DIR finished (DIR = docs for the default)\n  --jobs N  welding runs of the resolution study at once, one thread each (default: the cores, here {jobs}); results do not depend on it\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report with --out\n  Each study is kept in <DIR>/checkpoints as it finishes, and the resolution study's runs too (each checkpointed every 5 min while it runs); the folder is removed once the report is written.");
+                println!("accuracy_report: speed against error of every shortcut\n  --smoke  seconds: heat and wave resolution, implicit step (finite numbers, orders)\n  --quick  the studies at CI-like sizes (~11 min)\n  --full   (default) the full studies (~4 h, half of it the welding resolution study at d = 0.1 mm)\n  --out DIR  where accuracy.md and its figures go (default {DEFAULT_OUT}, figures beside it)\n  --write-docs  regenerate the checked-in report: docs/accuracy.md, figures in docs/figures (the only way the report writes into docs/)\n  --resume DIR  reuse the studies a killed run writing to DIR finished ({DEFAULT_OUT} for a run without --out; docs for a --write-docs run, same layout)\n  --jobs N  welding runs of the resolution study at once, one thread each (default: the cores, here {jobs}); results do not depend on it\n  --only ID,ID  only these studies (ids: heat_resolution, heat_step, elastic_resolution, wave_resolution, step_fraction, tension, weld_mass_scaling, weld_resolution, weld_skin, pulse_sleep, weld_sleep), for a partial report (not with --write-docs)\n  Each study is kept in <DIR>/checkpoints as it finishes, and the resolution study's runs too (each checkpointed every 5 min while it runs); the folder is removed once the report is written.");
                 return Ok(());
             }
             other => return Err(format!("unknown option {other}; try --help")),
         }
     }
-    let (doc_dir, fig_dir) = match &out {
-        Some(d) => {
-            let p = common::output_dir(d)?;
-            (p.clone(), p)
-        }
-        None => (
-            common::output_dir("docs")?,
-            common::output_dir("docs/figures")?,
-        ),
+    if write_docs && out.as_deref().is_some_and(|d| !is_docs(d)) {
+        return Err(format!(
+            "--write-docs writes to {DOCS}/: drop --out (or resume it with --resume {DOCS})"
+        ));
+    }
+    let docs = write_docs || out.as_deref().is_some_and(is_docs);
+    if docs && only.is_some() {
+        return Err(format!(
+            "--only writes a partial report: not over {DOCS}/ (give --out DIR, or leave the default {DEFAULT_OUT})"
+        ));
+    }
+    let (doc_dir, fig_dir) = if docs {
+        (
+            common::output_dir(DOCS)?,
+            common::output_dir(&format!("{DOCS}/figures"))?,
+        )
+    } else {
+        let p = common::output_dir(out.as_deref().unwrap_or(DEFAULT_OUT))?;
+        (p.clone(), p)
     };
+    // The command in the report's header: the options that chose what ran and where it went.
+    let mut command: Vec<String> = match level {
+        Level::Smoke => vec!["--smoke".into()],
+        Level::Quick => vec!["--quick".into()],
+        Level::Full => Vec::new(),
+    };
+    if let Some(ids) = &only {
+        command.push(format!("--only {}", ids.join(",")));
+    }
+    if docs {
+        command.push("--write-docs".into());
+    } else if let Some(d) = &out {
+        command.push(format!("--out {d}"));
+    }
     let t0 = Instant::now();
     // Each study is a case: kept in <doc_dir>/checkpoints as it finishes, reused by --resume.
     let key = format!("accuracy_report {level:?}");
@@ -163,9 +209,6 @@ fn go() -> R<()> {
         if let Some(bad) = ids.iter().find(|id| !all.iter().any(|(n, _)| n == id)) {
             return Err(format!("--only: no study {bad}; try --help"));
         }
-        if out.is_none() {
-            return Err("--only writes a partial report: give it an --out DIR".into());
-        }
     }
     let mut studies = Vec::new();
     for (name, study) in &all[..count] {
@@ -179,7 +222,7 @@ fn go() -> R<()> {
     }
     write_report(
         &studies,
-        level,
+        &command,
         &doc_dir,
         &fig_dir,
         t0.elapsed().as_secs_f64(),
@@ -1486,7 +1529,7 @@ fn draw_bands(png: &Path, b: &Bands) -> R<()> {
 
 fn write_report(
     studies: &[Study],
-    level: Level,
+    command: &[String],
     doc_dir: &Path,
     fig_dir: &Path,
     wall: f64,
@@ -1502,10 +1545,10 @@ fn write_report(
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
-    let flag = match level {
-        Level::Smoke => " -- --smoke",
-        Level::Quick => " -- --quick",
-        Level::Full => "",
+    let flag = if command.is_empty() {
+        String::new()
+    } else {
+        format!(" -- {}", command.join(" "))
     };
     let mut md = String::new();
     let _ = writeln!(md, "# Speed against error\n");
