@@ -248,8 +248,9 @@ impl<D: Dim> Simulation<D> {
             law: &law,
         };
         // The lane kernel of the bonded elastic law ([`Kernel::Lanes`]; scenes with per-pair
-        // kinematics run `chunk_motion`).
-        let lanes = r.lanes;
+        // kinematics run `chunk_motion`). (`D::LANES` first: a constant, so a dimension without
+        // the kernel compiles no test of it into the loop.)
+        let lanes = D::LANES && r.lanes;
         let update = |p: &mut Pair<D>, s: &mut PairScratch, m: Option<&mut PairMotion<D>>| match m {
             Some(m) => {
                 law_step::<D, true>(&ctx, p, s, Some(m), [dsm[p.i as usize], dsm[p.j as usize]])

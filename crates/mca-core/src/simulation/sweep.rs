@@ -192,6 +192,9 @@ impl<D: Dim> Simulation<D> {
         }
         dsm.fill(0.0);
         let with_motion = !motion.is_empty();
+        // (`D::LANES` first: a constant, so a dimension without the kernel compiles no test of
+        // it into the loop.)
+        let lanes = D::LANES && lanes;
         let (np, n) = (pairs.len(), x.len());
         // Δσ_m = K_m Σ q S Δr/r / Ω of an automaton whose terms are all summed (as 4b).
         let mut finish = |dsm: &mut [f64], i: usize| {
