@@ -3,6 +3,7 @@
 //! that records the metrics.
 
 use crate::metrics::{BondSeries, PathIntegrator, SampledPath};
+use crate::run::BondCount;
 use crate::tool::{ContactLaw, Kinematics, PinShape, Tool, ToolLoads};
 use mca_core::prelude::*;
 use mca_thermal::{Heat, HeatSettings, ThermalMaterial};
@@ -739,6 +740,121 @@ impl Weld<D2> {
             mean_loads,
             kinetic_ratio,
             asleep_share,
+        })
+    }
+}
+
+/// What a 3D run shows, as the paper reads it ([`Weld::findings`]): the `N_l(S)` curve's drop
+/// and slope, the stirred width, the through-thickness displacement, bonds, temperature, torque.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Findings3 {
+    /// Automata.
+    pub automata: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Bonded pairs at the start of the run.
+    pub n0: usize,
+    /// Bonded pairs after the rotation alone (the last record before the pin travelled).
+    pub after_rotation: usize,
+    /// Bonded pairs at the end.
+    pub n_end: usize,
+    /// `N_l(S)` slope while travelling (pairs/m), fitted after a quarter of the travel; `None`
+    /// with too few records.
+    pub slope: Option<f64>,
+    /// Its roughness: RMS deviation of `N_l(S)` from the fitted line over the same range
+    /// (pairs; 0 with too few records).
+    pub roughness: f64,
+    /// Stirred width (m): advancing + retreating widths (95 % quantiles) of the automata whose
+    /// net in-plane displacement is at least one spacing.
+    pub width: f64,
+    /// Mean through-thickness displacement `|z − z₀|` of those stirred automata (m).
+    pub dz_mean: f64,
+    /// The share of them moved by more than half a spacing through the thickness.
+    pub dz_share: f64,
+    /// Bonds broken over the run.
+    pub broken: u64,
+    /// Bonds formed over the run.
+    pub formed: u64,
+    /// Highest temperature now (K).
+    pub t_peak: f64,
+    /// Mean tool torque over the second half of the samples (N·m); 0 without samples.
+    pub torque: f64,
+}
+
+impl Weld<D3> {
+    /// Evaluate the 3D findings now, from the weld and its bonded-pairs record over the whole
+    /// run (`bonded`, [`crate::run::Run::bonded`]); `plates` is the scene it was built from
+    /// (its spacing is the unit of "stirred"). Use at the end of a run.
+    pub fn findings(&self, plates: &Plates3, bonded: &[BondCount]) -> Result<Findings3> {
+        let sim = &self.work.sim;
+        let d = plates.spacing;
+        let n0 = bonded
+            .first()
+            .map(|x| x.bonded)
+            .unwrap_or(sim.bonded_count());
+        let after_rotation = bonded
+            .iter()
+            .rev()
+            .find(|x| x.path == 0.0)
+            .map(|x| x.bonded)
+            .unwrap_or(n0);
+        let s0 = 0.25 * self.protocol.travel;
+        let slope = self.bonds.slope_after(s0);
+        let roughness = self.bonds.roughness_after(s0).unwrap_or(0.0);
+        let x = sim.positions();
+        let x0 = sim.reference_positions();
+        let reference: Vec<[f64; 3]> = x0.iter().map(|p| [p[0], p[1], p[2]]).collect();
+        let net: Vec<f64> = x
+            .iter()
+            .zip(x0)
+            .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+            .collect();
+        let sw = crate::metrics::stirred_width(
+            &reference,
+            &net,
+            d,
+            0.0,
+            1,
+            self.tool.advancing_sign(),
+            0.95,
+        )
+        .map_err(|e| McaError::Invalid(e.to_string()))?;
+        let (mut dz_sum, mut dz_n, mut ns) = (0.0, 0usize, 0usize);
+        for i in (0..sim.len()).filter(|&i| net[i] >= d) {
+            let dz = (x[i][2] - x0[i][2]).abs();
+            dz_sum += dz;
+            if dz > 0.5 * d {
+                dz_n += 1;
+            }
+            ns += 1;
+        }
+        let ns = ns.max(1) as f64;
+        let half = &self.samples[self.samples.len() / 2..];
+        let torque = if half.is_empty() {
+            0.0
+        } else {
+            half.iter().map(|s| s.loads.torque).sum::<f64>() / half.len() as f64
+        };
+        let t_peak = self
+            .heat
+            .temperatures()
+            .iter()
+            .fold(f64::MIN, |a, &t| a.max(t));
+        Ok(Findings3 {
+            automata: sim.len(),
+            steps: sim.steps(),
+            n0,
+            after_rotation,
+            n_end: sim.bonded_count(),
+            slope,
+            roughness,
+            width: sw.advancing + sw.retreating,
+            dz_mean: dz_sum / ns,
+            dz_share: dz_n as f64 / ns,
+            broken: sim.broken_count(),
+            formed: sim.formed_count(),
+            t_peak,
+            torque,
         })
     }
 }
