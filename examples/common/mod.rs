@@ -663,3 +663,91 @@ impl Finished {
             .map_err(|e| e.to_string())
     }
 }
+
+/// The progress bar of a weld driven by [`mca::fsw::run_weld`]: drawn once the run's total is
+/// known; the checkpoint it resumes from (and the files skipped on the way) said on stderr.
+pub struct WeldBar {
+    label: String,
+    pb: Option<indicatif::ProgressBar>,
+}
+
+impl WeldBar {
+    /// A bar labelled `label`, drawn when the run starts.
+    pub fn new(label: &str) -> Self {
+        WeldBar {
+            label: label.to_string(),
+            pb: None,
+        }
+    }
+
+    /// Clear the bar.
+    pub fn finish(self) {
+        if let Some(pb) = self.pb {
+            pb.finish_and_clear();
+        }
+    }
+}
+
+impl mca::fsw::Progress for WeldBar {
+    fn started(&mut self, total: u64, resumed: Option<&mca::fsw::run::Resumed>) {
+        if let Some(r) = resumed {
+            for (p, why) in &r.skipped {
+                eprintln!("skipping checkpoint {}: {why}", p.display());
+            }
+            eprintln!("resuming from {} (step {})", r.path.display(), r.step);
+        }
+        self.pb = Some(progress(total, &self.label));
+    }
+
+    fn update(&mut self, step: u64, _total: u64, stage: mca::fsw::Stage) {
+        if let Some(pb) = &self.pb {
+            pb.set_position(step);
+            pb.set_message(format!("{stage:?}"));
+        }
+    }
+}
+
+/// The run-driver options of a welding example: physics key `key`, `threads` worker threads,
+/// checkpoints into `<checkpoints>/<slug of label>` (if given) every `every` steps (if given),
+/// every `seconds` of wall time and at the end, `resume` from there, `records` records.
+pub fn weld_options(
+    key: String,
+    threads: usize,
+    checkpoints: Option<&Path>,
+    label: &str,
+    (every, seconds): (Option<u64>, f64),
+    resume: bool,
+    records: u64,
+) -> mca::fsw::RunOptions {
+    mca::fsw::RunOptions {
+        parallelism: if threads > 1 {
+            mca::core::Parallelism::Threads(threads)
+        } else {
+            mca::core::Parallelism::Sequential
+        },
+        checkpoints: checkpoints.map(|d| mca::fsw::Checkpoints {
+            dir: d.join(slug(label)),
+            schedule: mca::core::checkpoint::Schedule {
+                every_steps: every,
+                every_seconds: Some(seconds),
+            },
+            keep: 2,
+        }),
+        resume,
+        records,
+        ..mca::fsw::RunOptions::new(&key)
+    }
+}
+
+/// Run one weld with [`mca::fsw::run_weld`] under a progress bar labelled `label`; `start`
+/// builds the scene when there is nothing to resume.
+pub fn run_weld<D: mca::core::Dim>(
+    opts: &mca::fsw::RunOptions,
+    label: &str,
+    start: impl FnOnce() -> mca::Result<mca::fsw::Weld<D>>,
+) -> Result<mca::fsw::Run<D>, String> {
+    let mut bar = WeldBar::new(label);
+    let run = mca::fsw::run_weld(opts, start, &mut bar).map_err(|e| e.to_string());
+    bar.finish();
+    run
+}

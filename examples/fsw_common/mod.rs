@@ -3,7 +3,10 @@
 #![allow(dead_code)]
 
 use crate::common;
-use mca::fsw::{ContactLaw, Kinematics, Plates, Protocol, Stage, Ultrasonic, Weld, WeldMetrics};
+use mca::fsw::{
+    ContactLaw, FrameField, Frames, Kinematics, Plates, Protocol, RunOptions, Ultrasonic, Weld,
+    WeldMetrics,
+};
 use mca::prelude::*;
 use mca::thermal::{HeatSettings, Solver};
 use std::fmt::Write as _;
@@ -246,52 +249,18 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
   --resume DIR          continue the run whose output folder is DIR from its newest complete
                         checkpoint (same physics options; threads may differ)";
 
-/// The kind of the examples' run checkpoints: the weld, the wall time so far, the VTK series.
-pub const RUN_KIND: &str = "fsw2d-run";
-
-fn run_checkpoint(
-    key: &str,
-    wall: f64,
-    weld: &Weld<D2>,
-    series: &Option<mca::core::output::vtk::VtkSeries>,
-) -> Vec<u8> {
-    use mca::core::checkpoint::Codec;
-    let mut w = common::payload(key);
-    wall.put(&mut w);
-    weld.encode(&mut w);
-    series.put(&mut w);
-    w.finish(RUN_KIND)
-}
-
-type Resumed = (Weld<D2>, f64, Option<mca::core::output::vtk::VtkSeries>);
-
-/// The newest complete run checkpoint in `dir`, if any, checked against the physics key.
-fn resume_from(dir: &Path, key: &str) -> R<Option<Resumed>> {
-    use mca::core::checkpoint::Codec;
-    let r = common::resume(dir, RUN_KIND, key, |r| {
-        let wall: f64 = Codec::get(r)?;
-        let weld = Weld::<D2>::decode(r)?;
-        let series = Codec::get(r)?;
-        Ok((weld, wall, series))
-    })?;
-    Ok(r.map(|(t, _)| t))
-}
-
 /// The weld's state fingerprint: two runs with the same one are bitwise the same.
 pub fn fingerprint(weld: &Weld<D2>) -> String {
     format!("{:016x}", weld.fingerprint())
 }
 
-/// Build and run one weld; VTK frames into `vtk` if given. Returns the finished run and its
-/// wall time (s).
-pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2>, f64)> {
-    let e = |e: McaError| e.to_string();
-    let plates = cfg.plates();
+/// The weld of `cfg`, at its start (the scene of study A).
+pub fn scene(cfg: &Config) -> mca::Result<Weld<D2>> {
     let settings = Settings {
         mass_scaling: cfg.mass_scaling,
         skin: cfg.skin,
         sleep: match cfg.sleep {
-            Some(v) => Some(mca::core::sleep::Sleep::new(v, cfg.sleep_quiet).map_err(e)?),
+            Some(v) => Some(mca::core::sleep::Sleep::new(v, cfg.sleep_quiet)?),
             None => None,
         },
         pair_damping: 0.1,
@@ -323,101 +292,44 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
         },
         ..HeatSettings::default()
     };
-    let key = cfg.physics_key();
-    let ckpt_dir = cfg
-        .checkpoints
-        .as_ref()
-        .map(|d| d.join(common::slug(label)));
-    let resumed = match (&cfg.resume, &ckpt_dir) {
-        (Some(_), Some(d)) => resume_from(d, &key)?,
-        _ => None,
-    };
-    let (mut weld, wall0, mut series) = match resumed {
-        Some((mut weld, wall, series)) => {
-            weld.work
-                .sim
-                .set_parallelism(settings.parallelism)
-                .map_err(e)?;
-            (weld, wall, series)
-        }
-        None => {
-            let work = mca::fsw::two_plates_2d(&plates, settings).map_err(e)?;
-            let mut weld =
-                Weld::new(work, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
-            weld.tool_friction_heat = cfg.all_heat;
-            if let Some(m) = cfg.sleep_margin {
-                weld.awake_margin = m;
-            }
-            weld.reorder_every = cfg.reorder_every;
-            let series = match vtk {
-                Some((dir, _)) => {
-                    Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw2d", false).map_err(e)?)
-                }
-                None => None,
-            };
-            (weld, 0.0, series)
-        }
-    };
-    let mut ckpt = match &ckpt_dir {
-        Some(d) => Some(
-            mca::core::checkpoint::CheckpointDir::new(
-                d,
-                2,
-                mca::core::checkpoint::Schedule {
-                    every_steps: cfg.checkpoint_every,
-                    every_seconds: Some(cfg.checkpoint_seconds),
-                },
-            )
-            .map_err(e)?,
-        ),
-        None => None,
-    };
-    let total = weld.total_steps();
-    let frame_every = vtk
-        .map(|(_, f)| (total / f.max(1) as u64).max(1))
-        .unwrap_or(u64::MAX);
-    let record_every = (total / 400).max(1);
-    let pb = common::progress(total, label);
-    let t0 = std::time::Instant::now();
-    let mut stage = weld.stage();
-    while stage != Stage::Done {
-        stage = weld.step().map_err(e)?;
-        let k = weld.work.sim.steps();
-        if stage == Stage::Welding && k % record_every == 0 {
-            weld.record().map_err(e)?;
-        }
-        if let Some(s) = series.as_mut() {
-            if k % frame_every == 0 || stage == Stage::Done {
-                let t = weld.heat.temperatures().to_vec();
-                let plate: Vec<f64> = weld.work.plate.iter().map(|&p| p as f64).collect();
-                let mut sampled = weld.sampled.lengths().to_vec();
-                sampled.resize(plate.len(), 0.0);
-                s.write_with(
-                    &weld.work.sim,
-                    &[
-                        ("temperature", &t),
-                        ("plate", &plate),
-                        ("integral_displacement", weld.path.distances()),
-                        ("sampled_path", &sampled),
-                    ],
-                )
-                .map_err(e)?;
-            }
-        }
-        if let Some(c) = ckpt.as_mut() {
-            if stage == Stage::Done || c.due(k) {
-                let wall = wall0 + t0.elapsed().as_secs_f64();
-                c.write(k, &run_checkpoint(&key, wall, &weld, &series))
-                    .map_err(e)?;
-            }
-        }
-        if k % 256 == 0 {
-            pb.set_position(k.min(total));
-            pb.set_message(format!("{stage:?}"));
-        }
+    let work = mca::fsw::two_plates_2d(&cfg.plates(), settings)?;
+    let mut weld = Weld::new(work, kin, ContactLaw::default(), protocol, heat)?;
+    weld.tool_friction_heat = cfg.all_heat;
+    if let Some(m) = cfg.sleep_margin {
+        weld.awake_margin = m;
     }
-    pb.finish_and_clear();
-    Ok((weld, wall0 + t0.elapsed().as_secs_f64()))
+    weld.reorder_every = cfg.reorder_every;
+    Ok(weld)
+}
+
+/// Build and run one weld with the run driver of mca-fsw (checkpoints into
+/// `cfg.checkpoints/<label>`, `--resume` from there); VTK frames into `vtk` if given. Returns
+/// the finished run and its wall time (s).
+pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2>, f64)> {
+    let opts = RunOptions {
+        frames: vtk.map(|(dir, count)| Frames {
+            dir: dir.to_path_buf(),
+            name: "fsw2d".into(),
+            count,
+            fields: vec![
+                FrameField::Temperature,
+                FrameField::Plate,
+                FrameField::IntegralDisplacement,
+                FrameField::SampledPath,
+            ],
+        }),
+        ..common::weld_options(
+            cfg.physics_key(),
+            cfg.threads,
+            cfg.checkpoints.as_deref(),
+            label,
+            (cfg.checkpoint_every, cfg.checkpoint_seconds),
+            cfg.resume.is_some(),
+            400,
+        )
+    };
+    let run = common::run_weld(&opts, label, || scene(cfg))?;
+    Ok((run.weld, run.wall))
 }
 
 /// The summary of a finished run, as printed and written to `summary.txt`.
