@@ -42,7 +42,7 @@ fn go() -> R<()> {
         })
         .collect();
     let f = fsw3d_common::sweep(&dir, "N_l(S) at V_trans = 0.05 … 0.5 m/s (3D)", &runs)?;
-    let pts = |g: &dyn Fn(&fsw3d_common::Findings3) -> Option<f64>| -> Vec<(f64, f64)> {
+    let pts = |g: &dyn Fn(&mca::fsw::Findings3) -> Option<f64>| -> Vec<(f64, f64)> {
         SPEEDS
             .iter()
             .zip(&f)

@@ -5,8 +5,8 @@
 
 use crate::common;
 use mca::fsw::{
-    two_plates_3d, ContactLaw, Kinematics, PinShape, Plates3, Protocol, Shoulder, Stage,
-    Ultrasonic, Weld,
+    two_plates_3d, ContactLaw, Findings3, FrameField, Frames, Kinematics, PinShape, Plates3,
+    Protocol, RunOptions, Shoulder, Ultrasonic, Weld,
 };
 use mca::prelude::*;
 use mca::thermal::HeatSettings;
@@ -213,297 +213,85 @@ impl Config3 {
 }
 
 /// A finished (or resumed) 3D run and its records.
-pub struct Run3 {
-    pub weld: Weld<D3>,
-    /// (time s, pin path m, bonded pairs) over the whole run.
-    pub nl: Vec<(f64, f64, usize)>,
-    /// Initial height of every automaton (m): the tracer.
-    pub z_ref: Vec<f64>,
-    /// Wall time (s), over all the sessions of a resumed run.
-    pub wall: f64,
+pub type Run3 = mca::fsw::Run<D3>;
+
+/// The 3D weld of `cfg`, at its start: stage 1 is rotation alone while the held faces press the
+/// plates onto the pin; stage 2 is skipped.
+pub fn scene(cfg: &Config3) -> mca::Result<Weld<D3>> {
+    let settings = Settings {
+        mass_scaling: cfg.mass_scaling,
+        pair_damping: 0.1,
+        parallelism: if cfg.threads > 1 {
+            Parallelism::Threads(cfg.threads)
+        } else {
+            Parallelism::Sequential
+        },
+        ..Settings::default()
+    };
+    let work = two_plates_3d(&cfg.plates(), settings)?;
+    let kin = Kinematics {
+        omega: cfg.omega,
+        v_trans: cfg.v_trans,
+        start: 0.0,
+        plunge: None,
+        ultrasonic: cfg.vibration(),
+    };
+    let protocol = Protocol {
+        compression: 1e-3,
+        compression_time: cfg.revolutions * 2.0 * std::f64::consts::PI / cfg.omega,
+        hold_time: 0.0,
+        travel: cfg.travel,
+    };
+    let heat = HeatSettings {
+        dissipation_heat: false,
+        ..HeatSettings::default()
+    };
+    let mut weld = Weld::new(work, kin, ContactLaw::default(), protocol, heat)?;
+    if cfg.pin == "cylinder-shoulder" {
+        weld.tool.set_shoulder(Shoulder {
+            radius: 3e-3,
+            mu: 0.5,
+            depth: 0.05 * cfg.spacing,
+        })?;
+    }
+    Ok(weld)
 }
 
-pub const RUN_KIND: &str = "fsw3d-run";
-
-fn encode(key: &str, run: &Run3, vtk: &Option<mca::core::output::vtk::VtkSeries>) -> Vec<u8> {
-    use mca::core::checkpoint::Codec;
-    let mut w = common::payload(key);
-    run.wall.put(&mut w);
-    run.nl.put(&mut w);
-    run.z_ref.put(&mut w);
-    run.weld.encode(&mut w);
-    vtk.put(&mut w);
-    w.finish(RUN_KIND)
-}
-
-type Resumed = (Run3, Option<mca::core::output::vtk::VtkSeries>);
-
-fn resume_from(dir: &Path, key: &str) -> R<Option<Resumed>> {
-    use mca::core::checkpoint::Codec;
-    let r = common::resume(dir, RUN_KIND, key, |r| {
-        let wall = Codec::get(r)?;
-        let nl = Codec::get(r)?;
-        let z_ref = Codec::get(r)?;
-        let weld = Weld::<D3>::decode(r)?;
-        let vtk = Codec::get(r)?;
-        Ok((
-            Run3 {
-                weld,
-                nl,
-                z_ref,
-                wall,
-            },
-            vtk,
-        ))
-    })?;
-    Ok(r.map(|(t, _)| t))
-}
-
-/// Build and run one 3D weld (VTK frames into `vtk` if given), checkpointing into
-/// `cfg.checkpoints/<label>` and resuming from there with `--resume`.
+/// Build and run one 3D weld with the run driver of mca-fsw (VTK frames into `vtk` if given),
+/// checkpointing into `cfg.checkpoints/<label>` and resuming from there with `--resume`.
 pub fn run(cfg: &Config3, vtk: Option<(&Path, usize)>, label: &str) -> R<Run3> {
-    let e = |e: McaError| e.to_string();
-    let key = cfg.physics_key();
-    let parallelism = if cfg.threads > 1 {
-        Parallelism::Threads(cfg.threads)
-    } else {
-        Parallelism::Sequential
+    let opts = RunOptions {
+        frames: vtk.map(|(dir, count)| Frames {
+            dir: dir.to_path_buf(),
+            name: "fsw3d".into(),
+            count,
+            fields: vec![
+                FrameField::Temperature,
+                FrameField::Plate,
+                FrameField::InitialHeight,
+            ],
+        }),
+        ..common::weld_options(
+            cfg.physics_key(),
+            cfg.threads,
+            cfg.checkpoints.as_deref(),
+            label,
+            (cfg.checkpoint_every, cfg.checkpoint_seconds),
+            cfg.resume.is_some(),
+            300,
+        )
     };
-    let ckpt_dir = cfg
-        .checkpoints
-        .as_ref()
-        .map(|d| d.join(common::slug(label)));
-    let resumed = match (&cfg.resume, &ckpt_dir) {
-        (Some(_), Some(d)) => resume_from(d, &key)?,
-        _ => None,
-    };
-    let (mut run, mut series) = match resumed {
-        Some((mut run, series)) => {
-            run.weld.work.sim.set_parallelism(parallelism).map_err(e)?;
-            (run, series)
-        }
-        None => {
-            let settings = Settings {
-                mass_scaling: cfg.mass_scaling,
-                pair_damping: 0.1,
-                parallelism,
-                ..Settings::default()
-            };
-            let work = two_plates_3d(&cfg.plates(), settings).map_err(e)?;
-            let z_ref: Vec<f64> = work.sim.positions().iter().map(|p| p[2]).collect();
-            let kin = Kinematics {
-                omega: cfg.omega,
-                v_trans: cfg.v_trans,
-                start: 0.0,
-                plunge: None,
-                ultrasonic: cfg.vibration(),
-            };
-            // Stage 1 is rotation alone while the held faces press the plates onto the pin;
-            // stage 2 is skipped.
-            let protocol = Protocol {
-                compression: 1e-3,
-                compression_time: cfg.revolutions * 2.0 * std::f64::consts::PI / cfg.omega,
-                hold_time: 0.0,
-                travel: cfg.travel,
-            };
-            let heat = HeatSettings {
-                dissipation_heat: false,
-                ..HeatSettings::default()
-            };
-            let mut weld =
-                Weld::new(work, kin, ContactLaw::default(), protocol, heat).map_err(e)?;
-            if cfg.pin == "cylinder-shoulder" {
-                weld.tool
-                    .set_shoulder(Shoulder {
-                        radius: 3e-3,
-                        mu: 0.5,
-                        depth: 0.05 * cfg.spacing,
-                    })
-                    .map_err(e)?;
-            }
-            let series = match vtk {
-                Some((dir, _)) => {
-                    Some(mca::core::output::vtk::VtkSeries::new(dir, "fsw3d", false).map_err(e)?)
-                }
-                None => None,
-            };
-            (
-                Run3 {
-                    weld,
-                    nl: Vec::new(),
-                    z_ref,
-                    wall: 0.0,
-                },
-                series,
-            )
-        }
-    };
-    let mut ckpt = match &ckpt_dir {
-        Some(d) => Some(
-            mca::core::checkpoint::CheckpointDir::new(
-                d,
-                2,
-                mca::core::checkpoint::Schedule {
-                    every_steps: cfg.checkpoint_every,
-                    every_seconds: Some(cfg.checkpoint_seconds),
-                },
-            )
-            .map_err(e)?,
-        ),
-        None => None,
-    };
-    let total = run.weld.total_steps();
-    let frame_every = vtk
-        .map(|(_, f)| (total / f.max(1) as u64).max(1))
-        .unwrap_or(u64::MAX);
-    let record_every = (total / 300).max(1);
-    let pb = common::progress(total, label);
-    let t0 = std::time::Instant::now();
-    let wall0 = run.wall;
-    let mut stage = run.weld.stage();
-    while stage != Stage::Done {
-        stage = run.weld.step().map_err(e)?;
-        let k = run.weld.work.sim.steps();
-        if k % record_every == 0 || stage == Stage::Done {
-            let w = &run.weld;
-            run.nl
-                .push((w.work.sim.time(), w.pin_path(), w.work.sim.bonded_count()));
-            if stage == Stage::Welding {
-                run.weld.record().map_err(e)?;
-            }
-        }
-        if let Some(s) = series.as_mut() {
-            if k % frame_every == 0 || stage == Stage::Done {
-                let t = run.weld.heat.temperatures().to_vec();
-                let plate: Vec<f64> = run.weld.work.plate.iter().map(|&p| p as f64).collect();
-                s.write_with(
-                    &run.weld.work.sim,
-                    &[
-                        ("temperature", &t),
-                        ("plate", &plate),
-                        ("z_initial", &run.z_ref),
-                    ],
-                )
-                .map_err(e)?;
-            }
-        }
-        if let Some(c) = ckpt.as_mut() {
-            if stage == Stage::Done || c.due(k) {
-                run.wall = wall0 + t0.elapsed().as_secs_f64();
-                c.write(k, &encode(&key, &run, &series)).map_err(e)?;
-            }
-        }
-        if k % 200 == 0 {
-            pb.set_position(k.min(total));
-            pb.set_message(format!("{stage:?}"));
-        }
-    }
-    pb.finish_and_clear();
-    run.wall = wall0 + t0.elapsed().as_secs_f64();
-    Ok(run)
+    common::run_weld(&opts, label, || scene(cfg))
 }
 
-/// What a 3D run shows, as the paper reads it.
-#[derive(Clone, Debug)]
-pub struct Findings3 {
-    pub automata: usize,
-    pub steps: u64,
-    /// Bonded pairs at the start, after the rotation alone, at the end.
-    pub n0: usize,
-    pub after_rotation: usize,
-    pub n_end: usize,
-    /// `N_l(S)` slope while travelling (pairs/m), after a quarter of the travel.
-    pub slope: Option<f64>,
-    /// Its roughness: RMS deviation of `N_l(S)` from the fitted line (pairs).
-    pub roughness: f64,
-    /// Stirred width (m): advancing + retreating, automata carried more than one spacing.
-    pub width: f64,
-    /// Through-thickness displacement of the stirred automata: mean |z − z₀| (m) and the share
-    /// moved by more than half a spacing.
-    pub dz_mean: f64,
-    pub dz_share: f64,
-    pub broken: u64,
-    pub formed: u64,
-    pub t_peak: f64,
-    /// Mean tool torque over the second half of the travel (N·m).
-    pub torque: f64,
-    pub wall: f64,
-}
-
+/// The findings of a finished 3D run ([`Weld::findings`]).
 pub fn findings(cfg: &Config3, run: &Run3) -> R<Findings3> {
-    let w = &run.weld;
-    let sim = &w.work.sim;
-    let d = cfg.spacing;
-    let n0 = run.nl.first().map(|x| x.2).unwrap_or(sim.bonded_count());
-    let after_rotation = run
-        .nl
-        .iter()
-        .rev()
-        .find(|x| x.1 == 0.0)
-        .map(|x| x.2)
-        .unwrap_or(n0);
-    let s0 = 0.25 * cfg.travel;
-    let slope = w.bonds.slope_after(s0);
-    // Roughness about the least-squares line over the same range.
-    let roughness = w.bonds.roughness_after(s0).unwrap_or(0.0);
-    let x = sim.positions();
-    let x0 = sim.reference_positions();
-    let reference: Vec<[f64; 3]> = x0.iter().map(|p| [p[0], p[1], p[2]]).collect();
-    let net: Vec<f64> = x
-        .iter()
-        .zip(x0)
-        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
-        .collect();
-    let sw = mca::fsw::metrics::stirred_width(
-        &reference,
-        &net,
-        d,
-        0.0,
-        1,
-        w.tool.advancing_sign(),
-        0.95,
-    )
-    .map_err(|e| e.to_string())?;
-    let stirred: Vec<usize> = (0..sim.len()).filter(|&i| net[i] >= d).collect();
-    let (mut dz_sum, mut dz_n) = (0.0, 0usize);
-    for &i in &stirred {
-        let dz = (x[i][2] - run.z_ref[i]).abs();
-        dz_sum += dz;
-        if dz > 0.5 * d {
-            dz_n += 1;
-        }
-    }
-    let ns = stirred.len().max(1) as f64;
-    let half = &w.samples[w.samples.len() / 2..];
-    let torque = if half.is_empty() {
-        0.0
-    } else {
-        half.iter().map(|s| s.loads.torque).sum::<f64>() / half.len() as f64
-    };
-    let t_peak = w
-        .heat
-        .temperatures()
-        .iter()
-        .fold(f64::MIN, |a, &t| a.max(t));
-    Ok(Findings3 {
-        automata: sim.len(),
-        steps: sim.steps(),
-        n0,
-        after_rotation,
-        n_end: sim.bonded_count(),
-        slope,
-        roughness,
-        width: sw.advancing + sw.retreating,
-        dz_mean: dz_sum / ns,
-        dz_share: dz_n as f64 / ns,
-        broken: sim.broken_count(),
-        formed: sim.formed_count(),
-        t_peak,
-        torque,
-        wall: run.wall,
-    })
+    run.weld
+        .findings(&cfg.plates(), &run.bonded)
+        .map_err(|e| e.to_string())
 }
 
+/// The summary of a finished 3D run, as printed and written to `summary.txt`.
 pub fn summary(cfg: &Config3, f: &Findings3, run: &Run3) -> String {
     let mut t = String::new();
     let _ = writeln!(
@@ -528,7 +316,7 @@ pub fn summary(cfg: &Config3, f: &Findings3, run: &Run3) -> String {
         },
         f.automata,
         f.steps,
-        f.wall
+        run.wall
     );
     let _ = writeln!(
         t,
@@ -567,19 +355,20 @@ pub fn summary(cfg: &Config3, f: &Findings3, run: &Run3) -> String {
     t
 }
 
+/// The `N_l(S)` curve of a run while travelling: (pin path mm, bonded pairs).
 pub fn nl_series(run: &Run3) -> Vec<(f64, f64)> {
-    run.nl
+    run.bonded
         .iter()
-        .filter(|x| x.1 > 0.0)
-        .map(|x| (x.1 * 1e3, x.2 as f64))
+        .filter(|x| x.path > 0.0)
+        .map(|x| (x.path * 1e3, x.bonded as f64))
         .collect()
 }
 
 /// The N_l(S) table of a run.
 pub fn nl_csv(run: &Run3) -> String {
     let mut csv = String::from("time_s,path_m,bonded_pairs\n");
-    for (t, p, b) in &run.nl {
-        let _ = writeln!(csv, "{t:.6e},{p:.6e},{b}");
+    for b in &run.bonded {
+        let _ = writeln!(csv, "{:.6e},{:.6e},{}", b.time, b.path, b.bonded);
     }
     csv
 }
@@ -597,6 +386,8 @@ pub fn pictures(cfg: &Config3, run: &Run3, dir: &Path, prefix: &str) -> R<Vec<St
         .map(|s| s.radius())
         .unwrap_or(plates.pin_radius);
     let pos: Vec<[f64; 3]> = sim.positions().iter().map(|p| [p[0], p[1], p[2]]).collect();
+    // The tracer: every automaton's position at creation.
+    let z_ref = sim.reference_positions();
     let plate_c = |p: u8| {
         if p == 0 {
             (40, 90, 200)
@@ -694,7 +485,7 @@ pub fn pictures(cfg: &Config3, run: &Run3, dir: &Path, prefix: &str) -> R<Vec<St
         &yz,
         &slab
             .iter()
-            .map(|&i| common::colormap(run.z_ref[i] / plates.thickness))
+            .map(|&i| common::colormap(z_ref[i][2] / plates.thickness))
             .collect::<Vec<_>>(),
         0.6 * d,
         window_cut,
@@ -707,8 +498,8 @@ pub fn pictures(cfg: &Config3, run: &Run3, dir: &Path, prefix: &str) -> R<Vec<St
     Ok(names)
 }
 
-/// The table row of a run for the sweep examples.
-pub fn row(label: &str, f: &Findings3) -> String {
+/// The table row of a run for the sweep examples (`wall`: its wall time, s).
+pub fn row(label: &str, f: &Findings3, wall: f64) -> String {
     format!(
         "| {label} | {} | {} | {:.3} | {:.1} | {:.3} | {:.3} | {:.1} | {} / {} | {:.0} | {:.0} |",
         f.n0 as i64 - f.after_rotation as i64,
@@ -721,14 +512,14 @@ pub fn row(label: &str, f: &Findings3) -> String {
         f.broken,
         f.formed,
         f.steps,
-        f.wall
+        wall
     )
 }
 
 pub const ROW_HEADER: &str = "| run | initial drop | N_l slope (pairs/m) | stirred width (mm) | N_l roughness (pairs) | mean |Δz| stirred (mm) | % moved > d/2 in z | T peak (K) | broken / formed | steps | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|";
 
-/// CSV of the sweep's findings.
-pub fn csv_row(label: &str, f: &Findings3) -> String {
+/// CSV of the sweep's findings (`wall`: the run's wall time, s).
+pub fn csv_row(label: &str, f: &Findings3, wall: f64) -> String {
     format!(
         "{label},{},{},{:.6e},{:.4},{:.6},{:.4},{:.2},{:.6e},{},{},{},{:.1}",
         f.n0 as i64 - f.after_rotation as i64,
@@ -742,7 +533,7 @@ pub fn csv_row(label: &str, f: &Findings3) -> String {
         f.broken,
         f.formed,
         f.steps,
-        f.wall
+        wall
     )
 }
 
@@ -767,9 +558,9 @@ pub fn sweep(dir: &Path, title: &str, runs: &[(String, Config3)]) -> R<Vec<Findi
             .map_err(|e| e.to_string())?;
         pictures(cfg, &run, dir, &format!("{slug}_"))?;
         curves.push((label.clone(), nl_series(&run)));
-        table.push_str(&row(label, &f));
+        table.push_str(&row(label, &f, run.wall));
         table.push('\n');
-        csv.push_str(&csv_row(label, &f));
+        csv.push_str(&csv_row(label, &f, run.wall));
         csv.push('\n');
         all.push(f);
     }
