@@ -14,6 +14,7 @@ mod dem_law;
 mod determinism;
 mod drucker_prager;
 mod energy_ledger;
+mod fsw_run;
 mod fsw_tool;
 mod fsw_weld;
 mod hard_cases;
