@@ -349,6 +349,11 @@ pub fn summary(cfg: &Config3, f: &Findings3, run: &Run3) -> String {
     let _ = writeln!(t, "state fingerprint {:016x}", run.weld.fingerprint());
     let _ = writeln!(
         t,
+        "execution plan of the step: {}",
+        run.weld.work.sim.plan()
+    );
+    let _ = writeln!(
+        t,
         "{}",
         common::stage_line(run.weld.work.sim.stage_times(), run.wall)
     );

@@ -357,6 +357,7 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
          bitwise-equal runs)",
         fingerprint(weld)
     );
+    let _ = writeln!(t, "execution plan of the step: {}", sim.plan());
     if cfg.resume.is_some() {
         // The stage timers restart with the process: against the whole run's wall time they
         // would make "other" look large. Shares of this process's timed stages instead.
