@@ -5,7 +5,8 @@
 //!
 //! `cargo bench --bench kernels` (all, ~3 min), `cargo bench --bench kernels -- step_3d` (some)
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use mca::core::pair::{update_pair, LawSettings, Pair, PairKind, Side};
+use mca::core::laws::many_body::{update_pair, LawSettings, Side};
+use mca::core::pair::{Pair, PairKind};
 use mca::prelude::*;
 use std::hint::black_box;
 

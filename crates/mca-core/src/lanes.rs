@@ -1,5 +1,5 @@
 //! The 3D bonded elastic pair law on [`W`] pairs at once, in lanes (one `f64` per pair per
-//! quantity), for the vector units: the same operations as [`crate::pair::update_pair`] in the
+//! quantity), for the vector units: the same operations as [`crate::laws::many_body::update_pair`] in the
 //! same order — no fused multiply-add, the division correctly rounded in both — so each lane's
 //! result is bitwise the scalar law's (unit test below). It covers the elastic step's common
 //! case only: bonded pairs whose axis turned by a small angle this step (the series branches of
@@ -9,7 +9,8 @@
 
 pub use crate::dim::lane::{GeometryInputs, Inputs, Outputs, L, V, W};
 use crate::dim::{Dim, PerDim, D2, D3};
-use crate::pair::{LawSettings, Pair, PairKind};
+use crate::laws::many_body::LawSettings;
+use crate::pair::{Pair, PairKind};
 
 /// Whether the step uses the kernel (`MCA_LANES=0` in the environment turns it off, to compare).
 pub fn enabled() -> bool {
@@ -50,7 +51,7 @@ pub fn geometry(g: &GeometryInputs) -> (L, L, L) {
     (r1, t0, t1)
 }
 
-/// The law of the [`W`] bonded pairs `pairs` (as [`crate::pair::update_pair`] with the sides of
+/// The law of the [`W`] bonded pairs `pairs` (as [`crate::laws::many_body::update_pair`] with the sides of
 /// `inp`); `None`, with nothing changed, when a pair is not bonded, a bond is partly broken
 /// (`law.partial_bonds`) or an angle is outside the series' range.
 #[inline(never)]
@@ -205,7 +206,7 @@ pub fn bonded_3d(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pair::{update_pair, Side};
+    use crate::laws::many_body::{update_pair, Side};
     use nalgebra::Vector3;
 
     /// A deterministic generator of numbers in [0, 1) (splitmix64).

@@ -15,19 +15,20 @@ pub mod checkpoint;
 pub mod dim;
 pub mod energy;
 pub mod error;
-pub mod finite_strain;
 pub mod lanes;
+pub mod laws;
 pub mod material;
 pub mod neighbor;
 pub mod order;
 pub mod output;
 pub mod packing;
 pub mod pair;
-pub mod plasticity;
 pub mod region;
 pub mod scene;
 pub mod simulation;
 pub mod sleep;
+
+pub use laws::{finite_strain, plasticity};
 pub use simulation::timestep;
 
 pub use dim::{Dim, Linear, Sym3, D2, D3};
@@ -51,10 +52,10 @@ pub use timestep::{lattice_critical_step, CriticalStep};
 pub mod prelude {
     pub use crate::dim::{Dim, Linear, Sym3, D2, D3};
     pub use crate::error::{McaError, Result};
+    pub use crate::laws::plasticity::{Hardening, Plasticity};
     pub use crate::material::{BreakLaw, Fracture, Material, PlaneMode};
     pub use crate::packing::{Lattice, Packing};
     pub use crate::pair::{Pair, PairKind};
-    pub use crate::plasticity::{Hardening, Plasticity};
     pub use crate::region::Region;
     pub use crate::scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
     pub use crate::simulation::{

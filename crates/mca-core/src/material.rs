@@ -1,6 +1,7 @@
 //! Materials: isotropic elastic constants and density, validated.
 
 use crate::error::{positive, McaError, Result};
+pub use crate::laws::fracture::{BreakLaw, Fracture};
 
 /// An isotropic elastic material.
 ///
@@ -17,72 +18,12 @@ pub struct Material {
     /// Density ρ (kg/m³).
     pub density: f64,
     /// Plastic behaviour (`None`: elastic).
-    pub plasticity: Option<crate::plasticity::Plasticity>,
+    pub plasticity: Option<crate::laws::plasticity::Plasticity>,
     /// Bond breaking (`None`: bonds never break).
     pub fracture: Option<Fracture>,
     /// Bond formation (micro-welding): the bond energy `W_b` (J/m³) an unbonded pair compressed at
     /// yield must accumulate in plastic work to weld (`None`: no re-bonding). D16: 50 MJ/m³.
     pub bond_energy: Option<f64>,
-}
-
-/// How the bonded fraction φ of a bond falls once the Drucker–Prager criterion is met.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum BreakLaw {
-    /// φ drops to 0 at once.
-    Instantaneous,
-    /// Stable crack growth: φ falls by `rate` per unit equivalent strain of the pair while the
-    /// criterion holds.
-    Stable {
-        /// dφ/dε_eq (dimensionless, > 0).
-        rate: f64,
-    },
-    /// Unstable growth: once triggered, a crack crosses the contact at `crack_speed` (m/s), so φ
-    /// falls at `crack_speed/ℓ` (ℓ the contact size) whatever the load.
-    Unstable {
-        /// Crack speed V_crack (m/s).
-        crack_speed: f64,
-    },
-}
-
-/// Drucker–Prager fracture of bonds: tensile strength σ_t and compressive strength σ_c (Pa).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Fracture {
-    /// Tensile strength σ_t (Pa).
-    pub tensile: f64,
-    /// Compressive strength σ_c (Pa).
-    pub compressive: f64,
-    /// Breaking law.
-    pub law: BreakLaw,
-}
-
-impl Fracture {
-    /// Validated strengths and law.
-    pub fn new(tensile: f64, compressive: f64, law: BreakLaw) -> Result<Self> {
-        positive("tensile strength σ_t (Pa)", tensile)?;
-        positive("compressive strength σ_c (Pa)", compressive)?;
-        match law {
-            BreakLaw::Stable { rate } => {
-                positive("breaking rate dφ/dε", rate)?;
-            }
-            BreakLaw::Unstable { crack_speed } => {
-                positive("crack speed V_crack (m/s)", crack_speed)?;
-            }
-            BreakLaw::Instantaneous => {}
-        }
-        Ok(Fracture {
-            tensile,
-            compressive,
-            law,
-        })
-    }
-    /// D16 of the FSW papers: σ_t = 800 MPa, σ_c = 700 MPa, instantaneous breaking.
-    pub fn d16() -> Self {
-        Fracture {
-            tensile: 800e6,
-            compressive: 700e6,
-            law: BreakLaw::Instantaneous,
-        }
-    }
 }
 
 impl Material {
@@ -144,8 +85,8 @@ impl Material {
     pub fn duralumin_d16_plastic() -> Self {
         let mut m = Self::duralumin_d16();
         let ep_t = 0.15 - 800e6 / m.young();
-        m.plasticity = Some(crate::plasticity::Plasticity {
-            hardening: crate::plasticity::Hardening::Bilinear {
+        m.plasticity = Some(crate::laws::plasticity::Plasticity {
+            hardening: crate::laws::plasticity::Hardening::Bilinear {
                 yield_stress: 274e6,
                 modulus: (800e6 - 274e6) / ep_t,
             },
@@ -168,7 +109,7 @@ impl Material {
     }
 
     /// This material with plasticity.
-    pub fn with_plasticity(mut self, p: crate::plasticity::Plasticity) -> Self {
+    pub fn with_plasticity(mut self, p: crate::laws::plasticity::Plasticity) -> Self {
         self.plasticity = Some(p);
         self
     }
@@ -269,9 +210,9 @@ mod tests {
     fn d16_plastic_terms_agree_with_the_published_curve() {
         let m = Material::duralumin_d16_plastic();
         let e = m.young();
-        let Some(crate::plasticity::Plasticity {
+        let Some(crate::laws::plasticity::Plasticity {
             hardening:
-                crate::plasticity::Hardening::Bilinear {
+                crate::laws::plasticity::Hardening::Bilinear {
                     yield_stress,
                     modulus,
                 },
@@ -299,8 +240,6 @@ mod tests {
     }
 }
 
-crate::codec_enum!([] BreakLaw { 0 => Instantaneous, 1 => Stable { rate }, 2 => Unstable { crack_speed } });
-crate::codec_struct!([] Fracture { tensile, compressive, law });
 crate::codec_enum!([] PlaneMode { 0 => Strain, 1 => Stress });
 crate::codec_struct!([] LawCoefficients { g, k_m, d, track_zz, pm });
 crate::codec_struct!([] Material { name, bulk, shear, density, plasticity, fracture, bond_energy });

@@ -12,7 +12,8 @@ pub mod run;
 pub mod tool;
 pub mod weld;
 
-pub use run::{run_weld, BondCount, Checkpoints, FrameField, Frames, Progress, Run, RunOptions};
+pub use metrics::BondCount;
+pub use run::{run_weld, Checkpoints, FrameField, Frames, Progress, Run, RunOptions};
 pub use tool::{
     ContactLaw, Kinematics, PinShape, Plunge, Shoulder, Slip, Tool, ToolLoads, ToolThermal,
     Ultrasonic,

@@ -852,6 +852,19 @@ pub fn side_of<const N: usize>(
     (along, across)
 }
 
+/// One point of a run's bonded-pairs record: `N_l` against time and pin path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BondCount {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Pin path travelled so far (m; 0 before the welding stage).
+    pub path: f64,
+    /// Bonded pairs.
+    pub bonded: usize,
+}
+
+mca_core::codec_struct!([] BondCount { time, path, bonded });
+
 #[cfg(test)]
 mod tests {
     use super::*;

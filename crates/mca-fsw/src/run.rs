@@ -18,24 +18,12 @@
 //! weld ([`Weld::encode`]) and the VTK series. A resumed run is bitwise the run that never
 //! stopped, on any thread count; a checkpoint written with another key is refused, as is one of
 //! another kind (the examples' earlier drivers wrote `fsw2d-run` and `fsw3d-run`).
+use crate::metrics::BondCount;
 use crate::weld::{Stage, Weld};
 use mca_core::checkpoint::{CheckpointDir, Codec, Reader, Schedule, Writer};
 use mca_core::output::vtk::VtkSeries;
 use mca_core::prelude::*;
 use std::path::{Path, PathBuf};
-
-/// One point of a run's bonded-pairs record: `N_l` against time and pin path.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BondCount {
-    /// Simulated time (s).
-    pub time: f64,
-    /// Pin path travelled so far (m; 0 before the welding stage).
-    pub path: f64,
-    /// Bonded pairs.
-    pub bonded: usize,
-}
-
-mca_core::codec_struct!([] BondCount { time, path, bonded });
 
 /// A point field written with every VTK frame of a run ([`Frames::fields`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

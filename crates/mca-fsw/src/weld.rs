@@ -2,8 +2,7 @@
 //! a rotating pin in a hole at the joint, the three-stage loading protocol, and the run loop
 //! that records the metrics.
 
-use crate::metrics::{BondSeries, PathIntegrator, SampledPath};
-use crate::run::BondCount;
+use crate::metrics::{BondCount, BondSeries, PathIntegrator, SampledPath};
 use crate::tool::{ContactLaw, Kinematics, PinShape, Tool, ToolLoads};
 use mca_core::prelude::*;
 use mca_thermal::{Heat, HeatSettings, ThermalMaterial};

@@ -160,7 +160,7 @@ impl<D: Dim> Simulation<D> {
     pub fn set_temperature_factor(
         &mut self,
         material: usize,
-        factor: Option<crate::plasticity::TemperatureFactor>,
+        factor: Option<crate::laws::plasticity::TemperatureFactor>,
     ) -> Result<()> {
         self.plasticity_mut(material, "a temperature factor on its yield stress")?
             .temperature_factor = factor;
@@ -172,7 +172,7 @@ impl<D: Dim> Simulation<D> {
         &mut self,
         material: usize,
         what: &str,
-    ) -> Result<&mut crate::plasticity::Plasticity> {
+    ) -> Result<&mut crate::laws::plasticity::Plasticity> {
         let len = self.materials.len();
         let m = self.materials.get_mut(material).ok_or(McaError::BadIndex {
             what: "material",
@@ -191,7 +191,7 @@ impl<D: Dim> Simulation<D> {
     pub fn set_thermal_curves(
         &mut self,
         material: usize,
-        curves: Option<crate::plasticity::ThermalCurves>,
+        curves: Option<crate::laws::plasticity::ThermalCurves>,
     ) -> Result<()> {
         self.plasticity_mut(material, "hardening curves by temperature")?
             .thermal_curves = curves;

@@ -1,20 +1,6 @@
 use super::*;
-
-/// Whether the contact stress `c` (Pa) reaches the Drucker–Prager criterion
-/// `σ_eq = ½(a+1) σ_int + (3/2)(a−1) σ_m ≥ σ_c`, with `k = [½(a+1), (3/2)(a−1)]` and σ_c (Pa).
-///
-/// `σ_int = √J`, `J = (3/2) s:s`. Most bonds are far below the criterion: when `½(a+1)√J` stays
-/// below `σ_c − (3/2)(a−1)σ_m` by a relative margin (1e-8) far above the rounding of either side
-/// (squared, without the square root), the root could not reach it — so the decision is bitwise
-/// that of `k₀ σ_int + k₁ σ_m ≥ σ_c` evaluated in full, which is what is computed otherwise.
-#[inline(always)]
-pub(super) fn drucker_prager_reached(c: &Sym3, k: [f64; 2], sigma_c: f64) -> bool {
-    let y = k[1] * c.mean();
-    let jv = 1.5 * c.deviator().ddot_self();
-    let room = sigma_c - y;
-    let below = room > 1e-6 * y.abs() && k[0] * k[0] * jv < room * room * (1.0 - 1e-8);
-    !below && k[0] * jv.sqrt() + y >= sigma_c
-}
+use crate::laws::fracture::{break_mode, drucker_prager_reached};
+use crate::laws::welding;
 
 impl<D: Dim> BreakContext<'_, D> {
     pub(super) fn event(&self, p: &Pair<D>, kind: EventKind) -> BondEvent {
@@ -99,16 +85,7 @@ impl<D: Dim> BreakContext<'_, D> {
             }
         }
         if q.aux != before && before == 1.0 || q.aux == 0.0 {
-            // Mode by the stress triaxiality η = σ_m/σ_int of the contact: uniaxial
-            // tension has η = 1/3, pure shear 0, uniaxial compression −1/3; split halfway.
-            let eta = c.mean() / c.von_mises().max(1e-300);
-            let mode = if eta > 1.0 / 6.0 {
-                BreakMode::Tension
-            } else if eta < -1.0 / 6.0 {
-                BreakMode::Compression
-            } else {
-                BreakMode::Shear
-            };
+            let mode = break_mode(&c);
             if before == 1.0 && q.aux < 1.0 {
                 out.events
                     .push(self.event(&p, EventKind::BreakStarted(mode)));
@@ -168,17 +145,9 @@ impl<D: Dim> BreakContext<'_, D> {
                 .unwrap_or(f64::INFINITY)
         };
         let sy = yield_of(mi, pl.ep[i]).min(yield_of(mj, pl.ep[j]));
-        let s = p.sigma_mean();
-        if s < 0.0 && -s >= sy {
-            p.aux += 0.5 * (pl.dwp[i] + pl.dwp[j]);
-            if p.aux >= wi.max(wj) {
-                p.kind = PairKind::Bonded;
-                p.aux = 1.0;
-                p.crack = false;
-                p.moment = D::Angular::default();
-                out.formed += 1;
-                out.events.push(self.event(p, EventKind::Bonded));
-            }
+        if welding::weld_step(p, sy, [pl.dwp[i], pl.dwp[j]], wi.max(wj)) {
+            out.formed += 1;
+            out.events.push(self.event(p, EventKind::Bonded));
         }
     }
 }

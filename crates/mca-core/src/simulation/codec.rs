@@ -209,14 +209,14 @@ impl<D: Dim> Simulation<D> {
     /// [`Simulation::set_parallelism`]: results do not depend on it).
     pub fn decode(
         r: &mut crate::checkpoint::Reader<'_>,
-        factors: &[(usize, crate::plasticity::TemperatureFactor)],
+        factors: &[(usize, crate::laws::plasticity::TemperatureFactor)],
     ) -> Result<Self> {
         monomorphic::decode_simulation::<D>(r, factors)
     }
 
     pub(super) fn decode_impl(
         r: &mut crate::checkpoint::Reader<'_>,
-        factors: &[(usize, crate::plasticity::TemperatureFactor)],
+        factors: &[(usize, crate::laws::plasticity::TemperatureFactor)],
     ) -> Result<Self> {
         use crate::checkpoint::Codec;
         let dim = u8::get(r)?;

@@ -1,15 +1,4 @@
-/// How a bond broke, by the stress triaxiality `η = σ_m/σ_int` of the contact when it started:
-/// tension `η > 1/6`, compression `η < −1/6`, shear otherwise.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BreakMode {
-    /// Normal tension dominates.
-    Tension,
-    /// Shear dominates.
-    Shear,
-    /// Normal compression dominates.
-    Compression,
-}
-
+pub use crate::laws::fracture::BreakMode;
 /// What happened to a pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EventKind {
@@ -35,6 +24,5 @@ pub struct BondEvent {
     /// What happened.
     pub kind: EventKind,
 }
-crate::codec_enum!([] BreakMode { 0 => Tension, 1 => Shear, 2 => Compression });
 crate::codec_enum!([] EventKind { 0 => BreakStarted(m), 1 => Broken(m), 2 => Bonded });
 crate::codec_struct!([] BondEvent { step, time, i, j, kind });

@@ -3,7 +3,7 @@ use super::*;
 impl<D: Dim> Simulation<D> {
     /// Per-automaton reference data of the finite-strain faces.
     pub(super) fn init_faces(&mut self) {
-        use crate::finite_strain::{embed, inverse_or_identity, outer};
+        use crate::laws::finite_strain::{embed, inverse_or_identity, outer};
         let n = self.x.len();
         let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
         let f = self.faces.as_mut().expect("faces on");
@@ -27,7 +27,7 @@ impl<D: Dim> Simulation<D> {
     /// Finite strain, before the law: each automaton's deformation gradient, volume and
     /// incremental strain; each pair's face (Nanson) and the kinematics that drive the law.
     pub(super) fn faces_prepare(&mut self, dt: f64) {
-        use crate::finite_strain::{apply, bisector, embed, face, outer, sym};
+        use crate::laws::finite_strain::{apply, bisector, embed, face, outer, sym};
         let Some(fs) = self.faces.as_mut() else {
             return;
         };
@@ -72,7 +72,7 @@ impl<D: Dim> Simulation<D> {
                 fs.f_prev[i]
             };
             let mid = (f + fs.f_prev[i]) * 0.5;
-            let l = (f - fs.f_prev[i]) * crate::finite_strain::inverse_or_identity(&mid);
+            let l = (f - fs.f_prev[i]) * crate::laws::finite_strain::inverse_or_identity(&mid);
             fs.deps[i] = sym(&l);
             fs.f_now[i] = f;
             self.volume[i] = fs.omega0[i] * f.determinant();

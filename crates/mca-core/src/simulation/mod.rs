@@ -8,7 +8,7 @@
 //!    last build exceeds half the Verlet skin;
 //! 4. **geometry**: per pair the new separation and its volumetric share `q S Δr / r`;
 //!    per automaton the predicted mean-stress increment `Δσ_m = K Δθ`;
-//! 5. **pairs**: per pair the many-body law ([`crate::pair::update_pair`]);
+//! 5. **pairs**: per pair the many-body law ([`crate::laws::many_body::update_pair`]);
 //! 6. **gather**: per automaton the force, torque and homogenized stress over its pairs;
 //! 7. **kick** again.
 //!
@@ -22,11 +22,12 @@
 use crate::dim::{Dim, Linear, Sym3};
 use crate::energy::EnergyLedger;
 use crate::error::{positive, McaError, Result};
-use crate::finite_strain::{FacePair, FaceState};
+use crate::laws::finite_strain::{FacePair, FaceState};
+use crate::laws::many_body::{update_pair, update_pair_with, Kinematics, LawSettings, Side};
 use crate::material::{BreakLaw, LawCoefficients, Material, PlaneMode};
 use crate::neighbor::CellGrid;
 use crate::order::Permutation;
-use crate::pair::{update_pair, update_pair_with, Kinematics, LawSettings, Pair, PairKind, Side};
+use crate::pair::{Pair, PairKind};
 use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
 use crate::sleep::{Sleep, SleepState, AWAKE, HELD};
 use rayon::prelude::*;
@@ -377,7 +378,6 @@ crate::codec_struct!([] HeatSources { plastic, dissipated });
 
 #[cfg(test)]
 mod tests {
-    use super::breaking::drucker_prager_reached;
     use super::*;
     use crate::dim::D2;
 
@@ -416,68 +416,5 @@ mod tests {
         }
         pair_blocks::<D2>(&[], 3, &mut out);
         assert_eq!(out, vec![0, 0, 0]);
-    }
-
-    /// The Drucker–Prager decision with the square root skipped where it cannot matter is the
-    /// decision of the full expression `½(a+1) σ_int + (3/2)(a−1) σ_m ≥ σ_c` — on random
-    /// stresses of every sign and size, and on stresses scaled to within a few ulps of σ_c.
-    #[test]
-    fn drucker_prager_screen_is_the_full_criterion() {
-        let full = |c: &Sym3, k: [f64; 2], sc: f64| k[0] * c.von_mises() + k[1] * c.mean() >= sc;
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
-        let (mut near_over, mut near_below, mut checked) = (0, 0, 0);
-        for (sc, st) in [(700e6, 800e6), (300e6, 300e6), (900e6, 300e6), (2e9, 100e6)] {
-            let a: f64 = sc / st;
-            let k = [0.5 * (a + 1.0), 1.5 * (a - 1.0)];
-            for n in 0..20_000 {
-                let scale = [1e6, 1e8, 1e9, 5e9][n % 4];
-                let mut c = Sym3 {
-                    xx: uniform() * scale,
-                    yy: uniform() * scale,
-                    zz: uniform() * scale,
-                    xy: uniform() * scale,
-                    yz: uniform() * scale,
-                    xz: uniform() * scale,
-                };
-                if n % 7 == 0 {
-                    // Nearly hydrostatic: σ_int small against σ_m.
-                    let m = c.xx;
-                    c = Sym3 {
-                        xx: m,
-                        yy: m * (1.0 + 1e-9),
-                        zz: m,
-                        xy: 1e-6 * m,
-                        yz: 0.0,
-                        xz: 0.0,
-                    };
-                }
-                assert_eq!(drucker_prager_reached(&c, k, sc), full(&c, k, sc), "{c:?}");
-                checked += 1;
-                // Along the ray through c, σ_eq is linear in the scale: put it on σ_c.
-                let eq = k[0] * c.von_mises() + k[1] * c.mean();
-                if eq > 0.0 {
-                    let t = sc / eq;
-                    for m in -6..=6 {
-                        let cm = c.scale(t * (1.0 + m as f64 * f64::EPSILON));
-                        let f = full(&cm, k, sc);
-                        assert_eq!(drucker_prager_reached(&cm, k, sc), f, "{cm:?}");
-                        checked += 1;
-                        if f {
-                            near_over += 1;
-                        } else {
-                            near_below += 1;
-                        }
-                    }
-                }
-            }
-        }
-        println!("{checked} stresses, {near_over} reaching and {near_below} missing σ_c by ulps");
-        assert!(near_over > 1000 && near_below > 1000);
     }
 }

@@ -7,7 +7,7 @@
 use super::{Result, Settings, Simulation, Sym3};
 use crate::checkpoint::{Reader, Writer};
 use crate::dim::{Dim, PerDim, D2, D3};
-use crate::plasticity::TemperatureFactor;
+use crate::laws::plasticity::TemperatureFactor;
 use crate::Scene;
 
 /// One entry point: its function type for each dimension ([`PerDim`]), the generic caller,

@@ -69,13 +69,13 @@ impl<D: Dim> Simulation<D> {
                 let zz_coupling = lam / (lam + 2.0 * g);
                 for _ in 0..if plane_stress { 12 } else { 1 } {
                     let r = match &p.thermal_curves {
-                        Some(tc) => crate::plasticity::radial_return_with(
+                        Some(tc) => crate::laws::plasticity::radial_return_with(
                             |e| tc.segment(e, temp),
                             s.von_mises(),
                             ep[l],
                             g,
                         ),
-                        None => crate::plasticity::radial_return(
+                        None => crate::laws::plasticity::radial_return(
                             &p.hardening,
                             s.von_mises(),
                             ep[l],
