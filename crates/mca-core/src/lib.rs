@@ -15,7 +15,7 @@ pub mod checkpoint;
 pub mod dim;
 pub mod energy;
 pub mod error;
-pub mod lanes;
+pub mod exec;
 pub mod laws;
 pub mod material;
 pub mod neighbor;
@@ -28,6 +28,7 @@ pub mod scene;
 pub mod simulation;
 pub mod sleep;
 
+pub use exec::lanes;
 pub use laws::{finite_strain, plasticity};
 pub use simulation::timestep;
 

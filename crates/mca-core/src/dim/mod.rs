@@ -395,7 +395,7 @@ pub fn half_angle(c: f64) -> (f64, f64) {
 }
 
 /// Nested factors of the small-angle series of [`small_sin_cos`] (also used, operation for
-/// operation, by the lane kernel `crate::lanes::bonded_3d`): sine `θ(1 − θ²S3(1 − θ²S5(1 − θ²S7)))`,
+/// operation, by the lane kernel `crate::exec::lanes::bonded_3d`): sine `θ(1 − θ²S3(1 − θ²S5(1 − θ²S7)))`,
 /// cosine `1 − ½θ²(1 − θ²C4(1 − θ²C6))`.
 pub(crate) const S3: f64 = 1.0 / 6.0;
 pub(crate) const S5: f64 = 1.0 / 20.0;

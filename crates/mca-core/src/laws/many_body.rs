@@ -6,7 +6,7 @@
 //! the mean-stress predictor term, the objective carrying of the tangential history (minimal
 //! rotation plus twist about the pair axis), the resistance to relative rotation, unilateral
 //! contact with Amontons friction, and the pair's share of the stored energy. The lane kernel
-//! (`crate::lanes::bonded_3d`) is a second execution of the same law, bitwise its result.
+//! (`crate::exec::lanes::bonded_3d`) is a second execution of the same law, bitwise its result.
 
 use crate::dim::{Dim, Linear};
 use crate::pair::{Pair, PairKind};

@@ -82,7 +82,7 @@ impl<D: Dim> Simulation<D> {
             inertia.push(s.inertia_factor * m * s.diameter * s.diameter);
         }
         let track_zz = D::N == 2 && plane == PlaneMode::Strain;
-        let pool = make_pool(settings.parallelism)?;
+        let pool = exec::make_pool(settings.parallelism)?;
         let finite_strain = settings.finite_strain;
         let mut sim = Simulation {
             materials: scene.materials.clone(),
@@ -229,19 +229,6 @@ impl<D: Dim> Simulation<D> {
     }
 }
 
-pub(super) fn make_pool(
-    parallelism: Parallelism,
-) -> Result<Option<std::sync::Arc<rayon::ThreadPool>>> {
-    Ok(match parallelism {
-        Parallelism::Sequential => None,
-        Parallelism::Threads(t) => Some(std::sync::Arc::new(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(t)
-                .build()
-                .map_err(|e| McaError::Invalid(format!("cannot start {t} threads: {e}")))?,
-        )),
-    })
-}
 impl<D: Dim> Simulation<D> {
     /// Change the parallelism of the step (results are bitwise the same for any thread count);
     /// the step returns to the automatic [`Self::plan`].
@@ -253,7 +240,7 @@ impl<D: Dim> Simulation<D> {
                 allowed: "≥ 1",
             });
         }
-        self.pool = make_pool(parallelism)?;
+        self.pool = exec::make_pool(parallelism)?;
         self.settings.parallelism = parallelism;
         // The plan follows the pool (a plan set for the old one may not apply).
         self.plan_override = None;

@@ -82,7 +82,7 @@ impl<D: Dim> Simulation<D> {
                     geometry((p, s));
                 }
             };
-            Self::run(&self.pool, || match (r.par, sl.is_some()) {
+            exec::run(&self.pool, || match (r.par, sl.is_some()) {
                 _ if r.lean => pairs
                     .par_iter_mut()
                     .zip(scratch.par_iter_mut())
@@ -202,7 +202,7 @@ impl<D: Dim> Simulation<D> {
             *dsm = predictor_increment(coeffs, mat, vol, i, s);
         };
         let dsm = &mut self.dsm;
-        Self::run(&self.pool, || {
+        exec::run(&self.pool, || {
             if r.wave {
             } else if r.scatter_predictor {
                 for (i, d) in dsm.iter_mut().enumerate() {
@@ -270,14 +270,15 @@ impl<D: Dim> Simulation<D> {
                 None if lanes => {
                     // Batches of bonded pairs in lanes (bitwise `update`); a batch the kernel
                     // leaves runs pair by pair.
-                    const LW: usize = crate::lanes::W;
-                    let mut inp = crate::lanes::Inputs::default();
+                    const LW: usize = crate::exec::lanes::W;
+                    let mut inp = crate::exec::lanes::Inputs::default();
                     let (mut k, mut scalar_until) = (0, 0);
                     while k < pc.len() {
                         if k >= scalar_until && k + LW <= pc.len() {
                             let (pb, sb) = (&mut pc[k..k + LW], &mut sc[k..k + LW]);
                             lane_inputs::<D, true>(&ctx, dsm, pb, sb, &mut inp);
-                            if let Some(o) = crate::lanes::bonded::<D>(pb, &inp, &law, false) {
+                            if let Some(o) = crate::exec::lanes::bonded::<D>(pb, &inp, &law, false)
+                            {
                                 for (l, s) in sb.iter_mut().enumerate() {
                                     s.fd = o.fd.0[l];
                                     add([o.stored.0[l], o.damped.0[l], 0.0]);
@@ -342,7 +343,7 @@ impl<D: Dim> Simulation<D> {
         let skip = r.faces;
         let sums = &mut self.ws.sums3;
         sums.clear();
-        Self::run(&self.pool, || match (r.par, with_motion) {
+        exec::run(&self.pool, || match (r.par, with_motion) {
             // Sequential, every pair computed, no faces: `wave_law` below, where each pair
             // scatters its terms of the gather to its two automata right after its update,
             // while it is in cache (`scatter_pair`: bitwise the gather's sums) — elastic

@@ -1,28 +1,5 @@
 use super::*;
 
-/// An optional per-automaton array in chunks of `size`, or `None` for every chunk: to zip with
-/// the other arrays of a chunked loop over the automata (which sets the number of chunks).
-pub(super) fn opt_chunks<T>(
-    v: Option<&mut [T]>,
-    size: usize,
-) -> impl Iterator<Item = Option<&mut [T]>> {
-    v.into_iter()
-        .flat_map(move |v| v.chunks_mut(size))
-        .map(Some)
-        .chain(std::iter::repeat_with(|| None))
-}
-
-/// [`opt_chunks`] for the pool: `n` values (the length of the arrays it is zipped with).
-pub(super) fn opt_par_chunks<T: Send>(
-    v: Option<&mut [T]>,
-    n: usize,
-    size: usize,
-) -> impl IndexedParallelIterator<Item = Option<&mut [T]>> {
-    match v {
-        Some(v) => rayon::iter::Either::Left(v.par_chunks_mut(size).map(Some)),
-        None => rayon::iter::Either::Right((0..n.div_ceil(size)).into_par_iter().map(|_| None)),
-    }
-}
 impl<D: Dim> Simulation<D> {
     /// Half kick of the free automata by `h` (s); returns the kinetic energy after it (J) and
     /// `Σ |F|²/m + |T|²/J` over the automata it kicked (W/s, for the ledger's Verlet term) —
@@ -143,7 +120,7 @@ impl<D: Dim> Simulation<D> {
         } else {
             (None, None)
         };
-        Self::run(&self.pool, || {
+        exec::run(&self.pool, || {
             if par {
                 v.par_chunks_mut(KICK_CHUNK)
                     .zip(w.par_chunks_mut(KICK_CHUNK))

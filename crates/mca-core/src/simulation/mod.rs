@@ -22,6 +22,10 @@
 use crate::dim::{Dim, Linear, Sym3};
 use crate::energy::EnergyLedger;
 use crate::error::{positive, McaError, Result};
+use crate::exec::{
+    self, opt_chunks, opt_par_chunks, prefetch_pair, CHUNK, KICK_CHUNK, PREFETCH_PAIRS,
+    RETURN_CHUNK,
+};
 use crate::laws::finite_strain::{FacePair, FaceState};
 use crate::laws::many_body::{update_pair, update_pair_with, Kinematics, LawSettings, Side};
 use crate::material::{BreakLaw, LawCoefficients, Material, PlaneMode};
@@ -59,13 +63,14 @@ pub mod timestep;
 
 use contacts::*;
 pub use events::{BondEvent, BreakMode, EventKind};
-use integrate::*;
+
+pub use crate::exec::Parallelism;
 #[cfg(test)]
 pub(crate) use kernels::scatter_pair;
 use kernels::*;
 use plan::Route;
 pub use plan::{Exec, Kernel, StepPlan, Stresses};
-pub use settings::{Parallelism, Settings};
+pub use settings::Settings;
 use sweep::*;
 
 /// A prescribed rigid motion of a group: `x(t) = c + V τ + R(W τ)(x_ref − c)`, `τ = t − t_start`,
@@ -199,19 +204,9 @@ struct LawContext<'a, D: Dim> {
     law: &'a LawSettings,
 }
 
-/// Pairs per chunk of the energy reduction: fixed, so sums are the same for any thread count.
-const CHUNK: usize = 2048;
-
-/// Automata per chunk of the radial return (fixed: its dissipation sums the same for any thread
-/// count).
-const RETURN_CHUNK: usize = 1024;
-
 /// A quiet automaton whose partners are not all quiet yet looks at them again every this many
 /// steps (sleeping regions).
 const SLEEP_CHECK: u32 = 16;
-
-/// Automata per chunk of the kick and the drift.
-const KICK_CHUNK: usize = 2048;
 
 /// Reusable buffers of the step's chunked loops (one result per chunk, merged in chunk order):
 /// a step allocates nothing once they have their size.

@@ -40,7 +40,7 @@ pub enum Stresses {
 /// Which execution of the pair law runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernel {
-    /// Batches of [`crate::lanes::W`] bonded pairs at once in vector lanes (3D, a law without
+    /// Batches of [`crate::exec::lanes::W`] bonded pairs at once in vector lanes (3D, a law without
     /// per-pair kinematics: elastic and no heat sources), bitwise the scalar law; a batch with a
     /// contact, a broken bond or a large angle runs the scalar law.
     Lanes,
@@ -124,7 +124,7 @@ impl<D: Dim> Simulation<D> {
             } else {
                 Stresses::Eager
             },
-            kernel: if D::LANES && elastic && self.heat.is_none() && crate::lanes::enabled() {
+            kernel: if D::LANES && elastic && self.heat.is_none() && crate::exec::lanes::enabled() {
                 Kernel::Lanes
             } else {
                 Kernel::Scalar

@@ -119,7 +119,7 @@ impl<D: Dim> Simulation<D> {
         };
         let par = self.pool.is_some();
         let (stress, sums) = (&mut self.stress, &mut self.ws.sums1);
-        Self::run(&self.pool, || {
+        exec::run(&self.pool, || {
             if par {
                 stress
                     .par_chunks_mut(RETURN_CHUNK)
@@ -308,7 +308,7 @@ impl<D: Dim> Simulation<D> {
                 }
             }
         } else {
-            Self::run(&self.pool, || {
+            exec::run(&self.pool, || {
                 if plastic.is_some() {
                     if par {
                         pairs

@@ -1,15 +1,5 @@
 use super::*;
 
-/// How the step runs in parallel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Parallelism {
-    /// One thread.
-    #[default]
-    Sequential,
-    /// A rayon pool of this many threads (results are bitwise identical to sequential).
-    Threads(usize),
-}
-
 /// Settings of a simulation. `Default` gives the recommended values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
@@ -186,7 +176,6 @@ impl Settings {
 
 // ----- checkpoints ---------------------------------------------------------------------------
 
-crate::codec_enum!([] Parallelism { 0 => Sequential, 1 => Threads(t) });
 crate::codec_struct!([] Settings {
     dt, step_fraction, skin, friction, rotational_resistance, pair_damping, local_damping,
     parallelism, finite_strain, surface_correction, mass_scaling, allow_supercritical,

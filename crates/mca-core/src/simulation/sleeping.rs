@@ -120,7 +120,7 @@ impl<D: Dim> Simulation<D> {
             (asleep, changed, ready)
         };
         let par = self.pool.is_some();
-        let outs: Vec<Out> = Self::run(&self.pool, || {
+        let outs: Vec<Out> = exec::run(&self.pool, || {
             if par {
                 jobs.into_par_iter().map(body).collect()
             } else {

@@ -3,16 +3,6 @@ use super::*;
 impl<D: Dim> Simulation<D> {
     // ----- the step ----------------------------------------------------------------------
 
-    pub(super) fn run<R: Send>(
-        pool: &Option<std::sync::Arc<rayon::ThreadPool>>,
-        f: impl FnOnce() -> R + Send,
-    ) -> R {
-        match pool {
-            Some(p) => p.install(f),
-            None => f(),
-        }
-    }
-
     /// Advance one time step.
     pub fn step(&mut self) -> Result<()> {
         self.step_inner(None)

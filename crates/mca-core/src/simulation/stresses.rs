@@ -90,7 +90,7 @@ impl<D: Dim> Simulation<D> {
         let forces = |(i, (f, t)): (usize, (&mut D::Vector, &mut D::Angular))| {
             body((i, ((f, t), &mut Sym3::default())))
         };
-        Self::run(&self.pool, || {
+        exec::run(&self.pool, || {
             if !want_stress {
                 if par {
                     f.par_iter_mut()
@@ -182,7 +182,7 @@ impl<D: Dim> Simulation<D> {
             *s = si.scale(1.0 / vol[i]);
         };
         let par = self.pool.is_some();
-        Self::run(&self.pool, || {
+        exec::run(&self.pool, || {
             if par {
                 out.par_iter_mut().enumerate().for_each(body)
             } else {
@@ -296,7 +296,7 @@ impl<D: Dim> Simulation<D> {
             }
         };
         let par = self.pool.is_some();
-        Self::run(&self.pool, || {
+        exec::run(&self.pool, || {
             if par {
                 stress.par_iter_mut().enumerate().for_each(body)
             } else {

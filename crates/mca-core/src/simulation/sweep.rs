@@ -1,7 +1,7 @@
 use super::*;
 
 /// [`pair_geometry_scatter`] for the pairs from `*g` up to `need` (and a little beyond: the
-/// geometry may run ahead), batches of active pairs in lanes ([`crate::lanes::geometry`]: the
+/// geometry may run ahead), batches of active pairs in lanes ([`crate::exec::lanes::geometry`]: the
 /// same operations), the predictor terms added to the sums in pair order as the scalar loop adds
 /// them.
 #[inline(always)]
@@ -16,7 +16,7 @@ pub(super) fn geometry_until<D: Dim, const PER: bool>(
     g: &mut usize,
     need: usize,
 ) {
-    const LW: usize = crate::lanes::W;
+    const LW: usize = crate::exec::lanes::W;
     while *g < need {
         let k = *g;
         for p in pairs.iter().skip(k + PREFETCH_PAIRS).take(LW) {
@@ -25,7 +25,7 @@ pub(super) fn geometry_until<D: Dim, const PER: bool>(
         if k + LW <= pairs.len() && pairs[k..k + LW].iter().all(|p| p.kind != PairKind::Open) {
             // The lanes built in registers (each written lane by lane into a struct and then
             // loaded whole, the loads waited for the stores to drain).
-            use crate::lanes::{GeometryInputs, L, V};
+            use crate::exec::lanes::{GeometryInputs, L, V};
             use std::array::from_fn;
             let pb = &pairs[k..k + LW];
             let d: [[f64; 3]; LW] = from_fn(|l| {
@@ -42,7 +42,7 @@ pub(super) fn geometry_until<D: Dim, const PER: bool>(
                 q: L(from_fn(|l| pb[l].q_ij)),
                 area: L(from_fn(|l| pb[l].area)),
             };
-            let (r1, t0, t1) = crate::lanes::geometry(&gi);
+            let (r1, t0, t1) = crate::exec::lanes::geometry(&gi);
             for l in 0..LW {
                 let p = &pairs[k + l];
                 scratch[k + l].r1 = r1.0[l];
@@ -57,24 +57,6 @@ pub(super) fn geometry_until<D: Dim, const PER: bool>(
     }
 }
 
-/// How far ahead of the geometry's first touch the pairs are prefetched (pairs).
-pub(super) const PREFETCH_PAIRS: usize = 32;
-
-/// Ask the memory system for the cache lines of pair `p` (a hint, no load: the first touch of
-/// each pair in a step otherwise waits on memory). Three fields 64 B apart cover the 160 B of a
-/// 3D pair whatever its alignment.
-#[inline(always)]
-pub(super) fn prefetch_pair<D: Dim>(p: &Pair<D>) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        safe_arch::prefetch_t0(&p.n);
-        safe_arch::prefetch_t0(&p.tau_i);
-        safe_arch::prefetch_t0(&p.i);
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
-}
-
 /// The lane kernel's inputs for the batch `pairs` (scratch `scratch`, the predicted
 /// mean-stress increments `dsm` of their finished automata) written into `inp`: separations,
 /// distances, spins and both sides' coefficients, as [`law_step`] reads them. (Filled in place:
@@ -85,9 +67,9 @@ pub(super) fn lane_inputs<D: Dim, const PER: bool>(
     dsm: &[f64],
     pairs: &[Pair<D>],
     scratch: &[PairScratch],
-    inp: &mut crate::lanes::Inputs,
+    inp: &mut crate::exec::lanes::Inputs,
 ) {
-    use crate::lanes::{L, W};
+    use crate::exec::lanes::{L, W};
     use std::array::from_fn;
     // (Called with batches of exactly `W`; the kernel refuses a batch of any other length.)
     let (Some(pairs), Some(scratch)) = (pairs.first_chunk::<W>(), scratch.first_chunk::<W>())
@@ -205,8 +187,8 @@ impl<D: Dim> Simulation<D> {
         };
         // Next pair for the geometry, next automaton whose predictor is finished.
         let (mut g, mut fin) = (0usize, 0usize);
-        const LW: usize = crate::lanes::W;
-        let mut inp = crate::lanes::Inputs::default();
+        const LW: usize = crate::exec::lanes::W;
+        let mut inp = crate::exec::lanes::Inputs::default();
         for k0 in (0..np).step_by(CHUNK) {
             let mut acc = [0.0; 3];
             let k1 = (k0 + CHUNK).min(np);
@@ -227,7 +209,7 @@ impl<D: Dim> Simulation<D> {
                     let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
                     lane_inputs::<D, PER>(&ctx, dsm, pb, sb, &mut inp);
                     if let Some(o) =
-                        crate::lanes::bonded::<D>(&mut pairs[k..k + LW], &inp, law, true)
+                        crate::exec::lanes::bonded::<D>(&mut pairs[k..k + LW], &inp, law, true)
                     {
                         for l in 0..LW {
                             let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
