@@ -185,6 +185,7 @@ impl<D: Dim> Simulation<D> {
     /// `fuse` is off); each chunk's ledger corrections, events and counts are merged in chunk
     /// order — all of the corrections' first, then the breaks' — so the events come in pair
     /// order and every sum is the same for any thread count, fused or not.
+    #[inline(never)]
     pub(super) fn finish_pairs(&mut self, dt: f64, fuse: bool) {
         let plastic = self.plastic.as_ref();
         let fracture = self.fracture;
