@@ -50,7 +50,7 @@ pub struct Site {
     pub volume: f64,
     /// Face area S (m²) of its lattice.
     pub face_area: f64,
-    /// κ = J/(m d²).
+    /// κ = J/(m d²) (dimensionless).
     pub inertia_factor: f64,
     /// Packing it was cut from.
     pub packing: Packing,
@@ -144,8 +144,10 @@ pub struct SceneBuilder<D: Dim> {
 }
 
 /// A generous estimate of the memory an automaton needs in a running simulation (bytes): its own
-/// state and its share of the pair list, scratch and adjacency (measured in 2D hexagonal and 3D
-/// fcc scenes with fracture and heat: 0.6 to 1.7 KB), with room for contacts.
+/// state and its share of the pair list, scratch and adjacency, `400 + 150 Z` for coordination
+/// number `Z`, with room for contacts: above what [`crate::Simulation::memory_bytes`] reports
+/// for elastic and elastic-plastic blocks (docs/performance.md, *Memory*). [`SceneBuilder`]
+/// uses it to refuse a scene the machine cannot hold.
 pub fn bytes_per_automaton(packing: crate::packing::Packing) -> f64 {
     400.0 + 150.0 * packing.coordination() as f64
 }

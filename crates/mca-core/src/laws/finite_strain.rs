@@ -1,8 +1,8 @@
 //! Finite strain: faces that follow the deformation (docs/theory.md §6, "Nanson").
 //!
 //! With fixed volumes and face areas and the face normal taken along the bond, the
-//! homogenization identity `Σ q S n⊗n = Ω I` drifts by O(ε) (17 % along the load at 10 % stretch in
-//! fcc). Here each automaton's deformation gradient `F_i` is fitted to its bonds
+//! homogenization identity `Σ q S n⊗n = Ω I` drifts by O(ε) with the strain ε (docs/theory.md
+//! §6). Here each automaton's deformation gradient `F_i` is fitted to its bonds
 //! (`F = (Σ d⊗d₀)(Σ d₀⊗d₀)⁻¹`), its volume is `Ω = J Ω₀`, and each bonded pair's face follows
 //! Nanson's formula `S m = J F̄⁻ᵀ S₀ m₀` with `F̄ = ½(F_i + F_j)`. The pair's normal `n` is then the
 //! face normal `m`, distinct from the bond direction `b`: tractions are decomposed on the face, the
@@ -31,13 +31,13 @@ pub struct FacePair<D: Dim> {
 pub struct FaceState<D: Dim> {
     /// Pair data, aligned with the pair list.
     pub pairs: Vec<FacePair<D>>,
-    /// `(Σ d₀⊗d₀)⁻¹` per automaton (3×3; zz = 1 in 2D).
+    /// `(Σ d₀⊗d₀)⁻¹` per automaton (1/m², 3×3; zz = 1 in 2D).
     pub a_inv: Vec<Matrix3<f64>>,
-    /// Deformation gradient at the end of the previous step.
+    /// Deformation gradient at the end of the previous step (dimensionless).
     pub f_prev: Vec<Matrix3<f64>>,
-    /// Deformation gradient now.
+    /// Deformation gradient now (dimensionless).
     pub f_now: Vec<Matrix3<f64>>,
-    /// Incremental strain of this step.
+    /// Incremental strain of this step (dimensionless).
     pub deps: Vec<Matrix3<f64>>,
     /// Reference volumes Ω₀ (m³).
     pub omega0: Vec<f64>,
