@@ -137,7 +137,7 @@ pub struct MaterialFile {
     pub preset: Option<String>,
     /// Young's modulus E (Pa).
     pub young: Option<f64>,
-    /// Poisson's ratio ν.
+    /// Poisson's ratio ν (dimensionless).
     pub poisson: Option<f64>,
     /// Density ρ (kg/m³).
     pub density: Option<f64>,
@@ -202,27 +202,27 @@ pub struct InterfaceFile {
 pub enum RegionFile {
     /// Axis-aligned box.
     Box {
-        /// Lower corner.
+        /// Lower corner (m).
         min: [f64; 3],
-        /// Upper corner.
+        /// Upper corner (m).
         max: [f64; 3],
     },
     /// Sphere (disc in 2D).
     Ball {
-        /// Centre.
+        /// Centre (m).
         center: [f64; 3],
-        /// Radius.
+        /// Radius (m).
         radius: f64,
     },
     /// Cylinder.
     Cylinder {
-        /// Centre.
+        /// Centre (m).
         center: [f64; 3],
-        /// Axis direction.
+        /// Axis direction (normalized on use).
         axis: [f64; 3],
-        /// Radius.
+        /// Radius (m).
         radius: f64,
-        /// Half its length.
+        /// Half its length (m).
         half_length: f64,
     },
     /// Union of two regions.
@@ -243,13 +243,13 @@ pub struct SettingsFile {
     pub step_fraction: Option<f64>,
     /// Verlet skin (fraction of d).
     pub skin: Option<f64>,
-    /// Friction coefficient of contacts.
+    /// Friction coefficient μ of contacts (dimensionless).
     pub friction: Option<f64>,
-    /// Pair viscous damping (fraction of critical).
+    /// Pair viscous damping α (fraction of critical, dimensionless).
     pub pair_damping: Option<f64>,
-    /// Local numerical damping.
+    /// Local numerical damping coefficient a (Cundall; dimensionless, 0 ≤ a < 1).
     pub local_damping: Option<f64>,
-    /// Mass scaling factor.
+    /// Mass scaling factor s (dimensionless, ≥ 1).
     pub mass_scaling: Option<f64>,
     /// Worker threads (1: sequential).
     pub threads: Option<usize>,

@@ -118,7 +118,7 @@ impl Material {
     pub fn young(&self) -> f64 {
         9.0 * self.bulk * self.shear / (3.0 * self.bulk + self.shear)
     }
-    /// Poisson's ratio ν = (3K − 2G)/(2(3K + G)).
+    /// Poisson's ratio ν = (3K − 2G)/(2(3K + G)) (dimensionless).
     pub fn poisson(&self) -> f64 {
         (3.0 * self.bulk - 2.0 * self.shear) / (2.0 * (3.0 * self.bulk + self.shear))
     }
@@ -157,7 +157,8 @@ pub struct LawCoefficients {
     /// Modulus of the mean-stress predictor, `Δσ_m = k_m Δθ` (Pa): K in 3D and plane strain,
     /// `λ* + G` in plane stress.
     pub k_m: f64,
-    /// The many-body coefficient D: `λ/K` (3D, plane strain) or `λ*/(λ* + G)` (plane stress).
+    /// The many-body coefficient D (dimensionless): `λ/K` (3D, plane strain) or `λ*/(λ* + G)`
+    /// (plane stress).
     pub d: f64,
     /// Whether σ_zz is tracked (2D plane strain).
     pub track_zz: bool,

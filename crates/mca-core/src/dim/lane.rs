@@ -193,7 +193,7 @@ impl Mul<f64> for V {
 
 /// What the law reads of a batch's automata, lane `k` for pair `k`: the new separation
 /// `d1 = x_j − x_i` (m) and its length `r1` (m), both sides' shear modulus `g` (Pa), many-body
-/// coefficient `d`, predicted mean-stress increment `dsm` (Pa), P-wave modulus `pm` (Pa) and
+/// coefficient `d` (dimensionless), predicted mean-stress increment `dsm` (Pa), P-wave modulus `pm` (Pa) and
 /// spin `w` (rad/s), and the pair's reduced mass `mr` (kg, read only with damping).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Inputs {
@@ -209,9 +209,9 @@ pub struct Inputs {
     pub gi: L,
     /// G of j (Pa).
     pub gj: L,
-    /// D of i.
+    /// Many-body coefficient D of i (dimensionless).
     pub di: L,
-    /// D of j.
+    /// Many-body coefficient D of j (dimensionless).
     pub dj: L,
     /// Δσ_m of i (Pa).
     pub dsmi: L,

@@ -16,7 +16,7 @@ use crate::pair::{Pair, PairKind};
 pub struct Side<D: Dim> {
     /// Shear modulus G (Pa).
     pub g: f64,
-    /// Many-body coefficient D.
+    /// Many-body coefficient D (dimensionless).
     pub d: f64,
     /// Predicted mean-stress increment Δσ_m of the automaton in this step (Pa).
     pub dsm: f64,
@@ -31,13 +31,13 @@ pub struct Side<D: Dim> {
 pub struct LawSettings {
     /// Time step (s).
     pub dt: f64,
-    /// Friction coefficient μ of unbonded contacts.
+    /// Friction coefficient μ of unbonded contacts (dimensionless).
     pub friction: f64,
     /// Whether bonded pairs resist relative rotation.
     pub rotational_resistance: bool,
     /// 2D thickness h (m), 0 in 3D: sets the contact face size ℓ (`ℓ = S/h` in 2D, `√S` in 3D).
     pub thickness_2d: f64,
-    /// Fraction of critical damping α of the pair viscous damping.
+    /// Fraction of critical damping α of the pair viscous damping (dimensionless).
     pub damping: f64,
     /// Bonds may be partly broken (a scene with fracture): weigh their forces by φ.
     pub partial_bonds: bool,
@@ -62,8 +62,8 @@ pub struct PairOutput<D: Dim> {
 }
 
 impl<D: Dim> PairOutput<D> {
-    /// Equivalent strain increment of the pair in this step, `√(Δr² + |Δu_t|²/3)/r₀`, for the
-    /// pair's distance `r0` (m) at the start of the step.
+    /// Equivalent strain increment of the pair in this step, `√(Δr² + |Δu_t|²/3)/r₀`
+    /// (dimensionless), for the pair's distance `r0` (m) at the start of the step.
     pub fn strain_increment(&self, r0: f64) -> f64 {
         (self.dr * self.dr + self.du_t.norm2() / 3.0).sqrt() / r0
     }
@@ -109,9 +109,9 @@ pub fn update_pair<D: Dim>(
 /// direction, or the face normal in finite-strain scenes).
 #[derive(Clone, Copy, Debug)]
 pub struct Kinematics<D: Dim> {
-    /// New normal.
+    /// New normal (unit vector).
     pub n1: D::Vector,
-    /// Mid-step normal (twist axis).
+    /// Mid-step normal (unit vector; the twist axis).
     pub nh: D::Vector,
     /// New bond length r (m).
     pub r1: f64,

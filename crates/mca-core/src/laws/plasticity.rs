@@ -262,9 +262,9 @@ impl Plasticity {
 /// Result of a radial return.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Return {
-    /// Scaling factor of the deviator, `M = σ_Y(ε_p + Δε_p)/σ_int` (1: elastic).
+    /// Scaling factor of the deviator, `M = σ_Y(ε_p + Δε_p)/σ_int` (dimensionless; 1: elastic).
     pub factor: f64,
-    /// Plastic strain increment Δε_p.
+    /// Plastic strain increment Δε_p (dimensionless).
     pub dep: f64,
     /// Plastic work density `∫ σ_Y dε_p` of the increment (J/m³).
     pub work: f64,

@@ -89,7 +89,8 @@ impl<D: Dim> Simulation<D> {
     pub fn von_mises(&self, i: usize) -> f64 {
         self.stresses()[i].von_mises()
     }
-    /// Equivalent plastic strain of each automaton (empty in a scene without plasticity).
+    /// Equivalent plastic strain of each automaton (dimensionless; empty in a scene without
+    /// plasticity).
     pub fn plastic_strain(&self) -> &[f64] {
         self.plastic
             .as_ref()
