@@ -16,14 +16,14 @@ pub struct Plates {
     pub length: f64,
     /// Width across the weld of both plates together, y (m; default 10e-3).
     pub width: f64,
-    /// Automaton size d (m). Not published; the quick profile uses 2.5e-4.
+    /// Automaton size d (m). Not published; the quick profile uses 2.5e-4, the paper profile
+    /// (`fsw2d --paper`) 1e-4.
     ///
-    /// Recommended (docs/accuracy.md, study *Resolution — the 2D welding metrics*, three
-    /// replicas from 0.5 to 0.1 mm): compare runs at one resolution only. From 0.15 to 0.1 mm
-    /// (`fsw2d --paper`) the porosity moves by +8.6 % at 0.3 standard errors, no change three
-    /// replicas can resolve; the intense-transfer share still rises (+21 %) and its filtered
-    /// counterpart [`WeldMetrics::sampled_transfer`] still falls (−10 %): no resolution run
-    /// makes the transfer metrics converge.
+    /// Recommended: compare runs at one resolution only. Between the two finest resolutions
+    /// studied the porosity no longer changes by more than three replicas can resolve, while the
+    /// intense-transfer share and its filtered counterpart [`WeldMetrics::sampled_transfer`]
+    /// still move: the transfer metrics do not converge in the range studied (docs/accuracy.md,
+    /// study *Resolution — the 2D welding metrics*, and *Recommended defaults*).
     pub spacing: f64,
     /// Pin diameter (m; 3e-3).
     pub pin_diameter: f64,
@@ -262,9 +262,9 @@ pub enum Stage {
 pub struct Sample {
     /// Pin path S (m).
     pub path: f64,
-    /// Bonded pairs.
+    /// Bonded pairs (count).
     pub bonded: usize,
-    /// Tool loads at that step.
+    /// Tool loads at that step (torque N·m, force N, power W).
     pub loads: ToolLoads,
     /// Peak temperature (K).
     pub t_max: f64,
@@ -568,13 +568,15 @@ impl<D: Dim> Weld<D> {
 /// The welding metrics of a run (fsw-scenes.md, Metrics), evaluated by [`Weld::metrics`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct WeldMetrics {
-    /// Weld porosity in the band |y| < R behind the pin, from past the start hole to the pin's
-    /// wake, with that band's x range (m); `None` when the travel is too short for one.
+    /// Weld porosity (dimensionless) in the band |y| < R behind the pin, from past the start
+    /// hole to the pin's wake, with that band's x range (m): `(porosity, x0, x1)`; `None` when
+    /// the travel is too short for one.
     pub porosity: Option<(f64, f64, f64)>,
-    /// Mass transfer over the welding stage (integral displacement / pin circumference).
+    /// Mass transfer over the welding stage, in units of d/L_tool (integral displacement over
+    /// pin circumference, dimensionless).
     pub mass_transfer: crate::metrics::MassTransfer,
-    /// Median d/L_tool of automata farther than one pin diameter from the joint: the part of the
-    /// integral displacement that is vibration, not transport.
+    /// Median d/L_tool (dimensionless) of automata farther than one pin diameter from the joint:
+    /// the part of the integral displacement that is vibration, not transport.
     pub vibration_floor: f64,
     /// Mass transfer of the trajectories sampled every 1/16 revolution ([`Weld::sampled`],
     /// [`SampledPath`]) instead of `∫|v| dt`: the same histogram and thresholds without the
@@ -582,25 +584,28 @@ pub struct WeldMetrics {
     pub sampled_transfer: crate::metrics::MassTransfer,
     /// The sampled path's median d/L_tool far from the joint, as `vibration_floor`.
     pub sampled_floor: f64,
-    /// Mixing profile across the weld in the porosity band (y, fraction of plate 1, count).
+    /// Mixing profile across the weld in the porosity band: (y (m), fraction of plate 1,
+    /// count) per bin.
     pub mixing_profile: Vec<(f64, f64, usize)>,
-    /// Mixing index (0 unmixed, 1 fully mixed).
+    /// Mixing index (dimensionless; 0 unmixed, 1 fully mixed).
     pub mixing_index: f64,
     /// Stirred zone widths on the advancing / retreating side: the 95 % quantile of the initial
     /// distance from the joint of the automata now farther than one automaton size from where
     /// they started (m).
     pub stirred: crate::metrics::StirredWidth,
-    /// Peak temperature and its offset from the pin centre.
+    /// Peak temperature (K) and its offset from the pin centre (m).
     pub peak: crate::metrics::Peak<2>,
     /// Where the peak sits: ("front"/"behind", "advancing"/"retreating").
     pub peak_side: (&'static str, &'static str),
     /// Slope of `N_l(S)` after one pin diameter of travel (or half the travel), pairs/m.
     pub nl_slope: Option<f64>,
-    /// Mean tool loads over the second half of the welding stage.
+    /// Mean tool loads over the second half of the welding stage (torque N·m, force N, power
+    /// W).
     pub mean_loads: ToolLoads,
-    /// Largest kinetic to stored energy ratio while welding.
+    /// Largest kinetic to stored energy ratio while welding (dimensionless).
     pub kinetic_ratio: f64,
-    /// Mean share of the automata asleep while welding (sleeping regions; 0 when off).
+    /// Mean share of the automata asleep while welding (dimensionless; sleeping regions, 0 when
+    /// off).
     pub asleep_share: f64,
 }
 

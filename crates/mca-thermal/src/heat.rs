@@ -41,9 +41,10 @@ pub struct HeatSettings {
     pub contact_factor: f64,
     /// Taylor–Quinney fraction β of plastic work turned into heat, in [0, 1] (default 1).
     pub taylor_quinney: f64,
-    /// Time integration of conduction. Recommended: the default explicit solver with automatic
-    /// super-cycling — the most accurate and, up to 1e5 automata, the cheapest; implicit only to
-    /// cover long intervals in few steps (docs/accuracy.md, study *Heat*).
+    /// Time integration of conduction (default [`Solver::Explicit`] at 0.9 of the stability
+    /// bound). Recommended: the default, with its automatic super-cycling; implicit only to cover
+    /// long intervals in few steps (docs/accuracy.md, study *Heat: explicit sub-cycled against
+    /// implicit backward Euler*, and *Recommended defaults*).
     pub solver: Solver,
     /// Initial temperature of every automaton (K, default 293.15).
     pub initial_temperature: f64,
