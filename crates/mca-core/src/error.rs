@@ -49,7 +49,7 @@ pub enum McaError {
         critical: f64,
         /// What sets the critical step.
         mode: String,
-        /// Default safety fraction.
+        /// Default safety fraction (dimensionless, of the critical step).
         fraction: f64,
     },
     /// An index is out of range (an automaton, a group, a material).

@@ -93,7 +93,7 @@ impl<D: Dim> Pair<D> {
         self.r - self.q_ij
     }
 
-    /// Bonded fraction φ of a bonded pair (1 for any other kind).
+    /// Bonded fraction φ of a bonded pair (dimensionless, in [0, 1]; 1 for any other kind).
     #[inline(always)]
     pub fn phi(&self) -> f64 {
         if self.kind == PairKind::Bonded {

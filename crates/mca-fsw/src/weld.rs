@@ -773,7 +773,7 @@ pub struct Findings3 {
     pub width: f64,
     /// Mean through-thickness displacement `|z − z₀|` of those stirred automata (m).
     pub dz_mean: f64,
-    /// The share of them moved by more than half a spacing through the thickness.
+    /// The share (dimensionless) of them moved by more than half a spacing through the thickness.
     pub dz_share: f64,
     /// Bonds broken over the run.
     pub broken: u64,

@@ -193,8 +193,8 @@ impl Mul<f64> for V {
 
 /// What the law reads of a batch's automata, lane `k` for pair `k`: the new separation
 /// `d1 = x_j − x_i` (m) and its length `r1` (m), both sides' shear modulus `g` (Pa), many-body
-/// coefficient `d` (dimensionless), predicted mean-stress increment `dsm` (Pa), P-wave modulus `pm` (Pa) and
-/// spin `w` (rad/s), and the pair's reduced mass `mr` (kg, read only with damping).
+/// coefficient `d` (dimensionless), predicted mean-stress increment `dsm` (Pa), P-wave modulus
+/// `pm` (Pa) and spin `w` (rad/s), and the pair's reduced mass `mr` (kg, read only with damping).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Inputs {
     /// `d1` (m).
