@@ -9,45 +9,63 @@
 //! the formulation as implemented, with every choice.
 //!
 //! Units are SI throughout; tension is positive.
+//!
+//! ## Where to start
+//!
+//! - [`prelude`]: the one import of a typical program.
+//! - [`SceneBuilder`] → [`Scene`]: materials ([`Material`], with [`Plasticity`] and
+//!   [`Fracture`]), bodies cut from a [`Lattice`] by a [`Region`], interfaces, groups.
+//! - [`Simulation`]: the running state — [`Simulation::step`], boundary conditions
+//!   ([`Simulation::fix`], [`Simulation::prescribe`], ...), outputs (positions, stresses, the
+//!   [`EnergyLedger`], bond events), checkpoints ([`checkpoint`]), and how a step runs
+//!   ([`Simulation::plan`], [`StepPlan`]); tuned by [`Settings`].
+//! - [`laws`]: the constitutive laws, one per file; [`dim`]: the 2D/3D seam;
+//!   [`output`]: VTK and CSV.
+//!
+//! The modules below the top level that are not listed here are internal.
 #![warn(missing_docs)]
 
 pub mod checkpoint;
 pub mod dim;
-pub mod energy;
-pub mod error;
+mod energy;
+mod error;
 pub mod exec;
 pub mod laws;
-pub mod material;
+mod material;
 pub mod neighbor;
-pub mod order;
+mod order;
 pub mod output;
-pub mod packing;
+mod packing;
 pub mod pair;
-pub mod region;
-pub mod scene;
-pub mod simulation;
+mod region;
+mod scene;
+mod simulation;
 pub mod sleep;
 
 pub use exec::lanes;
 pub use laws::{finite_strain, plasticity};
-pub use simulation::timestep;
 
+pub use dim::PeriodicAxis;
 pub use dim::{Dim, Linear, Sym3, D2, D3};
 pub use energy::EnergyLedger;
 pub use error::{McaError, Result};
 pub use material::{BreakLaw, Fracture, LawCoefficients, Material, PlaneMode};
+pub use order::morton_key;
 pub use order::Permutation;
 pub use packing::{Lattice, Packing};
 pub use pair::{Pair, PairKind};
 pub use plasticity::{Hardening, Plasticity};
 pub use region::Region;
-pub use scene::{BodyId, GroupId, Interface, MaterialId, Scene, SceneBuilder};
+pub use scene::{
+    available_memory, bytes_per_automaton, BodyId, BondSpec, GroupId, Interface, MaterialId, Scene,
+    SceneBuilder, Site,
+};
+pub use simulation::timestep::{lattice_critical_step, CriticalStep};
 pub use simulation::{
     BondEvent, BreakMode, EventKind, Exec, ExternalField, HeatSources, Kernel, Motion, Parallelism,
     Settings, Simulation, StageTimes, StepPlan, Stresses,
 };
 pub use sleep::Sleep;
-pub use timestep::{lattice_critical_step, CriticalStep};
 
 /// Everything a typical user needs, in one import.
 pub mod prelude {
