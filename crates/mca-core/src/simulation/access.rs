@@ -5,11 +5,11 @@ impl<D: Dim> Simulation<D> {
 
     /// Number of automata.
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.automata.x.len()
     }
     /// Whether there are no automata.
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.automata.x.is_empty()
     }
     /// Time step Δt (s).
     pub fn dt(&self) -> f64 {
@@ -29,31 +29,31 @@ impl<D: Dim> Simulation<D> {
     }
     /// Positions (m).
     pub fn positions(&self) -> &[D::Vector] {
-        &self.x
+        &self.automata.x
     }
     /// Positions at creation (m).
     pub fn reference_positions(&self) -> &[D::Vector] {
-        &self.x_ref
+        &self.automata.x_ref
     }
     /// Velocities (m/s).
     pub fn velocities(&self) -> &[D::Vector] {
-        &self.v
+        &self.automata.v
     }
     /// Angular velocities (rad/s; a scalar about z in 2D).
     pub fn angular_velocities(&self) -> &[D::Angular] {
-        &self.w
+        &self.automata.w
     }
     /// Orientations (rad in 2D; unit quaternions in 3D).
     pub fn orientations(&self) -> &[D::Rotation] {
-        &self.rot
+        &self.automata.rot
     }
     /// Internal forces (N) from the last step.
     pub fn forces(&self) -> &[D::Vector] {
-        &self.f
+        &self.automata.f
     }
     /// Torques (N·m) from the last step.
     pub fn torques(&self) -> &[D::Angular] {
-        &self.torque
+        &self.automata.torque
     }
     /// Stress tensors (Pa), homogenized from the pairs (docs/theory.md §3); in 2D plane strain with
     /// the tracked σ_zz. A scene whose step does not read them (elastic, without finite-strain
@@ -63,7 +63,7 @@ impl<D: Dim> Simulation<D> {
     pub fn stresses(&self) -> &[Sym3] {
         let od = &self.on_demand;
         if !od.stale {
-            return &self.stress;
+            return &self.automata.stress;
         }
         od.cache.get_or_init(|| {
             let mut out = std::mem::take(
@@ -107,11 +107,11 @@ impl<D: Dim> Simulation<D> {
     /// Set the temperature (K) of every automaton for temperature-dependent yield (the thermal
     /// crate's hook); ignored in a scene without plasticity.
     pub fn set_temperatures(&mut self, t: &[f64]) -> Result<()> {
-        if t.len() != self.x.len() {
+        if t.len() != self.automata.x.len() {
             return Err(McaError::Invalid(format!(
                 "{} temperatures for {} automata",
                 t.len(),
-                self.x.len()
+                self.automata.x.len()
             )));
         }
         if let Some(p) = self.plastic.as_mut() {
@@ -122,17 +122,17 @@ impl<D: Dim> Simulation<D> {
     }
     /// Masses (kg).
     pub fn masses(&self) -> &[f64] {
-        &self.mass
+        &self.automata.mass
     }
     /// Moments of inertia (kg·m²).
     pub fn inertias(&self) -> &[f64] {
-        &self.inertia
+        &self.automata.inertia
     }
     /// Start recording the dissipated mechanical energy of every automaton (for a thermal
     /// model). Costs one pass over the pairs per step; scenes without heat never pay it.
     pub fn enable_heat_sources(&mut self) {
         if self.heat.is_none() {
-            let n = self.x.len();
+            let n = self.automata.x.len();
             self.heat = Some(HeatSources {
                 plastic: vec![0.0; n],
                 dissipated: vec![0.0; n],
@@ -211,19 +211,19 @@ impl<D: Dim> Simulation<D> {
 
     /// Volumes Ω (m³).
     pub fn volumes(&self) -> &[f64] {
-        &self.volume
+        &self.automata.volume
     }
     /// Diameters d (m).
     pub fn diameters(&self) -> &[f64] {
-        &self.diameter
+        &self.automata.diameter
     }
     /// Packing each automaton was cut from.
     pub fn packings(&self) -> &[crate::packing::Packing] {
-        &self.packing
+        &self.automata.packing
     }
     /// Body of automaton `i`.
     pub fn body_of(&self, i: usize) -> BodyId {
-        BodyId(self.body[i])
+        BodyId(self.automata.body[i])
     }
     /// Body names.
     pub fn body_names(&self) -> &[String] {
@@ -235,7 +235,7 @@ impl<D: Dim> Simulation<D> {
     }
     /// Material index of each automaton.
     pub fn material_of(&self, i: usize) -> usize {
-        self.material[i] as usize
+        self.automata.material[i] as usize
     }
     /// Members of a group.
     pub fn group(&self, g: GroupId) -> Result<&[u32]> {
@@ -278,7 +278,7 @@ impl<D: Dim> Simulation<D> {
     }
     /// Number of bonded pairs of each automaton.
     pub fn bond_counts(&self) -> Vec<u32> {
-        let mut c = vec![0u32; self.x.len()];
+        let mut c = vec![0u32; self.automata.x.len()];
         for p in self.pairs.iter().filter(|p| p.is_bonded()) {
             c[p.i as usize] += 1;
             c[p.j as usize] += 1;
@@ -296,8 +296,8 @@ impl<D: Dim> Simulation<D> {
     /// Total linear momentum (kg·m/s).
     pub fn momentum(&self) -> D::Vector {
         let mut p = D::zero();
-        for i in 0..self.x.len() {
-            p += self.v[i] * self.mass[i];
+        for i in 0..self.automata.x.len() {
+            p += self.automata.v[i] * self.automata.mass[i];
         }
         p
     }
@@ -305,7 +305,7 @@ impl<D: Dim> Simulation<D> {
     pub fn group_force(&self, g: GroupId) -> Result<D::Vector> {
         let mut f = D::zero();
         for &i in self.group(g)? {
-            f += self.f[i as usize];
+            f += self.automata.f[i as usize];
         }
         Ok(f)
     }
@@ -315,7 +315,7 @@ impl<D: Dim> Simulation<D> {
         let mut f = D::zero();
         for p in self.pairs.iter().filter(|p| p.is_active()) {
             let (i, j) = (p.i as usize, p.j as usize);
-            let xi = self.x[i][axis];
+            let xi = self.automata.x[i][axis];
             let xj = xi + self.separation(i, j)[axis];
             let wrap = |x: f64| match self.periodic.get(axis).copied().flatten() {
                 Some(pa) => pa.origin + (x - pa.origin).rem_euclid(pa.length),
@@ -349,20 +349,7 @@ impl<D: Dim> Simulation<D> {
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         let v = size_of::<D::Vector>();
-        let a = size_of::<D::Angular>();
-        let n = self.x.capacity();
-        n * (5 * v + 2 * a + size_of::<D::Rotation>() + size_of::<Sym3>())
-            + (self.mass.capacity() + self.inv_mass.capacity() + self.inertia.capacity())
-                * size_of::<f64>()
-            + (self.volume.capacity() + self.diameter.capacity() + self.face_area.capacity())
-                * size_of::<f64>()
-            + (self.szz.capacity() + self.dsm.capacity()) * size_of::<f64>()
-            + self.material.capacity() * 2
-            + self.body.capacity() * 2
-            + self.scene_index.capacity() * 4
-            + self.kind.capacity()
-            + self.packing.capacity()
-            + (self.f_ext.capacity() + self.f_field.capacity()) * v
+        self.automata.memory_bytes()
             + self.plastic.as_ref().map_or(0, |p| {
                 (p.ep.capacity()
                     + p.wp.capacity()
@@ -421,10 +408,10 @@ impl<D: Dim> Simulation<D> {
         if !v.is_finite() {
             return Err(McaError::Invalid(format!("velocity {v:?} is not finite")));
         }
-        let m = self.mass[i];
-        self.ledger.external += 0.5 * m * (v.norm2() - self.v[i].norm2());
-        self.ledger.kinetic += 0.5 * m * (v.norm2() - self.v[i].norm2());
-        self.v[i] = v;
+        let m = self.automata.mass[i];
+        self.ledger.external += 0.5 * m * (v.norm2() - self.automata.v[i].norm2());
+        self.ledger.kinetic += 0.5 * m * (v.norm2() - self.automata.v[i].norm2());
+        self.automata.v[i] = v;
         Ok(())
     }
     /// Set the angular velocity of automaton `i` (rad/s); booked as external work.
@@ -435,33 +422,33 @@ impl<D: Dim> Simulation<D> {
                 "angular velocity {w:?} is not finite"
             )));
         }
-        let j = self.inertia[i];
-        self.ledger.external += 0.5 * j * (w.norm2() - self.w[i].norm2());
-        self.ledger.kinetic += 0.5 * j * (w.norm2() - self.w[i].norm2());
-        self.w[i] = w;
+        let j = self.automata.inertia[i];
+        self.ledger.external += 0.5 * j * (w.norm2() - self.automata.w[i].norm2());
+        self.ledger.kinetic += 0.5 * j * (w.norm2() - self.automata.w[i].norm2());
+        self.automata.w[i] = w;
         Ok(())
     }
     /// Overwrite the position of automaton `i` (m) without booking energy (for tests of the
     /// stability guard and for corrupt-state experiments).
     pub fn set_position_raw(&mut self, i: usize, x: D::Vector) -> Result<()> {
         self.check_index(i)?;
-        self.x[i] = x;
+        self.automata.x[i] = x;
         Ok(())
     }
     /// Overwrite the velocity of automaton `i` (m/s) without booking energy (fault injection).
     pub fn set_velocity_raw(&mut self, i: usize, v: D::Vector) -> Result<()> {
         self.check_index(i)?;
-        self.v[i] = v;
+        self.automata.v[i] = v;
         Ok(())
     }
     pub(super) fn check_index(&self, i: usize) -> Result<()> {
-        if i < self.x.len() {
+        if i < self.automata.x.len() {
             Ok(())
         } else {
             Err(McaError::BadIndex {
                 what: "automaton",
                 index: i,
-                len: self.x.len(),
+                len: self.automata.x.len(),
             })
         }
     }
@@ -478,21 +465,24 @@ impl<D: Dim> Simulation<D> {
         for (k, p) in self.pairs.iter_mut().enumerate() {
             let d = Self::min_image(
                 &self.periodic,
-                self.x_ref[p.j as usize] - self.x_ref[p.i as usize],
+                self.automata.x_ref[p.j as usize] - self.automata.x_ref[p.i as usize],
             );
             let r = d.norm2().sqrt();
-            let (di, dj) = (self.diameter[p.i as usize], self.diameter[p.j as usize]);
+            let (di, dj) = (
+                self.automata.diameter[p.i as usize],
+                self.automata.diameter[p.j as usize],
+            );
             *p = Pair::new(p.i, p.j, p.kind, d * (1.0 / r), r, di, dj, p.area);
             let _ = k;
         }
-        for i in 0..self.x.len() {
-            self.x[i] = self.x_ref[i] + u[i];
-            self.w[i] = phi[i];
+        for i in 0..self.automata.x.len() {
+            self.automata.x[i] = self.automata.x_ref[i] + u[i];
+            self.automata.w[i] = phi[i];
         }
-        if !self.szz.is_empty() {
-            self.szz.iter_mut().for_each(|z| *z = 0.0);
+        if !self.automata.szz.is_empty() {
+            self.automata.szz.iter_mut().for_each(|z| *z = 0.0);
         }
         self.compute_forces(1.0);
-        (self.f.clone(), self.torque.clone())
+        (self.automata.f.clone(), self.automata.torque.clone())
     }
 }

@@ -31,7 +31,7 @@ impl<D: Dim> Simulation<D> {
         }
         self.motions.retain(|g| !g.members.is_empty());
         for &i in members {
-            self.kind[i as usize] = FREE;
+            self.automata.kind[i as usize] = FREE;
         }
     }
 
@@ -41,11 +41,12 @@ impl<D: Dim> Simulation<D> {
         self.release_members(&m);
         for &i in &m {
             let i = i as usize;
-            self.kind[i] = FIXED;
-            self.ledger.external -=
-                0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
-            self.v[i] = D::zero();
-            self.w[i] = D::Angular::default();
+            self.automata.kind[i] = FIXED;
+            self.ledger.external -= 0.5
+                * (self.automata.mass[i] * self.automata.v[i].norm2()
+                    + self.automata.inertia[i] * self.automata.w[i].norm2());
+            self.automata.v[i] = D::zero();
+            self.automata.w[i] = D::Angular::default();
         }
         Ok(())
     }
@@ -63,9 +64,9 @@ impl<D: Dim> Simulation<D> {
         }
         let m = self.members(g)?;
         self.release_members(&m);
-        let x_ref = m.iter().map(|&i| self.x[i as usize]).collect();
+        let x_ref = m.iter().map(|&i| self.automata.x[i as usize]).collect();
         for &i in &m {
-            self.kind[i as usize] = MOVED;
+            self.automata.kind[i as usize] = MOVED;
         }
         if let Some(sl) = self.sleep.as_mut() {
             // Moved from the next step on: awake now, so their pairs are computed in it.
@@ -106,19 +107,19 @@ impl<D: Dim> Simulation<D> {
             )));
         }
         let m = self.members(g)?;
-        if self.f_ext.is_empty() {
-            self.f_ext = vec![D::zero(); self.x.len()];
+        if self.automata.f_ext.is_empty() {
+            self.automata.f_ext = vec![D::zero(); self.automata.x.len()];
         }
         if let Some(k) = self.forces.iter().position(|(mm, _)| *mm == m) {
             let old = self.forces[k].1 * (1.0 / m.len() as f64);
             for &i in &m {
-                self.f_ext[i as usize] -= old;
+                self.automata.f_ext[i as usize] -= old;
             }
             self.forces.remove(k);
         }
         let per = force * (1.0 / m.len() as f64);
         for &i in &m {
-            self.f_ext[i as usize] += per;
+            self.automata.f_ext[i as usize] += per;
         }
         self.forces.push((m, force));
         Ok(())
@@ -148,7 +149,7 @@ impl<D: Dim> Simulation<D> {
         }
         let s = 1.0 + strain;
         self.cell_deformed = true;
-        for x in &mut self.x {
+        for x in &mut self.automata.x {
             x[axis] = p.origin + (x[axis] - p.origin) * s;
         }
         for g in &mut self.motions {

@@ -60,29 +60,7 @@ impl<D: Dim> Simulation<D> {
             plane,
             thickness,
             settings,
-            x,
-            x_ref,
-            v,
-            f,
-            rot,
-            w: spin,
-            torque,
-            inv_mass,
-            mass,
-            inertia,
-            volume,
-            diameter,
-            face_area,
-            packing,
-            material,
-            body,
-            scene_index,
-            stress,
-            szz,
-            dsm,
-            kind,
-            f_ext,
-            f_field,
+            automata,
             plastic,
             faces,
             heat,
@@ -144,34 +122,9 @@ impl<D: Dim> Simulation<D> {
         } else {
             settings.put(w);
         }
-        x.put(w);
-        x_ref.put(w);
-        v.put(w);
-        f.put(w);
-        rot.put(w);
-        spin.put(w);
-        torque.put(w);
-        inv_mass.put(w);
-        mass.put(w);
-        inertia.put(w);
-        volume.put(w);
-        diameter.put(w);
-        face_area.put(w);
-        packing.put(w);
-        material.put(w);
-        body.put(w);
-        scene_index.put(w);
-        // (Computed from the pairs if the step left them to be read on demand.)
-        if on_demand.stale {
-            self.stresses().to_vec().put(w);
-        } else {
-            stress.put(w);
-        }
-        szz.put(w);
-        dsm.put(w);
-        kind.put(w);
-        f_ext.put(w);
-        f_field.put(w);
+        // (The stresses computed from the pairs if the step left them to be read on demand.)
+        let lazy = on_demand.stale.then(|| self.stresses().to_vec());
+        automata.encode(w, lazy.as_ref());
         plastic.put(w);
         faces.put(w);
         heat.put(w);
@@ -262,29 +215,7 @@ impl<D: Dim> Simulation<D> {
             plane: Codec::get(r)?,
             thickness: Codec::get(r)?,
             settings: Codec::get(r)?,
-            x: Codec::get(r)?,
-            x_ref: Codec::get(r)?,
-            v: Codec::get(r)?,
-            f: Codec::get(r)?,
-            rot: Codec::get(r)?,
-            w: Codec::get(r)?,
-            torque: Codec::get(r)?,
-            inv_mass: Codec::get(r)?,
-            mass: Codec::get(r)?,
-            inertia: Codec::get(r)?,
-            volume: Codec::get(r)?,
-            diameter: Codec::get(r)?,
-            face_area: Codec::get(r)?,
-            packing: Codec::get(r)?,
-            material: Codec::get(r)?,
-            body: Codec::get(r)?,
-            scene_index: Codec::get(r)?,
-            stress: Codec::get(r)?,
-            szz: Codec::get(r)?,
-            dsm: Codec::get(r)?,
-            kind: Codec::get(r)?,
-            f_ext: Codec::get(r)?,
-            f_field: Codec::get(r)?,
+            automata: Automata::decode(r)?,
             plastic: Codec::get(r)?,
             faces: Codec::get(r)?,
             heat: Codec::get(r)?,
@@ -321,7 +252,7 @@ impl<D: Dim> Simulation<D> {
             plan_override: None,
         }
         .checked(r)?;
-        pair_blocks(&sim.pairs, sim.x.len(), &mut sim.ws.block_end);
+        pair_blocks(&sim.pairs, sim.automata.x.len(), &mut sim.ws.block_end);
         sim.set_parallelism(sim.settings.parallelism)?;
         Ok(sim)
     }
@@ -329,27 +260,27 @@ impl<D: Dim> Simulation<D> {
     /// Cross-check the lengths of a decoded state, so a damaged file can never index out of
     /// bounds later.
     pub(super) fn checked(self, r: &crate::checkpoint::Reader<'_>) -> Result<Self> {
-        let n = self.x.len();
+        let n = self.automata.x.len();
         let per_automaton = [
-            self.x_ref.len(),
-            self.v.len(),
-            self.f.len(),
-            self.rot.len(),
-            self.w.len(),
-            self.torque.len(),
-            self.inv_mass.len(),
-            self.mass.len(),
-            self.inertia.len(),
-            self.volume.len(),
-            self.diameter.len(),
-            self.face_area.len(),
-            self.packing.len(),
-            self.material.len(),
-            self.body.len(),
-            self.scene_index.len(),
-            self.stress.len(),
-            self.dsm.len(),
-            self.kind.len(),
+            self.automata.x_ref.len(),
+            self.automata.v.len(),
+            self.automata.f.len(),
+            self.automata.rot.len(),
+            self.automata.w.len(),
+            self.automata.torque.len(),
+            self.automata.inv_mass.len(),
+            self.automata.mass.len(),
+            self.automata.inertia.len(),
+            self.automata.volume.len(),
+            self.automata.diameter.len(),
+            self.automata.face_area.len(),
+            self.automata.packing.len(),
+            self.automata.material.len(),
+            self.automata.body.len(),
+            self.automata.scene_index.len(),
+            self.automata.stress.len(),
+            self.automata.dsm.len(),
+            self.automata.kind.len(),
             self.x_build.len(),
         ];
         let np = self.pairs.len();
@@ -358,6 +289,7 @@ impl<D: Dim> Simulation<D> {
             .iter()
             .any(|p| p.i as usize >= n || p.j as usize >= n);
         let bad_material = self
+            .automata
             .material
             .iter()
             .any(|&m| m as usize >= self.materials.len());

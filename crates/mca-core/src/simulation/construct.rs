@@ -84,17 +84,9 @@ impl<D: Dim> Simulation<D> {
         let track_zz = D::N == 2 && plane == PlaneMode::Strain;
         let pool = exec::make_pool(settings.parallelism)?;
         let finite_strain = settings.finite_strain;
-        let mut sim = Simulation {
-            materials: scene.materials.clone(),
-            coeffs,
-            bodies: scene.bodies.clone(),
-            groups: scene.groups.clone(),
-            periodic: scene.periodic,
-            plane,
-            thickness: scene.thickness,
-            settings,
+        let x_build = x.clone();
+        let automata = Automata {
             x_ref: x.clone(),
-            x_build: x.clone(),
             x,
             v: vec![D::zero(); n],
             f: vec![D::zero(); n],
@@ -117,6 +109,18 @@ impl<D: Dim> Simulation<D> {
             kind: vec![FREE; n],
             f_ext: Vec::new(),
             f_field: Vec::new(),
+        };
+        let mut sim = Simulation {
+            materials: scene.materials.clone(),
+            coeffs,
+            bodies: scene.bodies.clone(),
+            groups: scene.groups.clone(),
+            periodic: scene.periodic,
+            plane,
+            thickness: scene.thickness,
+            settings,
+            automata,
+            x_build,
             plastic: if scene.materials.iter().any(|m| m.plasticity.is_some()) {
                 Some(PlasticState {
                     ep: vec![0.0; n],
@@ -184,8 +188,8 @@ impl<D: Dim> Simulation<D> {
                 PairKind::Bonded,
                 d * (1.0 / r),
                 r,
-                sim.diameter[b.i as usize],
-                sim.diameter[b.j as usize],
+                sim.automata.diameter[b.i as usize],
+                sim.automata.diameter[b.j as usize],
                 b.area,
             ));
         }
@@ -207,14 +211,14 @@ impl<D: Dim> Simulation<D> {
     pub(super) fn set_domain(&mut self) {
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
-        for p in &self.x {
+        for p in &self.automata.x {
             let c = D::to3(p);
             for k in 0..D::N {
                 lo[k] = lo[k].min(c[k]);
                 hi[k] = hi[k].max(c[k]);
             }
         }
-        let dmax = self.diameter.iter().fold(0.0f64, |a, &d| a.max(d));
+        let dmax = self.automata.diameter.iter().fold(0.0f64, |a, &d| a.max(d));
         let ext = (0..D::N).fold(0.0f64, |a, k| a.max(hi[k] - lo[k]));
         let margin = ext.max(100.0 * dmax);
         for k in 0..3 {

@@ -100,11 +100,11 @@ impl<D: Dim> Simulation<D> {
 
     /// Separation `x_j − x_i` (m), minimum image on periodic axes.
     pub fn separation(&self, i: usize, j: usize) -> D::Vector {
-        Self::min_image(&self.periodic, self.x[j] - self.x[i])
+        Self::min_image(&self.periodic, self.automata.x[j] - self.automata.x[i])
     }
 
     pub(super) fn skin_length(&self) -> f64 {
-        self.settings.skin * self.diameter.iter().cloned().fold(0.0, f64::max)
+        self.settings.skin * self.automata.diameter.iter().cloned().fold(0.0, f64::max)
     }
 
     /// Rebuild the list of contact candidates (automata closer than the contact distance plus the
@@ -115,13 +115,13 @@ impl<D: Dim> Simulation<D> {
 
     pub(super) fn rebuild_contacts_impl(&mut self) {
         let t0 = Instant::now();
-        let n = self.x.len();
+        let n = self.automata.x.len();
         let skin = self.skin_length();
-        let dmax = self.diameter.iter().cloned().fold(0.0, f64::max);
+        let dmax = self.automata.diameter.iter().cloned().fold(0.0, f64::max);
         // (Buffers from the workspace: a rebuild allocates nothing once they have their size.)
         let mut pts = std::mem::take(&mut self.ws.points);
         pts.clear();
-        pts.extend(self.x.iter().map(|p| D::to3(p)));
+        pts.extend(self.automata.x.iter().map(|p| D::to3(p)));
         self.grid.build(&pts, dmax + skin, D::N, &self.periodic);
         self.ws.points = pts;
         // Bonded neighbours are excluded: the bonded partners j > i of i, from the adjacency
@@ -150,7 +150,7 @@ impl<D: Dim> Simulation<D> {
                     .iter()
                     .filter(|&&e| pairs[(e >> 1) as usize].is_bonded())
                     .count();
-                bonds < self.packing[i].coordination()
+                bonds < self.automata.packing[i].coordination()
             }));
         }
         let mut sorted = true;
@@ -159,11 +159,11 @@ impl<D: Dim> Simulation<D> {
                 continue;
             }
             row.clear();
-            let xi = self.x[i];
-            let di = self.diameter[i];
+            let xi = self.automata.x[i];
+            let di = self.automata.diameter[i];
             let per = self.periodic;
-            let x = &self.x;
-            let diam = &self.diameter;
+            let x = &self.automata.x;
+            let diam = &self.automata.diameter;
             let ex = &exposed;
             self.grid.for_each_near(i, D::N, &per, |j| {
                 // Above i: found here. Below i: found here only if j is not searched itself.
@@ -193,9 +193,9 @@ impl<D: Dim> Simulation<D> {
                     PairKind::Open,
                     d * (1.0 / r),
                     r,
-                    self.diameter[a],
-                    self.diameter[b],
-                    self.face_area[a].min(self.face_area[b]),
+                    self.automata.diameter[a],
+                    self.automata.diameter[b],
+                    self.automata.face_area[a].min(self.automata.face_area[b]),
                 ));
             }
         }
@@ -264,14 +264,14 @@ impl<D: Dim> Simulation<D> {
             sl.relive_all(self.pairs.iter().map(|p| (p.i, p.j)));
             sl.all_pairs = true;
         }
-        self.x_build.clone_from(&self.x);
+        self.x_build.clone_from(&self.automata.x);
         self.max_disp2 = 0.0;
         self.rebuilds += 1;
         self.times.neighbours += t0.elapsed().as_secs_f64();
     }
 
     pub(super) fn rebuild_adjacency(&mut self) {
-        let n = self.x.len();
+        let n = self.automata.x.len();
         let count = &mut self.adj_start;
         count.clear();
         count.resize(n + 1, 0);

@@ -4,7 +4,7 @@ impl<D: Dim> Simulation<D> {
     /// Per-automaton reference data of the finite-strain faces.
     pub(super) fn init_faces(&mut self) {
         use crate::laws::finite_strain::{embed, inverse_or_identity, outer};
-        let n = self.x.len();
+        let n = self.automata.x.len();
         let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
         let f = self.faces.as_mut().expect("faces on");
         for (p, fp) in self.pairs.iter().zip(&f.pairs) {
@@ -21,7 +21,7 @@ impl<D: Dim> Simulation<D> {
         f.f_prev = vec![nalgebra::Matrix3::identity(); n];
         f.f_now = vec![nalgebra::Matrix3::identity(); n];
         f.deps = vec![nalgebra::Matrix3::zeros(); n];
-        f.omega0 = self.volume.clone();
+        f.omega0 = self.automata.volume.clone();
     }
 
     /// Finite strain, before the law: each automaton's deformation gradient, volume and
@@ -31,7 +31,7 @@ impl<D: Dim> Simulation<D> {
         let Some(fs) = self.faces.as_mut() else {
             return;
         };
-        let n = self.x.len();
+        let n = self.automata.x.len();
         // Fit over the bonds the automaton has now (broken bonds drop out of the fit).
         let mut b = vec![nalgebra::Matrix3::<f64>::zeros(); n];
         let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
@@ -62,8 +62,8 @@ impl<D: Dim> Simulation<D> {
             if plane_stress {
                 // The thickness follows from plastic incompressibility and the elastic volume
                 // change tr σ/(3K): λ_z = (1 + (σ_xx + σ_yy)/(3K)) / det F_plane.
-                let k = self.materials[self.material[i] as usize].bulk;
-                let s = &self.stress[i];
+                let k = self.materials[self.automata.material[i] as usize].bulk;
+                let s = &self.automata.stress[i];
                 f[(2, 2)] = (1.0 + (s.xx + s.yy) / (3.0 * k)) / f.determinant();
             }
             let f = if f.determinant() > 0.0 && f[(2, 2)] > 0.0 {
@@ -75,7 +75,7 @@ impl<D: Dim> Simulation<D> {
             let l = (f - fs.f_prev[i]) * crate::laws::finite_strain::inverse_or_identity(&mid);
             fs.deps[i] = sym(&l);
             fs.f_now[i] = f;
-            self.volume[i] = fs.omega0[i] * f.determinant();
+            self.automata.volume[i] = fs.omega0[i] * f.determinant();
         }
         self.face_kin.clear();
         for (k, (p, (fp, s))) in self
@@ -93,7 +93,7 @@ impl<D: Dim> Simulation<D> {
             let bh = bisector::<D>(&b0, &b1);
             let du = (d1 - fp.b_prev)
                 - D::cross_wa(
-                    &((self.w[i] * p.q_ij + self.w[j] * (r0 - p.q_ij)) * dt),
+                    &((self.automata.w[i] * p.q_ij + self.automata.w[j] * (r0 - p.q_ij)) * dt),
                     &bh,
                 );
             let (area, m1, ueff) = if fp.follows() && p.kind == PairKind::Bonded {
@@ -139,7 +139,7 @@ impl<D: Dim> Simulation<D> {
     pub(super) fn faces_law(&mut self, law: &LawSettings, scatter: bool) {
         let (mut st, mut dm, mut sl) = (0.0, 0.0, 0.0);
         if scatter {
-            self.stress.fill(Sym3::default());
+            self.automata.stress.fill(Sym3::default());
         }
         for k in 0..self.pairs.len() {
             let p = &mut self.pairs[k];
@@ -152,13 +152,13 @@ impl<D: Dim> Simulation<D> {
             }
             let (i, j) = (p.i as usize, p.j as usize);
             let side = |i: usize| {
-                let c = &self.coeffs[self.material[i] as usize];
+                let c = &self.coeffs[self.automata.material[i] as usize];
                 Side::<D> {
                     g: c.g,
                     d: c.d,
-                    dsm: self.dsm[i],
+                    dsm: self.automata.dsm[i],
                     pm: c.pm,
-                    w: self.w[i],
+                    w: self.automata.w[i],
                 }
             };
             let (kin, _, area) = self.face_kin[k];
@@ -167,7 +167,7 @@ impl<D: Dim> Simulation<D> {
             // forces, S₀ t₀ and S₁ t₁, so the part booked with S₁ t₀ is corrected below.
             let (s_old, t0) = (p.area, (p.sigma_mean(), p.tau_mean()));
             p.area = area;
-            let mass = &self.mass;
+            let mass = &self.automata.mass;
             let mr = || mass[i] * mass[j] / (mass[i] + mass[j]);
             let mut o = update_pair_with(p, &kin, &side(i), &side(j), mr, law);
             o.stored += 0.5 * (s_old - area) * (t0.0 * kin.dr_work + t0.1.dot(&kin.du_t_work));
@@ -192,7 +192,7 @@ impl<D: Dim> Simulation<D> {
                     &b,
                     &mut [],
                     &mut [],
-                    &mut self.stress,
+                    &mut self.automata.stress,
                 );
             }
             st += o.stored;

@@ -39,8 +39,8 @@ impl<D: Dim> Simulation<D> {
     /// sweep, nothing here (the law's sweep computes the geometry).
     fn geometry_stage(&mut self, r: &Route, sl: Option<&[u8]>) {
         let per = self.periodic;
-        let x = &self.x;
-        let diam = &self.diameter;
+        let x = &self.automata.x;
+        let diam = &self.automata.diameter;
         let pairs = &mut self.pairs;
         let scratch = &mut self.scratch;
         let terms = &mut self.ws.terms;
@@ -56,7 +56,7 @@ impl<D: Dim> Simulation<D> {
             // automata while its geometry is in cache. The adjacency lists are in pair
             // order, so every automaton sums the same terms in the same order as the
             // gather below: bitwise the same Δσ_m, one pass over the pairs fewer.
-            let dsm = &mut self.dsm;
+            let dsm = &mut self.automata.dsm;
             dsm.fill(0.0);
             let mut scatter = |p: &mut Pair<D>, s: &mut PairScratch| {
                 pair_geometry_scatter(&per, x, diam, p, s, dsm)
@@ -110,7 +110,7 @@ impl<D: Dim> Simulation<D> {
     fn faces_stage(&mut self, dt: f64) {
         let per = self.periodic;
         // (Finite strain: the separation vectors, as the geometry computed them.)
-        let (pairs, x) = (&self.pairs, &self.x);
+        let (pairs, x) = (&self.pairs, &self.automata.x);
         self.face_d1.clear();
         self.face_d1.extend(
             pairs
@@ -130,8 +130,8 @@ impl<D: Dim> Simulation<D> {
         let scratch = &self.scratch;
         let adj = &self.adj;
         let start = &self.adj_start;
-        let vol = &self.volume;
-        let mat = &self.material;
+        let vol = &self.automata.volume;
+        let mat = &self.automata.material;
         let coeffs = &self.coeffs;
         // Surface correction with faces that follow: an automaton whose bonded faces do not
         // close its cell (reference fabric Σ (q/r) S₀ d₀⊗d₀/|d₀| ≠ Ω₀ I) takes its volumetric
@@ -201,7 +201,7 @@ impl<D: Dim> Simulation<D> {
             }
             *dsm = predictor_increment(coeffs, mat, vol, i, s);
         };
-        let dsm = &mut self.dsm;
+        let dsm = &mut self.automata.dsm;
         exec::run(&self.pool, || {
             if r.wave {
             } else if r.scatter_predictor {
@@ -234,12 +234,12 @@ impl<D: Dim> Simulation<D> {
             self.faces_law(&law, r.face_scatter);
         }
         let coeffs = &self.coeffs;
-        let mat = &self.material;
-        let dsm = &self.dsm;
-        let w = &self.w;
-        let mass = &self.mass;
+        let mat = &self.automata.material;
+        let dsm = &self.automata.dsm;
+        let w = &self.automata.w;
+        let mass = &self.automata.mass;
         let ctx = LawContext {
-            x: &self.x,
+            x: &self.automata.x,
             periodic: self.periodic,
             coeffs,
             mat,
@@ -412,8 +412,19 @@ impl<D: Dim> Simulation<D> {
         } else if r.wave || r.face_scatter {
             // The law scattered the stress sums (and, elastic, the forces): divide by Ω (and,
             // `zz_now`, Δσ_zz = D Δσ_m as `plane_strain_zz`).
-            let (coeffs, mat, dsm, szz) = (&self.coeffs, &self.material, &self.dsm, &mut self.szz);
-            for (i, (s, v)) in self.stress.iter_mut().zip(&self.volume).enumerate() {
+            let (coeffs, mat, dsm, szz) = (
+                &self.coeffs,
+                &self.automata.material,
+                &self.automata.dsm,
+                &mut self.automata.szz,
+            );
+            for (i, (s, v)) in self
+                .automata
+                .stress
+                .iter_mut()
+                .zip(&self.automata.volume)
+                .enumerate()
+            {
                 *s = s.scale(1.0 / v);
                 if zz_now {
                     szz[i] += coeffs[mat[i] as usize].d * dsm[i];

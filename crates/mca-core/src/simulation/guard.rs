@@ -5,7 +5,7 @@ impl<D: Dim> Simulation<D> {
     /// boundary condition that throws it), never physics the run can continue with.
     pub(super) fn check_domain(&self) -> Result<()> {
         let [lo, hi] = self.domain;
-        for (i, p) in self.x.iter().enumerate() {
+        for (i, p) in self.automata.x.iter().enumerate() {
             let c = D::to3(p);
             if let Some(k) = (0..D::N).find(|&k| c[k] < lo[k] || c[k] > hi[k]) {
                 return Err(McaError::Unstable {
@@ -36,7 +36,7 @@ impl<D: Dim> Simulation<D> {
         }
         for p in &self.pairs {
             let (i, j) = (p.i as usize, p.j as usize);
-            let contact = 0.5 * (self.diameter[i] + self.diameter[j]);
+            let contact = 0.5 * (self.automata.diameter[i] + self.automata.diameter[j]);
             if p.kind != PairKind::Open && p.r < limit * contact {
                 return Err(McaError::Unstable {
                     step: self.steps + 1,
@@ -69,7 +69,7 @@ impl<D: Dim> Simulation<D> {
 
     pub(super) fn fastest(&self) -> (usize, f64) {
         let mut best = (0, 0.0);
-        for (i, v) in self.v.iter().enumerate() {
+        for (i, v) in self.automata.v.iter().enumerate() {
             let s = v.norm2().sqrt();
             if s.is_nan() || s > best.1 {
                 best = (i, s);
@@ -82,23 +82,29 @@ impl<D: Dim> Simulation<D> {
         let hint = self.step_hint();
         // Quantity by quantity in the order of the step, so the automaton named is where the
         // fault started (a NaN velocity spreads to the neighbours' forces within the step).
-        let found = (0..self.x.len())
-            .find(|&i| !self.x[i].is_finite())
-            .map(|i| (i, "position (m)", self.x[i][0]))
+        let found = (0..self.automata.x.len())
+            .find(|&i| !self.automata.x[i].is_finite())
+            .map(|i| (i, "position (m)", self.automata.x[i][0]))
             .or_else(|| {
-                (0..self.x.len())
-                    .find(|&i| !self.v[i].is_finite())
-                    .map(|i| (i, "velocity (m/s)", self.v[i].norm2().sqrt()))
+                (0..self.automata.x.len())
+                    .find(|&i| !self.automata.v[i].is_finite())
+                    .map(|i| (i, "velocity (m/s)", self.automata.v[i].norm2().sqrt()))
             })
             .or_else(|| {
-                (0..self.x.len())
-                    .find(|&i| !self.w[i].is_finite())
-                    .map(|i| (i, "angular velocity (rad/s)", self.w[i].norm2().sqrt()))
+                (0..self.automata.x.len())
+                    .find(|&i| !self.automata.w[i].is_finite())
+                    .map(|i| {
+                        (
+                            i,
+                            "angular velocity (rad/s)",
+                            self.automata.w[i].norm2().sqrt(),
+                        )
+                    })
             })
             .or_else(|| {
-                (0..self.x.len())
-                    .find(|&i| !self.f[i].is_finite())
-                    .map(|i| (i, "force (N)", self.f[i].norm2().sqrt()))
+                (0..self.automata.x.len())
+                    .find(|&i| !self.automata.f[i].is_finite())
+                    .map(|i| (i, "force (N)", self.automata.f[i].norm2().sqrt()))
             });
         match found {
             Some((i, q, val)) => McaError::Unstable {
@@ -122,10 +128,10 @@ impl<D: Dim> Simulation<D> {
     pub(super) fn force_norm2(&self) -> f64 {
         let mut s = 0.0;
         let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
-        for i in 0..self.x.len() {
-            if self.kind[i] == FREE && crate::sleep::awake(asleep, i) {
-                s +=
-                    self.f[i].norm2() * self.inv_mass[i] + self.torque[i].norm2() / self.inertia[i];
+        for i in 0..self.automata.x.len() {
+            if self.automata.kind[i] == FREE && crate::sleep::awake(asleep, i) {
+                s += self.automata.f[i].norm2() * self.automata.inv_mass[i]
+                    + self.automata.torque[i].norm2() / self.automata.inertia[i];
             }
         }
         s

@@ -13,10 +13,10 @@ impl<D: Dim> Simulation<D> {
         dt: f64,
     ) -> (f64, f64, f64) {
         let ld = self.settings.local_damping;
-        let has_ext = !self.f_ext.is_empty();
-        let has_field = !self.f_field.is_empty();
+        let has_ext = !self.automata.f_ext.is_empty();
+        let has_field = !self.automata.f_field.is_empty();
         // The thermal model's dissipation per automaton, written only with local damping.
-        let n = self.x.len();
+        let n = self.automata.x.len();
         let heat = self
             .heat
             .as_mut()
@@ -29,10 +29,19 @@ impl<D: Dim> Simulation<D> {
                 (Option<&'a mut [V]>, Option<&'a mut [R]>),
             ),
         );
-        let (f, f_ext, f_field, torque) = (&self.f, &self.f_ext, &self.f_field, &self.torque);
+        let (f, f_ext, f_field, torque) = (
+            &self.automata.f,
+            &self.automata.f_ext,
+            &self.automata.f_field,
+            &self.automata.torque,
+        );
         let x_build = &self.x_build;
-        let (kind, mass, inv_mass, inertia) =
-            (&self.kind, &self.mass, &self.inv_mass, &self.inertia);
+        let (kind, mass, inv_mass, inertia) = (
+            &self.automata.kind,
+            &self.automata.mass,
+            &self.automata.inv_mass,
+            &self.automata.inertia,
+        );
         let asleep = self.sleep.as_ref().map(|s| &s.flags[..]);
         // Per chunk: external work, numerical-damping work, kinetic energy (J), Σ |F|²/m + |T|²/J,
         // the largest squared displacement (m²).
@@ -114,9 +123,16 @@ impl<D: Dim> Simulation<D> {
             [w_ext, w_num, ke, f2, maxd2]
         };
         let par = self.pool.is_some();
-        let (v, w, sums) = (&mut self.v, &mut self.w, &mut self.ws.sums5);
+        let (v, w, sums) = (
+            &mut self.automata.v,
+            &mut self.automata.w,
+            &mut self.ws.sums5,
+        );
         let (x, rot) = if DRIFT {
-            (Some(&mut self.x[..]), Some(&mut self.rot[..]))
+            (
+                Some(&mut self.automata.x[..]),
+                Some(&mut self.automata.rot[..]),
+            )
         } else {
             (None, None)
         };
@@ -167,20 +183,24 @@ impl<D: Dim> Simulation<D> {
                 let i = iu as usize;
                 let rel = D::rotate(&(g.x_ref[k] - m.center), &(m.angular_velocity * tau));
                 let xn = m.center + m.velocity * tau + rel;
-                let dx = xn - self.x[i];
-                let ke0 =
-                    0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
-                react -=
-                    0.5 * (self.f[i].dot(&dx) + self.torque[i].dot(&(m.angular_velocity * dt)));
+                let dx = xn - self.automata.x[i];
+                let ke0 = 0.5
+                    * (self.automata.mass[i] * self.automata.v[i].norm2()
+                        + self.automata.inertia[i] * self.automata.w[i].norm2());
+                react -= 0.5
+                    * (self.automata.f[i].dot(&dx)
+                        + self.automata.torque[i].dot(&(m.angular_velocity * dt)));
                 g.dx[k] = dx;
-                self.x[i] = xn;
-                self.v[i] = m.velocity + D::cross_wa(&m.angular_velocity, &rel);
-                self.w[i] = m.angular_velocity;
-                self.rot[i] = D::rot_advance(&self.rot[i], &(m.angular_velocity * dt));
-                let ke1 =
-                    0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
+                self.automata.x[i] = xn;
+                self.automata.v[i] = m.velocity + D::cross_wa(&m.angular_velocity, &rel);
+                self.automata.w[i] = m.angular_velocity;
+                self.automata.rot[i] =
+                    D::rot_advance(&self.automata.rot[i], &(m.angular_velocity * dt));
+                let ke1 = 0.5
+                    * (self.automata.mass[i] * self.automata.v[i].norm2()
+                        + self.automata.inertia[i] * self.automata.w[i].norm2());
                 react += ke1 - ke0;
-                let dd = (self.x[i] - self.x_build[i]).norm2();
+                let dd = (self.automata.x[i] - self.x_build[i]).norm2();
                 if dd > maxd2 {
                     maxd2 = dd;
                 }
@@ -197,8 +217,8 @@ impl<D: Dim> Simulation<D> {
             for (k, &iu) in g.members.iter().enumerate() {
                 let i = iu as usize;
                 react -= 0.5
-                    * (self.f[i].dot(&g.dx[k])
-                        + self.torque[i].dot(&(g.motion.angular_velocity * dt)));
+                    * (self.automata.f[i].dot(&g.dx[k])
+                        + self.automata.torque[i].dot(&(g.motion.angular_velocity * dt)));
             }
         }
         self.ledger.external += react;

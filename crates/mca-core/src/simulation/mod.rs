@@ -39,6 +39,7 @@ use std::time::Instant;
 use timestep::CriticalStep;
 
 mod access;
+mod automata;
 mod boundary;
 mod breaking;
 mod codec;
@@ -61,6 +62,7 @@ mod stresses;
 mod sweep;
 pub mod timestep;
 
+use automata::Automata;
 use contacts::*;
 pub use events::{BondEvent, BreakMode, EventKind};
 
@@ -288,33 +290,8 @@ pub struct Simulation<D: Dim> {
     plane: PlaneMode,
     thickness: f64,
     settings: Settings,
-    // Automata (structure of arrays).
-    x: Vec<D::Vector>,
-    x_ref: Vec<D::Vector>,
-    v: Vec<D::Vector>,
-    f: Vec<D::Vector>,
-    rot: Vec<D::Rotation>,
-    w: Vec<D::Angular>,
-    torque: Vec<D::Angular>,
-    inv_mass: Vec<f64>,
-    mass: Vec<f64>,
-    inertia: Vec<f64>,
-    volume: Vec<f64>,
-    diameter: Vec<f64>,
-    face_area: Vec<f64>,
-    packing: Vec<crate::packing::Packing>,
-    material: Vec<u16>,
-    body: Vec<u16>,
-    /// Index of each automaton in the scene it was built from (changed by
-    /// [`Simulation::reorder`]).
-    scene_index: Vec<u32>,
-    stress: Vec<Sym3>,
-    szz: Vec<f64>,
-    dsm: Vec<f64>,
-    kind: Vec<u8>,
-    f_ext: Vec<D::Vector>,
-    /// Forces of an external field ([`Simulation::step_with`]), recomputed every step (N).
-    f_field: Vec<D::Vector>,
+    /// The automata (structure of arrays: [`Automata`]).
+    automata: Automata<D>,
     plastic: Option<PlasticState>,
     faces: Option<FaceState<D>>,
     /// Dissipated energy per automaton since the last drain, for a thermal model; allocated

@@ -13,8 +13,8 @@ impl<D: Dim> Simulation<D> {
     /// those reads; lattice packings are built in an order that is already local (docs/
     /// performance.md, *Spatial ordering*, measures both).
     pub fn reorder(&mut self) -> Result<Permutation> {
-        let pts: Vec<[f64; 3]> = self.x.iter().map(|p| D::to3(p)).collect();
-        let cell = self.diameter.iter().cloned().fold(0.0, f64::max);
+        let pts: Vec<[f64; 3]> = self.automata.x.iter().map(|p| D::to3(p)).collect();
+        let cell = self.automata.diameter.iter().cloned().fold(0.0, f64::max);
         let perm = Permutation::morton(&pts, cell, D::N)?;
         self.permute(&perm)?;
         Ok(perm)
@@ -28,7 +28,7 @@ impl<D: Dim> Simulation<D> {
     /// numbering, and the contact candidates are searched again. Between two steps only; arrays
     /// the caller keeps per automaton must be reordered by the caller with the same `p`.
     pub fn permute(&mut self, p: &Permutation) -> Result<()> {
-        let n = self.x.len();
+        let n = self.automata.x.len();
         if p.len() != n {
             return Err(McaError::Invalid(format!(
                 "a permutation of {} automata applied to a simulation of {n}",
@@ -50,29 +50,7 @@ impl<D: Dim> Simulation<D> {
             plane: _,
             thickness: _,
             settings: _,
-            x,
-            x_ref,
-            v,
-            f,
-            rot,
-            w,
-            torque,
-            inv_mass,
-            mass,
-            inertia,
-            volume,
-            diameter,
-            face_area,
-            packing,
-            material,
-            body,
-            scene_index,
-            stress,
-            szz,
-            dsm,
-            kind,
-            f_ext,
-            f_field,
+            automata,
             plastic,
             faces,
             heat,
@@ -108,29 +86,7 @@ impl<D: Dim> Simulation<D> {
             pool: _,
             plan_override: _,
         } = self;
-        p.gather(x);
-        p.gather(x_ref);
-        p.gather(v);
-        p.gather(f);
-        p.gather(rot);
-        p.gather(w);
-        p.gather(torque);
-        p.gather(inv_mass);
-        p.gather(mass);
-        p.gather(inertia);
-        p.gather(volume);
-        p.gather(diameter);
-        p.gather(face_area);
-        p.gather(packing);
-        p.gather(material);
-        p.gather(body);
-        p.gather(scene_index);
-        p.gather(stress);
-        p.gather(szz);
-        p.gather(dsm);
-        p.gather(kind);
-        p.gather(f_ext);
-        p.gather(f_field);
+        automata.permute(p);
         p.gather(x_build);
         if let Some(ps) = plastic.as_mut() {
             p.gather(&mut ps.ep);
@@ -218,6 +174,6 @@ impl<D: Dim> Simulation<D> {
     /// Index of each automaton in the scene it was built from: the identity until
     /// [`Simulation::reorder`] or [`Simulation::permute`] renumbers the automata.
     pub fn scene_indices(&self) -> &[u32] {
-        &self.scene_index
+        &self.automata.scene_index
     }
 }

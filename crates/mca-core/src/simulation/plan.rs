@@ -197,7 +197,7 @@ impl<D: Dim> Simulation<D> {
         let faces = self.faces.is_some();
         let elastic = self.plastic.is_none() && !self.fracture;
         let fused = plan.exec == Exec::Fused;
-        let wave = fused && !faces && all && self.ws.block_end.len() == self.x.len();
+        let wave = fused && !faces && all && self.ws.block_end.len() == self.automata.x.len();
         let face_scatter = fused && faces && all && !elastic;
         Route {
             par,
@@ -212,7 +212,7 @@ impl<D: Dim> Simulation<D> {
             lanes: plan.kernel == Kernel::Lanes,
             zz_now: (wave || face_scatter)
                 && !self.settings.surface_correction
-                && !self.szz.is_empty(),
+                && !self.automata.szz.is_empty(),
         }
     }
 }

@@ -10,7 +10,7 @@ impl<D: Dim> Simulation<D> {
             return;
         };
         let plane_stress = D::N == 2 && self.plane == PlaneMode::Stress;
-        let n = self.x.len();
+        let n = self.automata.x.len();
         let PlasticState {
             ep,
             wp,
@@ -22,7 +22,7 @@ impl<D: Dim> Simulation<D> {
         } = pl;
         let temperature = &*temperature;
         // The optional per-automaton outputs, chunked alike (none where absent).
-        let szz = Some(&mut self.szz[..]).filter(|z| !z.is_empty());
+        let szz = Some(&mut self.automata.szz[..]).filter(|z| !z.is_empty());
         let heat = self.heat.as_mut().map(|h| &mut h.plastic[..]);
         type Job<'a> = (
             usize,
@@ -41,8 +41,8 @@ impl<D: Dim> Simulation<D> {
             ),
         );
         let materials = &self.materials;
-        let material = &self.material;
-        let volume = &self.volume;
+        let material = &self.automata.material;
+        let volume = &self.automata.volume;
         let body = |(c, ((((((stress, ep), wp), dwp), alpha), beta), (mut szz, mut heat))): Job<
             '_,
         >|
@@ -118,7 +118,7 @@ impl<D: Dim> Simulation<D> {
             dissipated
         };
         let par = self.pool.is_some();
-        let (stress, sums) = (&mut self.stress, &mut self.ws.sums1);
+        let (stress, sums) = (&mut self.automata.stress, &mut self.ws.sums1);
         exec::run(&self.pool, || {
             if par {
                 stress
@@ -204,11 +204,11 @@ impl<D: Dim> Simulation<D> {
             }));
         let ctx = BreakContext::<D> {
             criterion: &self.ws.criterion,
-            stress: &self.stress,
+            stress: &self.automata.stress,
             materials: &self.materials,
-            material: &self.material,
+            material: &self.automata.material,
             motion: &self.motion,
-            w: &self.w,
+            w: &self.automata.w,
             plastic,
             thickness: self.thickness,
             dt,
@@ -265,7 +265,7 @@ impl<D: Dim> Simulation<D> {
             outs.resize_with(pairs.len().div_ceil(CHUNK), BreakChunk::default);
         }
         if fuse {
-            let (f, torque) = (&mut self.f, &mut self.torque);
+            let (f, torque) = (&mut self.automata.f, &mut self.automata.torque);
             let (fd, face_d1) = (&self.scratch, &self.face_d1[..]);
             f.fill(D::zero());
             torque.fill(D::Angular::default());

@@ -8,16 +8,18 @@ impl<D: Dim> Simulation<D> {
     pub(super) fn wake_kick(&mut self, i: usize) -> (f64, f64) {
         let h = 0.5 * self.dt;
         let mut fe = D::zero();
-        if !self.f_ext.is_empty() {
-            fe += self.f_ext[i];
+        if !self.automata.f_ext.is_empty() {
+            fe += self.automata.f_ext[i];
         }
-        if !self.f_field.is_empty() {
-            fe += self.f_field[i];
+        if !self.automata.f_field.is_empty() {
+            fe += self.automata.f_field[i];
         }
-        self.v[i] = (self.f[i] + fe) * (self.inv_mass[i] * h);
-        self.w[i] = self.torque[i] * (h / self.inertia[i]);
-        let ke = 0.5 * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2());
-        (ke, fe.dot(&self.v[i]) * 0.5 * h)
+        self.automata.v[i] = (self.automata.f[i] + fe) * (self.automata.inv_mass[i] * h);
+        self.automata.w[i] = self.automata.torque[i] * (h / self.automata.inertia[i]);
+        let ke = 0.5
+            * (self.automata.mass[i] * self.automata.v[i].norm2()
+                + self.automata.inertia[i] * self.automata.w[i].norm2());
+        (ke, fe.dot(&self.automata.v[i]) * 0.5 * h)
     }
 
     /// The sleep pass at the end of a step ([`crate::sleep`]): quiet automata fall asleep,
@@ -29,9 +31,17 @@ impl<D: Dim> Simulation<D> {
         };
         let vs2 = cfg.speed * cfg.speed;
         let alpha = self.plastic.as_ref().map(|p| &p.alpha[..]);
-        let (has_ext, has_field) = (!self.f_ext.is_empty(), !self.f_field.is_empty());
-        let (kind, f, f_ext, f_field) = (&self.kind, &self.f, &self.f_ext, &self.f_field);
-        let (diameter, inv_mass) = (&self.diameter, &self.inv_mass);
+        let (has_ext, has_field) = (
+            !self.automata.f_ext.is_empty(),
+            !self.automata.f_field.is_empty(),
+        );
+        let (kind, f, f_ext, f_field) = (
+            &self.automata.kind,
+            &self.automata.f,
+            &self.automata.f_ext,
+            &self.automata.f_field,
+        );
+        let (diameter, inv_mass) = (&self.automata.diameter, &self.automata.inv_mass);
         let dt = self.dt;
         type Job<'a, V, W> = (
             usize,
@@ -52,8 +62,8 @@ impl<D: Dim> Simulation<D> {
             .zip(sl.quiet.chunks_mut(KICK_CHUNK))
             .zip(sl.load0.chunks_mut(KICK_CHUNK))
             .zip(sl.drift.chunks_mut(KICK_CHUNK))
-            .zip(self.v.chunks_mut(KICK_CHUNK))
-            .zip(self.w.chunks_mut(KICK_CHUNK))
+            .zip(self.automata.v.chunks_mut(KICK_CHUNK))
+            .zip(self.automata.w.chunks_mut(KICK_CHUNK))
             .enumerate()
             .collect();
         // Per chunk: automata asleep, automata that woke or stopped being moved, automata
@@ -148,17 +158,18 @@ impl<D: Dim> Simulation<D> {
             // Its leapfrog kinetic energy `½ m v_{n−½}·v_{n+½}`: the kinetic account with its
             // Verlet term, which it leaves.
             removed += 0.5
-                * (self.mass[i] * self.v[i].norm2() + self.inertia[i] * self.w[i].norm2())
+                * (self.automata.mass[i] * self.automata.v[i].norm2()
+                    + self.automata.inertia[i] * self.automata.w[i].norm2())
                 - 0.125
                     * dt
                     * dt
-                    * (self.f[i].norm2() * self.inv_mass[i]
-                        + self.torque[i].norm2() / self.inertia[i]);
-            self.v[i] = D::zero();
-            self.w[i] = D::Angular::default();
-            let mut ft = self.f[i];
+                    * (self.automata.f[i].norm2() * self.automata.inv_mass[i]
+                        + self.automata.torque[i].norm2() / self.automata.inertia[i]);
+            self.automata.v[i] = D::zero();
+            self.automata.w[i] = D::Angular::default();
+            let mut ft = self.automata.f[i];
             if has_ext {
-                ft += self.f_ext[i];
+                ft += self.automata.f_ext[i];
             }
             sl.load0[i] = D::to3(&ft);
             sl.drift[i] = [0.0; 3];
@@ -178,7 +189,7 @@ impl<D: Dim> Simulation<D> {
         let mut added = 0.0;
         for &i in &changed {
             let i = i as usize;
-            if self.kind[i] == FREE && self.sleep.as_ref().unwrap().flags[i] & AWAKE != 0 {
+            if self.automata.kind[i] == FREE && self.sleep.as_ref().unwrap().flags[i] & AWAKE != 0 {
                 let (ke, we) = self.wake_kick(i);
                 added += ke;
                 self.ledger.external += we;
@@ -196,10 +207,10 @@ impl<D: Dim> Simulation<D> {
             return;
         };
         let mut changed: Vec<u32> = Vec::new();
-        for (i, x) in self.x.iter().enumerate() {
+        for (i, x) in self.automata.x.iter().enumerate() {
             if inside(x) {
                 sl.flags[i] |= HELD;
-                if sl.flags[i] & AWAKE == 0 && self.kind[i] == FREE {
+                if sl.flags[i] & AWAKE == 0 && self.automata.kind[i] == FREE {
                     sl.flags[i] |= AWAKE;
                     sl.quiet[i] = 0;
                     changed.push(i as u32);
@@ -229,7 +240,7 @@ impl<D: Dim> Simulation<D> {
     pub fn is_asleep(&self, i: usize) -> bool {
         self.sleep
             .as_ref()
-            .is_some_and(|s| self.kind.get(i) == Some(&FREE) && s.flags[i] & AWAKE == 0)
+            .is_some_and(|s| self.automata.kind.get(i) == Some(&FREE) && s.flags[i] & AWAKE == 0)
     }
 
     /// Kinetic energy removed by automata falling asleep since the start (J; part of the

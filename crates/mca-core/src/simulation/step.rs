@@ -13,8 +13,8 @@ impl<D: Dim> Simulation<D> {
     /// velocities (m/s) and a zeroed force per automaton (N) to fill. Its forces act like applied
     /// forces (their work is external work in the ledger) until the next call.
     pub fn step_with(&mut self, field: &mut ExternalField<'_, D>) -> Result<()> {
-        if self.f_field.is_empty() {
-            self.f_field = vec![D::zero(); self.x.len()];
+        if self.automata.f_field.is_empty() {
+            self.automata.f_field = vec![D::zero(); self.automata.x.len()];
         }
         self.step_inner(Some(field))
     }
@@ -30,14 +30,19 @@ impl<D: Dim> Simulation<D> {
         }
         if let Some(f) = field {
             let dt = self.dt;
-            self.f_field.fill(D::zero());
-            f(self.time + dt, &self.x, &self.v, &mut self.f_field);
-            if let Some(i) = self.f_field.iter().position(|f| !f.is_finite()) {
+            self.automata.f_field.fill(D::zero());
+            f(
+                self.time + dt,
+                &self.automata.x,
+                &self.automata.v,
+                &mut self.automata.f_field,
+            );
+            if let Some(i) = self.automata.f_field.iter().position(|f| !f.is_finite()) {
                 return Err(McaError::Unstable {
                     step: self.steps + 1,
                     automaton: i,
                     quantity: "external field force (N)",
-                    value: self.f_field[i].norm2().sqrt(),
+                    value: self.automata.f_field[i].norm2().sqrt(),
                     cause: "the external field (tool) returned a non-finite force".into(),
                 });
             }
@@ -100,7 +105,7 @@ impl<D: Dim> Simulation<D> {
         if !self.cell_deformed
             && scale > 0.0
             && ke > 1e2 * scale
-            && ke > 0.5e-18 * self.mass.iter().sum::<f64>()
+            && ke > 0.5e-18 * self.automata.mass.iter().sum::<f64>()
         {
             let (i, v) = self.fastest();
             return Err(McaError::Unstable {

@@ -4,12 +4,12 @@ impl<D: Dim> Simulation<D> {
     /// Plane strain: σ_zz follows Δσ_zz = D Δσ_m (tracked in `szz`; written into the stresses
     /// `into_stress`).
     pub(super) fn plane_strain_zz(&mut self, into_stress: bool) {
-        if !self.szz.is_empty() {
-            for i in 0..self.x.len() {
-                let c = &self.coeffs[self.material[i] as usize];
-                self.szz[i] += c.d * self.dsm[i];
+        if !self.automata.szz.is_empty() {
+            for i in 0..self.automata.x.len() {
+                let c = &self.coeffs[self.automata.material[i] as usize];
+                self.automata.szz[i] += c.d * self.automata.dsm[i];
                 if into_stress {
-                    self.stress[i].zz = self.szz[i];
+                    self.automata.stress[i].zz = self.automata.szz[i];
                 }
             }
         }
@@ -34,7 +34,7 @@ impl<D: Dim> Simulation<D> {
         let face_d1 = &self.face_d1[..];
         let adj = &self.adj;
         let start = &self.adj_start;
-        let vol = &self.volume;
+        let vol = &self.automata.volume;
         let sl = self.sleep.as_ref().and_then(SleepState::view);
         let body = |(i, ((f, t), s)): GatherItem<'_, D>| {
             if !crate::sleep::gathered(sl, i) {
@@ -82,9 +82,9 @@ impl<D: Dim> Simulation<D> {
                 *s = si.scale(1.0 / vol[i]);
             }
         };
-        let f = &mut self.f;
-        let torque = &mut self.torque;
-        let stress = &mut self.stress;
+        let f = &mut self.automata.f;
+        let torque = &mut self.automata.torque;
+        let stress = &mut self.automata.stress;
         // Forces only: the stress array is not touched (it is empty while the stresses are
         // computed on demand).
         let forces = |(i, (f, t)): (usize, (&mut D::Vector, &mut D::Angular))| {
@@ -128,7 +128,7 @@ impl<D: Dim> Simulation<D> {
             .get_mut()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         if !od.stale {
-            *spare = std::mem::take(&mut self.stress);
+            *spare = std::mem::take(&mut self.automata.stress);
             od.stale = true;
         } else if let Some(v) = od.cache.take() {
             *spare = v;
@@ -154,7 +154,7 @@ impl<D: Dim> Simulation<D> {
                 v
             }
         };
-        self.stress = out;
+        self.automata.stress = out;
         self.on_demand.stale = false;
     }
 
@@ -167,8 +167,13 @@ impl<D: Dim> Simulation<D> {
 
     pub(super) fn homogenize_into_impl(&self, out: &mut Vec<Sym3>) {
         out.clear();
-        out.resize(self.x.len(), Sym3::default());
-        let (pairs, adj, start, vol) = (&self.pairs, &self.adj, &self.adj_start, &self.volume);
+        out.resize(self.automata.x.len(), Sym3::default());
+        let (pairs, adj, start, vol) = (
+            &self.pairs,
+            &self.adj,
+            &self.adj_start,
+            &self.automata.volume,
+        );
         let body = |(i, s): (usize, &mut Sym3)| {
             let mut si = Sym3::default();
             for &e in &adj[start[i] as usize..start[i + 1] as usize] {
@@ -190,7 +195,7 @@ impl<D: Dim> Simulation<D> {
             }
         });
         self.surface_correct_into(out);
-        for (s, &z) in out.iter_mut().zip(&self.szz) {
+        for (s, &z) in out.iter_mut().zip(&self.automata.szz) {
             s.zz = z;
         }
     }
@@ -201,9 +206,9 @@ impl<D: Dim> Simulation<D> {
     /// from any set of faces that spans the space; where `A_i = Ω_i I` (interior) the gather's
     /// value is kept bitwise.
     pub(super) fn surface_correct(&mut self) {
-        let mut stress = std::mem::take(&mut self.stress);
+        let mut stress = std::mem::take(&mut self.automata.stress);
         self.surface_correct_into(&mut stress);
-        self.stress = stress;
+        self.automata.stress = stress;
     }
 
     /// [`Simulation::surface_correct`] of the stresses `stress`.
@@ -220,7 +225,7 @@ impl<D: Dim> Simulation<D> {
             &self.face_d1[..],
             &self.adj,
             &self.adj_start,
-            &self.volume,
+            &self.automata.volume,
         );
         let sl = self.sleep.as_ref().and_then(SleepState::view);
         let body = |(i, st): (usize, &mut Sym3)| {

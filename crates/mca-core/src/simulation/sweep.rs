@@ -134,19 +134,19 @@ impl<D: Dim> Simulation<D> {
         let per = self.periodic;
         let elastic = self.plastic.is_none() && !self.fracture;
         let (x, diam, coeffs, mat, vol) = (
-            &self.x,
-            &self.diameter,
+            &self.automata.x,
+            &self.automata.diameter,
             &self.coeffs,
-            &self.material,
-            &self.volume,
+            &self.automata.material,
+            &self.automata.volume,
         );
         let ctx = LawContext {
             x,
             periodic: per,
             coeffs,
             mat,
-            w: &self.w,
-            mass: &self.mass,
+            w: &self.automata.w,
+            mass: &self.automata.mass,
             law,
         };
         let (block_end, sums) = (&self.ws.block_end, &mut self.ws.sums3);
@@ -154,15 +154,19 @@ impl<D: Dim> Simulation<D> {
             &mut self.pairs,
             &mut self.scratch,
             &mut self.motion,
-            &mut self.dsm,
+            &mut self.automata.dsm,
         );
-        let (f, torque, stress) = (&mut self.f, &mut self.torque, &mut self.stress);
+        let (f, torque, stress) = (
+            &mut self.automata.f,
+            &mut self.automata.torque,
+            &mut self.automata.stress,
+        );
         // Stresses on demand: plane strain's σ_zz history advances as each Δσ_m is finished
         // (`plane_strain_zz`'s operation; the eager path sets it with the division by Ω).
         let szz = if homogenize {
             &mut [][..]
         } else {
-            &mut self.szz[..]
+            &mut self.automata.szz[..]
         };
         sums.clear();
         if elastic {
