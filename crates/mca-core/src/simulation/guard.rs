@@ -136,4 +136,34 @@ impl<D: Dim> Simulation<D> {
         }
         s
     }
+
+    /// The energy checks of the guard after a step of kinetic energy `ke` (J): a non-finite
+    /// state, or a runaway (kinetic energy above 100 times the work put in).
+    pub(super) fn check_energy(&self, ke: f64) -> Result<()> {
+        if !ke.is_finite() {
+            return Err(self.diagnose_nonfinite());
+        }
+        let scale = self.ledger.external.abs();
+        // Round-off kinetic energy at the very start (contacts touching at zero overlap) is not
+        // a runaway: the check starts above the energy of every automaton moving at 1 nm/s.
+        // (Summed only when the cheap tests fire: not a pass over the automata every step.)
+        if !self.cell_deformed
+            && scale > 0.0
+            && ke > 1e2 * scale
+            && ke > 0.5e-18 * self.automata.mass.iter().sum::<f64>()
+        {
+            let (i, v) = self.fastest();
+            return Err(McaError::Unstable {
+                step: self.steps,
+                automaton: i,
+                quantity: "speed (m/s)",
+                value: v,
+                cause: format!(
+                    "runaway kinetic energy {ke:.3e} J against {scale:.3e} J of work put in; {}",
+                    self.step_hint()
+                ),
+            });
+        }
+        Ok(())
+    }
 }

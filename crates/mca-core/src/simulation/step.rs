@@ -71,18 +71,33 @@ impl<D: Dim> Simulation<D> {
         Ok(())
     }
 
-    /// The second half of a step: forces, the second half kick, sleeping, the checks.
+    /// The second half of a step: forces, the second half kick, sleeping, the ledger, the checks.
     pub(super) fn step_forces(&mut self) -> Result<()> {
         let dt = self.dt;
-        self.compute_forces(dt);
+        self.compute_forces(dt); // steps 4–6: `forces.rs`
         let t1 = Instant::now();
-        self.finish_motions();
-        let (ke, f2, _) = self.kick::<true, false>(0.5 * dt, dt);
+        self.finish_motions(); // the reaction work of prescribed groups: `integrate.rs`
+        let (ke, f2, _) = self.kick::<true, false>(0.5 * dt, dt); // `integrate.rs`
+        let ke = ke + self.sleep_stage(); // sleeping regions: `sleeping.rs`
+        self.close_ledger(ke, f2); // and the clock
+        self.times.integrate += t1.elapsed().as_secs_f64();
+        self.check_energy(ke) // the stability guard: `guard.rs`
+    }
+
+    /// The sleep pass, timed apart from the integration; returns the kinetic energy it adds (J).
+    fn sleep_stage(&mut self) -> f64 {
         let ts = Instant::now();
-        let ke = ke + self.sleep_update();
+        let ke = self.sleep_update();
         let t_sleep = ts.elapsed().as_secs_f64();
         self.times.sleep += t_sleep;
         self.times.integrate -= t_sleep;
+        ke
+    }
+
+    /// The step's kinetic energy `ke` (J) and Verlet term from `f2 = Σ |F|²/m + |T|²/J` (W/s)
+    /// into the ledger; the clock advances.
+    fn close_ledger(&mut self, ke: f64, f2: f64) {
+        let dt = self.dt;
         // Σ |F|²/m + |T|²/J over the free automata awake: summed by the kick, unless the sleep
         // pass has just changed who is awake.
         let f2 = if self.sleep.is_some() {
@@ -94,32 +109,6 @@ impl<D: Dim> Simulation<D> {
         self.time += dt;
         self.steps += 1;
         self.ledger.kinetic = ke;
-        self.times.integrate += t1.elapsed().as_secs_f64();
-        if !ke.is_finite() {
-            return Err(self.diagnose_nonfinite());
-        }
-        let scale = self.ledger.external.abs();
-        // Round-off kinetic energy at the very start (contacts touching at zero overlap) is not
-        // a runaway: the check starts above the energy of every automaton moving at 1 nm/s.
-        // (Summed only when the cheap tests fire: not a pass over the automata every step.)
-        if !self.cell_deformed
-            && scale > 0.0
-            && ke > 1e2 * scale
-            && ke > 0.5e-18 * self.automata.mass.iter().sum::<f64>()
-        {
-            let (i, v) = self.fastest();
-            return Err(McaError::Unstable {
-                step: self.steps,
-                automaton: i,
-                quantity: "speed (m/s)",
-                value: v,
-                cause: format!(
-                    "runaway kinetic energy {ke:.3e} J against {scale:.3e} J of work put in; {}",
-                    self.step_hint()
-                ),
-            });
-        }
-        Ok(())
     }
 
     /// Advance `n` steps.
