@@ -137,7 +137,9 @@ impl<D: Dim> Simulation<D> {
                 plastic: vec![0.0; n],
                 dissipated: vec![0.0; n],
             });
-            self.motion.resize(self.pairs.len(), PairMotion::default());
+            self.pair_list
+                .motion
+                .resize(self.pair_list.pairs.len(), PairMotion::default());
         }
     }
 
@@ -254,7 +256,7 @@ impl<D: Dim> Simulation<D> {
     }
     /// All pairs (bonded, in contact, and open candidates).
     pub fn pairs(&self) -> &[Pair<D>] {
-        &self.pairs
+        &self.pair_list.pairs
     }
     /// Bond events since the last call (breaking started, broken, formed), in order.
     pub fn take_events(&mut self) -> Vec<BondEvent> {
@@ -274,12 +276,16 @@ impl<D: Dim> Simulation<D> {
     }
     /// Number of bonded pairs.
     pub fn bonded_count(&self) -> usize {
-        self.pairs.iter().filter(|p| p.is_bonded()).count()
+        self.pair_list
+            .pairs
+            .iter()
+            .filter(|p| p.is_bonded())
+            .count()
     }
     /// Number of bonded pairs of each automaton.
     pub fn bond_counts(&self) -> Vec<u32> {
         let mut c = vec![0u32; self.automata.x.len()];
-        for p in self.pairs.iter().filter(|p| p.is_bonded()) {
+        for p in self.pair_list.pairs.iter().filter(|p| p.is_bonded()) {
             c[p.i as usize] += 1;
             c[p.j as usize] += 1;
         }
@@ -313,7 +319,7 @@ impl<D: Dim> Simulation<D> {
     /// below it, summed over the pairs that cross the plane.
     pub fn force_across(&self, axis: usize, at: f64) -> D::Vector {
         let mut f = D::zero();
-        for p in self.pairs.iter().filter(|p| p.is_active()) {
+        for p in self.pair_list.pairs.iter().filter(|p| p.is_active()) {
             let (i, j) = (p.i as usize, p.j as usize);
             let xi = self.automata.x[i][axis];
             let xj = xi + self.separation(i, j)[axis];
@@ -370,11 +376,11 @@ impl<D: Dim> Simulation<D> {
                     + f.omega0.capacity() * size_of::<f64>()
             })
             + self.face_kin.capacity() * size_of::<(Kinematics<D>, f64, f64)>()
-            + self.pairs.capacity() * size_of::<Pair<D>>()
-            + self.scratch.capacity() * size_of::<PairScratch>()
-            + self.face_d1.capacity() * v
-            + self.motion.capacity() * size_of::<PairMotion<D>>()
-            + (self.adj.capacity() + self.adj_start.capacity()) * 4
+            + self.pair_list.pairs.capacity() * size_of::<Pair<D>>()
+            + self.pair_list.scratch.capacity() * size_of::<PairScratch>()
+            + self.pair_list.face_d1.capacity() * v
+            + self.pair_list.motion.capacity() * size_of::<PairMotion<D>>()
+            + (self.pair_list.adj.capacity() + self.pair_list.adj_start.capacity()) * 4
             + self.x_build.capacity() * v
             + self.grid.memory_bytes()
             + self.ws.terms.capacity() * 16
@@ -462,7 +468,7 @@ impl<D: Dim> Simulation<D> {
         u: &[D::Vector],
         phi: &[D::Angular],
     ) -> (Vec<D::Vector>, Vec<D::Angular>) {
-        for (k, p) in self.pairs.iter_mut().enumerate() {
+        for (k, p) in self.pair_list.pairs.iter_mut().enumerate() {
             let d = Self::min_image(
                 &self.periodic,
                 self.automata.x_ref[p.j as usize] - self.automata.x_ref[p.i as usize],

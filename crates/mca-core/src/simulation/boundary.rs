@@ -78,7 +78,11 @@ impl<D: Dim> Simulation<D> {
             for &i in &woken {
                 sl.flags[i as usize] |= AWAKE;
             }
-            let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+            let (adj, start, pairs) = (
+                &self.pair_list.adj,
+                &self.pair_list.adj_start,
+                &self.pair_list.pairs,
+            );
             sl.relive_around(&woken, |k| partners(adj, start, pairs, k));
         }
         self.motions.push(MotionGroup {

@@ -69,12 +69,7 @@ impl<D: Dim> Simulation<D> {
             events,
             broken,
             formed,
-            pairs,
-            scratch,
-            face_d1: _,
-            motion,
-            adj_start,
-            adj,
+            pair_list,
             grid,
             x_build,
             max_disp2,
@@ -133,11 +128,7 @@ impl<D: Dim> Simulation<D> {
         events.put(w);
         broken.put(w);
         formed.put(w);
-        pairs.put(w);
-        scratch.put(w);
-        motion.put(w);
-        adj_start.put(w);
-        adj.put(w);
+        pair_list.encode(w);
         grid.put(w);
         x_build.put(w);
         max_disp2.put(w);
@@ -224,12 +215,7 @@ impl<D: Dim> Simulation<D> {
             events: Codec::get(r)?,
             broken: Codec::get(r)?,
             formed: Codec::get(r)?,
-            pairs: Codec::get(r)?,
-            scratch: Codec::get(r)?,
-            face_d1: Vec::new(),
-            motion: Codec::get(r)?,
-            adj_start: Codec::get(r)?,
-            adj: Codec::get(r)?,
+            pair_list: PairList::decode(r)?,
             grid: Codec::get(r)?,
             x_build: Codec::get(r)?,
             max_disp2: Codec::get(r)?,
@@ -252,7 +238,11 @@ impl<D: Dim> Simulation<D> {
             plan_override: None,
         }
         .checked(r)?;
-        pair_blocks(&sim.pairs, sim.automata.x.len(), &mut sim.ws.block_end);
+        pair_blocks(
+            &sim.pair_list.pairs,
+            sim.automata.x.len(),
+            &mut sim.ws.block_end,
+        );
         sim.set_parallelism(sim.settings.parallelism)?;
         Ok(sim)
     }
@@ -283,8 +273,9 @@ impl<D: Dim> Simulation<D> {
             self.automata.kind.len(),
             self.x_build.len(),
         ];
-        let np = self.pairs.len();
+        let np = self.pair_list.pairs.len();
         let bad_pair = self
+            .pair_list
             .pairs
             .iter()
             .any(|p| p.i as usize >= n || p.j as usize >= n);
@@ -297,9 +288,9 @@ impl<D: Dim> Simulation<D> {
             || bad_pair
             || bad_material
             || self.coeffs.len() != self.materials.len()
-            || self.scratch.len() != np
-            || !(self.motion.is_empty() || self.motion.len() == np)
-            || self.adj_start.len() != n + 1
+            || self.pair_list.scratch.len() != np
+            || !(self.pair_list.motion.is_empty() || self.pair_list.motion.len() == np)
+            || self.pair_list.adj_start.len() != n + 1
             || self
                 .sleep
                 .as_ref()

@@ -147,13 +147,8 @@ impl<D: Dim> Simulation<D> {
             events: Vec::new(),
             broken: 0,
             formed: 0,
-            pairs: Vec::new(),
+            pair_list: PairList::new(),
             heat: None,
-            scratch: Vec::new(),
-            face_d1: Vec::new(),
-            motion: Vec::new(),
-            adj_start: Vec::new(),
-            adj: Vec::new(),
             grid: CellGrid::default(),
             max_disp2: 0.0,
             rebuilds: 0,
@@ -193,7 +188,7 @@ impl<D: Dim> Simulation<D> {
                 b.area,
             ));
         }
-        sim.pairs = pairs;
+        sim.pair_list.pairs = pairs;
         if let Some(f) = sim.faces.as_mut() {
             // Mark the first build: faces come from the reference bonds.
             f.pairs.clear();

@@ -126,7 +126,11 @@ impl<D: Dim> Simulation<D> {
         self.ws.points = pts;
         // Bonded neighbours are excluded: the bonded partners j > i of i, from the adjacency
         // lists (the pair list's membership changes only here).
-        let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+        let (adj, start, pairs) = (
+            &self.pair_list.adj,
+            &self.pair_list.adj_start,
+            &self.pair_list.pairs,
+        );
         let bonded_to = |i: usize, j: u32| {
             adj[start[i] as usize..start[i + 1] as usize]
                 .iter()
@@ -206,9 +210,9 @@ impl<D: Dim> Simulation<D> {
         // Merge: bonded pairs stay; contacts that persist keep their history.
         self.ws.row = row;
         if self.faces.is_none() {
-            merge_pairs(&mut self.pairs, &mut fresh);
+            merge_pairs(&mut self.pair_list.pairs, &mut fresh);
         } else {
-            let old_kept = std::mem::take(&mut self.pairs);
+            let old_kept = std::mem::take(&mut self.pair_list.pairs);
             let key = |p: &Pair<D>| ((p.i as u64) << 32) | p.j as u64;
             let mut merged = Vec::with_capacity(old_kept.len() + fresh.len());
             let (mut a, mut b) = (0, 0);
@@ -239,11 +243,12 @@ impl<D: Dim> Simulation<D> {
                     b += 1;
                 }
             }
-            self.pairs = merged;
+            self.pair_list.pairs = merged;
             if let Some(f) = self.faces.as_mut() {
                 if old_faces.as_ref().is_some_and(|o| o.is_empty()) && !old_kept.is_empty() {
                     // First build: faces of the bonds from their reference geometry.
                     faces = self
+                        .pair_list
                         .pairs
                         .iter()
                         .map(|p| {
@@ -261,7 +266,7 @@ impl<D: Dim> Simulation<D> {
         self.ws.fresh = fresh;
         self.rebuild_adjacency();
         if let Some(sl) = self.sleep.as_mut() {
-            sl.relive_all(self.pairs.iter().map(|p| (p.i, p.j)));
+            sl.relive_all(self.pair_list.pairs.iter().map(|p| (p.i, p.j)));
             sl.all_pairs = true;
         }
         self.x_build.clone_from(&self.automata.x);
@@ -272,10 +277,10 @@ impl<D: Dim> Simulation<D> {
 
     pub(super) fn rebuild_adjacency(&mut self) {
         let n = self.automata.x.len();
-        let count = &mut self.adj_start;
+        let count = &mut self.pair_list.adj_start;
         count.clear();
         count.resize(n + 1, 0);
-        for p in &self.pairs {
+        for p in &self.pair_list.pairs {
             count[p.i as usize + 1] += 1;
             count[p.j as usize + 1] += 1;
         }
@@ -284,20 +289,23 @@ impl<D: Dim> Simulation<D> {
         }
         let fill = &mut self.ws.fill;
         fill.clone_from(count);
-        let adj = &mut self.adj;
+        let adj = &mut self.pair_list.adj;
         adj.clear();
-        adj.resize(2 * self.pairs.len(), 0);
-        for (k, p) in self.pairs.iter().enumerate() {
+        adj.resize(2 * self.pair_list.pairs.len(), 0);
+        for (k, p) in self.pair_list.pairs.iter().enumerate() {
             adj[fill[p.i as usize] as usize] = (k as u32) << 1;
             fill[p.i as usize] += 1;
             adj[fill[p.j as usize] as usize] = ((k as u32) << 1) | 1;
             fill[p.j as usize] += 1;
         }
-        pair_blocks(&self.pairs, n, &mut self.ws.block_end);
-        self.scratch
-            .resize(self.pairs.len(), PairScratch::default());
+        pair_blocks(&self.pair_list.pairs, n, &mut self.ws.block_end);
+        self.pair_list
+            .scratch
+            .resize(self.pair_list.pairs.len(), PairScratch::default());
         if self.plastic.is_some() || self.fracture || self.heat.is_some() {
-            self.motion.resize(self.pairs.len(), PairMotion::default());
+            self.pair_list
+                .motion
+                .resize(self.pair_list.pairs.len(), PairMotion::default());
         }
     }
 }

@@ -7,7 +7,7 @@ impl<D: Dim> Simulation<D> {
         let n = self.automata.x.len();
         let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
         let f = self.faces.as_mut().expect("faces on");
-        for (p, fp) in self.pairs.iter().zip(&f.pairs) {
+        for (p, fp) in self.pair_list.pairs.iter().zip(&f.pairs) {
             if fp.follows() {
                 let o = outer::<D>(&fp.d_ref, &fp.d_ref);
                 a[p.i as usize] += o;
@@ -35,7 +35,12 @@ impl<D: Dim> Simulation<D> {
         // Fit over the bonds the automaton has now (broken bonds drop out of the fit).
         let mut b = vec![nalgebra::Matrix3::<f64>::zeros(); n];
         let mut a = vec![nalgebra::Matrix3::<f64>::zeros(); n];
-        for (p, (fp, d1)) in self.pairs.iter().zip(fs.pairs.iter().zip(&self.face_d1)) {
+        for (p, (fp, d1)) in self
+            .pair_list
+            .pairs
+            .iter()
+            .zip(fs.pairs.iter().zip(&self.pair_list.face_d1))
+        {
             if fp.follows() && p.kind == PairKind::Bonded {
                 let o = outer::<D>(d1, &fp.d_ref);
                 b[p.i as usize] += o;
@@ -79,13 +84,14 @@ impl<D: Dim> Simulation<D> {
         }
         self.face_kin.clear();
         for (k, (p, (fp, s))) in self
+            .pair_list
             .pairs
             .iter()
-            .zip(fs.pairs.iter().zip(&self.scratch))
+            .zip(fs.pairs.iter().zip(&self.pair_list.scratch))
             .enumerate()
         {
             let (i, j) = (p.i as usize, p.j as usize);
-            let d1 = self.face_d1[k];
+            let d1 = self.pair_list.face_d1[k];
             let r1 = s.r1;
             let b1 = d1 * (1.0 / r1);
             let r0 = fp.b_prev.norm2().sqrt();
@@ -126,7 +132,7 @@ impl<D: Dim> Simulation<D> {
     pub(super) fn faces_finish(&mut self) {
         if let Some(fs) = self.faces.as_mut() {
             std::mem::swap(&mut fs.f_prev, &mut fs.f_now);
-            for (fp, d1) in fs.pairs.iter_mut().zip(&self.face_d1) {
+            for (fp, d1) in fs.pairs.iter_mut().zip(&self.pair_list.face_d1) {
                 fp.b_prev = *d1;
             }
         }
@@ -141,11 +147,11 @@ impl<D: Dim> Simulation<D> {
         if scatter {
             self.automata.stress.fill(Sym3::default());
         }
-        for k in 0..self.pairs.len() {
-            let p = &mut self.pairs[k];
+        for k in 0..self.pair_list.pairs.len() {
+            let p = &mut self.pair_list.pairs[k];
             if p.kind == PairKind::Open {
-                self.scratch[k].fd = 0.0;
-                if let Some(m) = self.motion.get_mut(k) {
+                self.pair_list.scratch[k].fd = 0.0;
+                if let Some(m) = self.pair_list.motion.get_mut(k) {
                     m.heat = 0.0;
                 }
                 continue;
@@ -173,8 +179,8 @@ impl<D: Dim> Simulation<D> {
             o.stored += 0.5 * (s_old - area) * (t0.0 * kin.dr_work + t0.1.dot(&kin.du_t_work));
             // Keep the split of the bond at the contact point in proportion.
             p.q_ij = split * p.r;
-            self.scratch[k].fd = o.damping_force;
-            if let Some(m) = self.motion.get_mut(k) {
+            self.pair_list.scratch[k].fd = o.damping_force;
+            if let Some(m) = self.pair_list.motion.get_mut(k) {
                 *m = PairMotion {
                     deq: o.strain_increment(kin.r1),
                     dr: kin.dr_work,
@@ -185,7 +191,13 @@ impl<D: Dim> Simulation<D> {
             if p.kind == PairKind::Contact && p.sig_i == 0.0 && p.sig_j == 0.0 {
                 p.kind = PairKind::Open;
             } else if scatter {
-                let b = arm(p, k, &self.face_d1, &self.scratch[k], true);
+                let b = arm(
+                    p,
+                    k,
+                    &self.pair_list.face_d1,
+                    &self.pair_list.scratch[k],
+                    true,
+                );
                 scatter_pair::<D, false, true, true, true>(
                     p,
                     0.0,

@@ -41,8 +41,8 @@ impl<D: Dim> Simulation<D> {
         let per = self.periodic;
         let x = &self.automata.x;
         let diam = &self.automata.diameter;
-        let pairs = &mut self.pairs;
-        let scratch = &mut self.scratch;
+        let pairs = &mut self.pair_list.pairs;
+        let scratch = &mut self.pair_list.scratch;
         let terms = &mut self.ws.terms;
         if r.lean {
             terms.resize(pairs.len(), [0.0; 2]);
@@ -110,9 +110,9 @@ impl<D: Dim> Simulation<D> {
     fn faces_stage(&mut self, dt: f64) {
         let per = self.periodic;
         // (Finite strain: the separation vectors, as the geometry computed them.)
-        let (pairs, x) = (&self.pairs, &self.automata.x);
-        self.face_d1.clear();
-        self.face_d1.extend(
+        let (pairs, x) = (&self.pair_list.pairs, &self.automata.x);
+        self.pair_list.face_d1.clear();
+        self.pair_list.face_d1.extend(
             pairs
                 .iter()
                 .map(|p| Self::min_image(&per, x[p.j as usize] - x[p.i as usize])),
@@ -126,10 +126,10 @@ impl<D: Dim> Simulation<D> {
     fn predictor_stage(&mut self, r: &Route, sl: Option<&[u8]>) {
         let face_kin = &self.face_kin;
         let faces = !face_kin.is_empty();
-        let pairs = &self.pairs;
-        let scratch = &self.scratch;
-        let adj = &self.adj;
-        let start = &self.adj_start;
+        let pairs = &self.pair_list.pairs;
+        let scratch = &self.pair_list.scratch;
+        let adj = &self.pair_list.adj;
+        let start = &self.pair_list.adj_start;
         let vol = &self.automata.volume;
         let mat = &self.automata.material;
         let coeffs = &self.coeffs;
@@ -336,9 +336,9 @@ impl<D: Dim> Simulation<D> {
             }
             acc
         };
-        let pairs = &mut self.pairs;
-        let scratch = &mut self.scratch;
-        let motion = &mut self.motion;
+        let pairs = &mut self.pair_list.pairs;
+        let scratch = &mut self.pair_list.scratch;
+        let motion = &mut self.pair_list.motion;
         let with_motion = !motion.is_empty();
         let skip = r.faces;
         let sums = &mut self.ws.sums3;
@@ -387,7 +387,7 @@ impl<D: Dim> Simulation<D> {
         if let Some(h) = self.heat.as_mut() {
             // Each pair's dissipation, split equally between its two automata.
             // (Scenes with heat keep the per-pair kinematics, `motion`.)
-            for (p, m) in self.pairs.iter().zip(&self.motion) {
+            for (p, m) in self.pair_list.pairs.iter().zip(&self.pair_list.motion) {
                 if m.heat != 0.0 {
                     h.dissipated[p.i as usize] += 0.5 * m.heat;
                     h.dissipated[p.j as usize] += 0.5 * m.heat;

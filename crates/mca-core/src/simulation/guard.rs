@@ -34,7 +34,7 @@ impl<D: Dim> Simulation<D> {
         if limit == 0.0 {
             return Ok(());
         }
-        for p in &self.pairs {
+        for p in &self.pair_list.pairs {
             let (i, j) = (p.i as usize, p.j as usize);
             let contact = 0.5 * (self.automata.diameter[i] + self.automata.diameter[j]);
             if p.kind != PairKind::Open && p.r < limit * contact {

@@ -52,6 +52,7 @@ mod guard;
 mod integrate;
 mod kernels;
 mod monomorphic;
+mod pair_list;
 mod permute;
 mod plan;
 mod plastic;
@@ -65,6 +66,7 @@ pub mod timestep;
 use automata::Automata;
 use contacts::*;
 pub use events::{BondEvent, BreakMode, EventKind};
+use pair_list::PairList;
 
 pub use crate::exec::Parallelism;
 #[cfg(test)]
@@ -302,14 +304,8 @@ pub struct Simulation<D: Dim> {
     events: Vec<BondEvent>,
     broken: u64,
     formed: u64,
-    // Pairs.
-    pairs: Vec<Pair<D>>,
-    scratch: Vec<PairScratch>,
-    /// The new separation vector of each pair (m), kept only in finite-strain scenes.
-    face_d1: Vec<D::Vector>,
-    motion: Vec<PairMotion<D>>,
-    adj_start: Vec<u32>,
-    adj: Vec<u32>,
+    /// The pairs and their adjacency ([`PairList`]).
+    pair_list: PairList<D>,
     // Neighbour search.
     grid: CellGrid,
     x_build: Vec<D::Vector>,

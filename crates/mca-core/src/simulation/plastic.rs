@@ -207,7 +207,7 @@ impl<D: Dim> Simulation<D> {
             stress: &self.automata.stress,
             materials: &self.materials,
             material: &self.automata.material,
-            motion: &self.motion,
+            motion: &self.pair_list.motion,
             w: &self.automata.w,
             plastic,
             thickness: self.thickness,
@@ -259,14 +259,18 @@ impl<D: Dim> Simulation<D> {
         };
         let par = self.pool.is_some();
         let faces = self.faces.is_some();
-        let motion = &self.motion;
-        let (pairs, backs, outs) = (&mut self.pairs, &mut self.ws.sums1, &mut self.ws.breaks);
+        let motion = &self.pair_list.motion;
+        let (pairs, backs, outs) = (
+            &mut self.pair_list.pairs,
+            &mut self.ws.sums1,
+            &mut self.ws.breaks,
+        );
         if fracture {
             outs.resize_with(pairs.len().div_ceil(CHUNK), BreakChunk::default);
         }
         if fuse {
             let (f, torque) = (&mut self.automata.f, &mut self.automata.torque);
-            let (fd, face_d1) = (&self.scratch, &self.face_d1[..]);
+            let (fd, face_d1) = (&self.pair_list.scratch, &self.pair_list.face_d1[..]);
             f.fill(D::zero());
             torque.fill(D::Angular::default());
             backs.clear();

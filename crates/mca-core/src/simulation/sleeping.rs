@@ -150,8 +150,13 @@ impl<D: Dim> Simulation<D> {
         let mut removed = 0.0;
         for &iu in &ready {
             let i = iu as usize;
-            let calm = partners(&self.adj, &self.adj_start, &self.pairs, i)
-                .all(|k| sl.flags[k] & AWAKE == 0 || sl.quiet[k] >= cfg.quiet_steps);
+            let calm = partners(
+                &self.pair_list.adj,
+                &self.pair_list.adj_start,
+                &self.pair_list.pairs,
+                i,
+            )
+            .all(|k| sl.flags[k] & AWAKE == 0 || sl.quiet[k] >= cfg.quiet_steps);
             if !calm {
                 continue;
             }
@@ -181,7 +186,11 @@ impl<D: Dim> Simulation<D> {
         sl.asleep = asleep;
         sl.all_pairs = false;
         if !changed.is_empty() {
-            let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+            let (adj, start, pairs) = (
+                &self.pair_list.adj,
+                &self.pair_list.adj_start,
+                &self.pair_list.pairs,
+            );
             sl.relive_around(&changed, |k| partners(adj, start, pairs, k));
         }
         sl.removed += removed;
@@ -221,7 +230,11 @@ impl<D: Dim> Simulation<D> {
         }
         if !changed.is_empty() {
             sl.asleep -= changed.len();
-            let (adj, start, pairs) = (&self.adj, &self.adj_start, &self.pairs);
+            let (adj, start, pairs) = (
+                &self.pair_list.adj,
+                &self.pair_list.adj_start,
+                &self.pair_list.pairs,
+            );
             sl.relive_around(&changed, |k| partners(adj, start, pairs, k));
         }
         for &i in &changed {

@@ -29,11 +29,11 @@ impl<D: Dim> Simulation<D> {
     ) {
         let (want_force, want_stress) = (FORCE, STRESS);
         let par = self.pool.is_some();
-        let pairs = &self.pairs;
-        let scratch = &self.scratch;
-        let face_d1 = &self.face_d1[..];
-        let adj = &self.adj;
-        let start = &self.adj_start;
+        let pairs = &self.pair_list.pairs;
+        let scratch = &self.pair_list.scratch;
+        let face_d1 = &self.pair_list.face_d1[..];
+        let adj = &self.pair_list.adj;
+        let start = &self.pair_list.adj_start;
         let vol = &self.automata.volume;
         let sl = self.sleep.as_ref().and_then(SleepState::view);
         let body = |(i, ((f, t), s)): GatherItem<'_, D>| {
@@ -169,9 +169,9 @@ impl<D: Dim> Simulation<D> {
         out.clear();
         out.resize(self.automata.x.len(), Sym3::default());
         let (pairs, adj, start, vol) = (
-            &self.pairs,
-            &self.adj,
-            &self.adj_start,
+            &self.pair_list.pairs,
+            &self.pair_list.adj,
+            &self.pair_list.adj_start,
             &self.automata.volume,
         );
         let body = |(i, s): (usize, &mut Sym3)| {
@@ -220,11 +220,11 @@ impl<D: Dim> Simulation<D> {
         let faces = self.faces.is_some();
         let fracture = self.fracture;
         let (pairs, scratch, face_d1, adj, start, vol) = (
-            &self.pairs,
-            &self.scratch,
-            &self.face_d1[..],
-            &self.adj,
-            &self.adj_start,
+            &self.pair_list.pairs,
+            &self.pair_list.scratch,
+            &self.pair_list.face_d1[..],
+            &self.pair_list.adj,
+            &self.pair_list.adj_start,
             &self.automata.volume,
         );
         let sl = self.sleep.as_ref().and_then(SleepState::view);

@@ -151,9 +151,9 @@ impl<D: Dim> Simulation<D> {
         };
         let (block_end, sums) = (&self.ws.block_end, &mut self.ws.sums3);
         let (pairs, scratch, motion, dsm) = (
-            &mut self.pairs,
-            &mut self.scratch,
-            &mut self.motion,
+            &mut self.pair_list.pairs,
+            &mut self.pair_list.scratch,
+            &mut self.pair_list.motion,
             &mut self.automata.dsm,
         );
         let (f, torque, stress) = (
