@@ -162,15 +162,18 @@ fn fsw_run_stopped_and_resumed_3d_is_the_uninterrupted_run() {
         )
     };
     let dir = scratch("3d");
+    // The same records in both runs (every `total / 400` steps: several in the 60 steps).
     let opts = |stop: u64, resume: bool, threads: usize| RunOptions {
         key: "short weld 3D".into(),
         stop_after: Some(stop),
         resume,
         frames: None,
+        records: 400,
         ..options(&dir, threads)
     };
     let uninterrupted = RunOptions {
         stop_after: Some(60),
+        records: 400,
         ..RunOptions::new("short weld 3D")
     };
     let a = run_weld(&uninterrupted, start, &mut quiet).unwrap();
@@ -179,6 +182,7 @@ fn fsw_run_stopped_and_resumed_3d_is_the_uninterrupted_run() {
     assert_eq!(b.weld.work.sim.steps(), 25);
     let b = run_weld(&opts(60, true, 2), not_called::<D3>, &mut quiet).unwrap();
     assert_eq!(b.resumed.as_ref().map(|r| r.step), Some(25));
+    assert!(a.bonded.len() > 2, "{} records", a.bonded.len());
     same_run(&a, &b);
     let _ = std::fs::remove_dir_all(&dir);
 }
