@@ -1,5 +1,6 @@
 //! The many-body elastic pair law (docs/theory.md §2), with the resistance to relative
-//! rotation, pair viscous damping, and unilateral contact with Amontons friction.
+//! rotation and pair viscous damping; an unbonded contact's unilateral condition and friction
+//! are [`crate::laws::contact`]'s.
 //!
 //! Psakhie, Shilko, Smolin et al., *Frattura ed Integrità Strutturale* 24 (2013) 26–59.
 //! [`update_pair`] is the stateless kernel of one step for one pair: the strain distribution rule,
@@ -188,30 +189,11 @@ pub fn update_pair_with<D: Dim>(
         p.moment = m0;
     }
 
-    let mut slip = 0.0;
-    if p.kind == PairKind::Contact {
-        let s = p.sigma_mean();
-        if s > 0.0 {
-            // Unilateral: a contact that would pull separates.
-            p.reset_stress();
-        } else {
-            let t = p.tau_mean();
-            let tn = t.norm2().sqrt();
-            let limit = law.friction * (-s);
-            if tn > limit {
-                // Amontons: scale the tangential history back to the friction cone. The slip work
-                // is the work put in minus the change of the tangential elastic energy
-                // S|τ̄|²/(2k), k = 2G_iG_j/(G_j q_ij + G_i q_ji) the tangential pair stiffness.
-                let f = if tn > 0.0 { limit / tn } else { 0.0 };
-                p.tau_i *= f;
-                p.tau_j *= f;
-                let t1 = p.tau_mean();
-                let k = 2.0 * gi * gj / (gj * qi + gi * qj);
-                let w_in = ((tau0 + t1) * 0.5).dot(&du_t);
-                slip = (w_in - (t1.norm2() - tau0.norm2()) / (2.0 * k)).max(0.0) * p.area;
-            }
-        }
-    }
+    let slip = if p.kind == PairKind::Contact {
+        crate::laws::contact::unilateral_friction(p, law.friction, [gi, gj], [qi, qj], tau0, &du_t)
+    } else {
+        0.0
+    };
 
     let sig1 = p.sigma_mean();
     let tau1 = p.tau_mean();

@@ -6,12 +6,14 @@
 //!
 //! | file | law |
 //! |---|---|
-//! | [`many_body`] | the many-body elastic pair law, rotational resistance, pair damping, unilateral contact with Amontons friction (§2) |
+//! | [`many_body`] | the many-body elastic pair law, rotational resistance, pair damping (§2) |
+//! | [`contact`] | unbonded contact: the unilateral condition, Amontons friction, the slip work (§2, §7) |
 //! | [`plasticity`] | hardening curves, thermal softening, Wilkins' radial return (§6) |
 //! | [`fracture`] | Drucker–Prager bond breaking: strengths, breaking laws, the criterion, the mode (§7) |
 //! | [`welding`] | bond formation by plastic work (micro-welding; §7) |
 //! | [`finite_strain`] | faces and volumes that follow the deformation (Nanson; §6) |
 
+pub mod contact;
 pub mod finite_strain;
 pub mod fracture;
 pub mod many_body;
