@@ -112,7 +112,6 @@ pub(super) struct Route {
 impl<D: Dim> Simulation<D> {
     /// The plan the scene and the settings call for: the fastest that applies.
     fn auto_plan(&self) -> StepPlan {
-        let elastic = self.plastic.is_none() && !self.fracture;
         StepPlan {
             exec: if self.pool.is_some() {
                 Exec::Pool
@@ -124,7 +123,7 @@ impl<D: Dim> Simulation<D> {
             } else {
                 Stresses::Eager
             },
-            kernel: if D::LANES && elastic && self.heat.is_none() && crate::exec::lanes::enabled() {
+            kernel: if self.lanes_allowed() && crate::exec::lanes::enabled() {
                 Kernel::Lanes
             } else {
                 Kernel::Scalar
