@@ -128,39 +128,7 @@ fn fsw_run_stopped_and_resumed_2d_is_the_uninterrupted_run() {
 
 #[test]
 fn fsw_run_stopped_and_resumed_3d_is_the_uninterrupted_run() {
-    use mca::fsw::{two_plates_3d, ContactLaw, Kinematics, Plates3, Protocol};
-    let start = || -> Result<Weld<D3>> {
-        let plates = Plates3 {
-            spacing: 8e-4,
-            ..Plates3::default()
-        };
-        let settings = Settings {
-            mass_scaling: 1000.0,
-            pair_damping: 0.1,
-            ..Settings::default()
-        };
-        let kin = Kinematics {
-            omega: 800.0,
-            v_trans: 0.5,
-            start: 0.0,
-            plunge: None,
-            ultrasonic: None,
-        };
-        let protocol = Protocol {
-            compression: 1e-3,
-            compression_time: 1e-3,
-            hold_time: 0.0,
-            travel: 1.5e-3,
-        };
-        let heat = mca::thermal::HeatSettings::default();
-        Weld::new(
-            two_plates_3d(&plates, settings)?,
-            kin,
-            ContactLaw::default(),
-            protocol,
-            heat,
-        )
-    };
+    let start = || -> Result<Weld<D3>> { Ok(common::short_weld_3d()?.0) };
     let dir = scratch("3d");
     // The same records in both runs (every `total / 400` steps: several in the 60 steps).
     let opts = |stop: u64, resume: bool, threads: usize| RunOptions {

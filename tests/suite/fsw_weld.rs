@@ -2,9 +2,8 @@
 //! it, the heat ledger closes and the plastic heat equals the mechanical plastic work, bonds break
 //! and form, the metrics come out finite, and the run is bitwise identical on 1 and 2 threads.
 use crate::common;
-use mca::fsw::{ContactLaw, Kinematics, Plates, Protocol, Stage, Weld};
+use mca::fsw::{Plates, Stage, Weld};
 use mca::prelude::*;
-use mca::thermal::HeatSettings;
 
 fn short_weld(threads: usize) -> (Weld<D2>, Plates) {
     let (mut weld, plates) = common::short_weld_2d(threads, 5e-3);
@@ -113,39 +112,7 @@ fn d2_weld_is_bitwise_identical_on_two_threads() {
 /// fraction of its size, bonds break as the pin stirs, and the heat ledger closes.
 #[test]
 fn d3_short_weld_stays_between_the_walls() {
-    use mca::fsw::{two_plates_3d, Plates3};
-    let plates = Plates3 {
-        spacing: 8e-4,
-        ..Plates3::default()
-    };
-    let settings = Settings {
-        mass_scaling: 1000.0,
-        pair_damping: 0.1,
-        ..Settings::default()
-    };
-    let work = two_plates_3d(&plates, settings).unwrap();
-    let (lo, hi) = work.walls.unwrap();
-    let kin = Kinematics {
-        omega: 800.0,
-        v_trans: 0.5,
-        start: 0.0,
-        plunge: None,
-        ultrasonic: None,
-    };
-    let protocol = Protocol {
-        compression: 1e-3,
-        compression_time: 1e-3,
-        hold_time: 0.0,
-        travel: 1.5e-3,
-    };
-    let mut weld = Weld::new(
-        work,
-        kin,
-        ContactLaw::default(),
-        protocol,
-        HeatSettings::default(),
-    )
-    .unwrap();
+    let (mut weld, plates, (lo, hi)) = common::short_weld_3d().unwrap();
     let bonded0 = weld.work.sim.bonded_count();
     while weld.step().unwrap() != Stage::Done {}
     let sim = &weld.work.sim;

@@ -269,3 +269,44 @@ pub fn short_weld_2d_tuned(
     .unwrap();
     (weld, plates)
 }
+
+/// The short 3D weld of the tests: d = 0.8 mm plates (`Plates3::default()` otherwise), mass
+/// scaling ×1000, pair damping 0.1, ω = 800 rad/s, V = 0.5 m/s, 1 ms of compression by 1 mm,
+/// then 1.5 mm of travel; with the scene's plates and its top and bottom walls (m).
+pub fn short_weld_3d() -> Result<(mca::fsw::Weld<D3>, mca::fsw::Plates3, (f64, f64))> {
+    use mca::fsw::{two_plates_3d, ContactLaw, Kinematics, Plates3, Protocol, Weld};
+    let plates = Plates3 {
+        spacing: 8e-4,
+        ..Plates3::default()
+    };
+    let settings = Settings {
+        mass_scaling: 1000.0,
+        pair_damping: 0.1,
+        ..Settings::default()
+    };
+    let work = two_plates_3d(&plates, settings)?;
+    let walls = work
+        .walls
+        .ok_or_else(|| McaError::Invalid("the 3D plates have top and bottom walls".into()))?;
+    let kin = Kinematics {
+        omega: 800.0,
+        v_trans: 0.5,
+        start: 0.0,
+        plunge: None,
+        ultrasonic: None,
+    };
+    let protocol = Protocol {
+        compression: 1e-3,
+        compression_time: 1e-3,
+        hold_time: 0.0,
+        travel: 1.5e-3,
+    };
+    let weld = Weld::new(
+        work,
+        kin,
+        ContactLaw::default(),
+        protocol,
+        mca::thermal::HeatSettings::default(),
+    )?;
+    Ok((weld, plates, walls))
+}
