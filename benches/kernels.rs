@@ -96,7 +96,7 @@ fn pair_update_lanes(c: &mut Criterion) {
             || vec![p0; 1000],
             |ps| {
                 for batch in ps.chunks_exact_mut(W) {
-                    black_box(bonded_3d(batch, black_box(&inp), &law, true).is_some());
+                    black_box(bonded_3d(batch, black_box(&inp), &law, true, false).is_some());
                 }
             },
             BatchSize::SmallInput,

@@ -999,11 +999,9 @@ fn weld_rows(
             s.spawn(move || {
                 while let Some(&i) = todo.get(next.fetch_add(1, Relaxed)) {
                     let (label, cfg) = &cfgs[i];
-                    let cfg = Config {
-                        checkpoints: Some(runs.clone()),
-                        resume: ctx.resume.then(|| runs.display().to_string()),
-                        ..cfg.clone()
-                    };
+                    let mut cfg = cfg.clone();
+                    cfg.run.checkpoints = Some(runs.clone());
+                    cfg.run.resume = ctx.resume.then(|| runs.display().to_string());
                     let r = weld_row(&cfg, label).map(|(row, w, p, sh, ss)| (row, [w, p, sh, ss]));
                     let failed = r.is_err();
                     if tx.send((i, r)).is_err() || failed {
@@ -1056,7 +1054,7 @@ fn weld_mass_scaling(level: Level, ctx: &Ctx) -> R<Study> {
                 mass_scaling: s,
                 v_trans: 1.0,
                 travel: 6e-3,
-                threads: 2,
+                run: common::RunFlags::threads(2),
                 ..Config::default()
             };
             (format!("weld d = 0.5 mm, s = {s}"), cfg)
@@ -1108,7 +1106,7 @@ fn weld_resolution(level: Level, ctx: &Ctx) -> R<Study> {
                 spacing: d,
                 v_trans: 0.4,
                 travel: 5.5e-3,
-                threads: if ctx.jobs > 1 { 1 } else { 2 },
+                run: common::RunFlags::threads(if ctx.jobs > 1 { 1 } else { 2 }),
                 pin_shift: shift * d,
                 ..Config::default()
             };
@@ -1298,7 +1296,7 @@ fn weld_skin(level: Level, _: &Ctx) -> R<Study> {
             spacing: 4e-4,
             v_trans: 0.4,
             travel: 5.5e-3,
-            threads: 2,
+            run: common::RunFlags::threads(2),
             skin,
             ..Config::default()
         };
@@ -1432,7 +1430,7 @@ fn weld_sleep(level: Level, _: &Ctx) -> R<Study> {
         spacing: 4e-4,
         v_trans: 0.4,
         travel: 5.5e-3,
-        threads: 2,
+        run: common::RunFlags::threads(2),
         sleep: vs,
         ..Config::default()
     };

@@ -25,7 +25,7 @@ options:
 {}
   --frames N            VTK frames over the run (default 20)
   --out DIR             output folder (default out/fsw2d)",
-        fsw_common::SHARED_OPTIONS
+        fsw_common::options_help()
     )
 }
 
@@ -38,7 +38,7 @@ fn main() {
 
 fn go() -> R<()> {
     let mut cfg = Config {
-        threads: 2,
+        run: common::RunFlags::threads(2),
         ..Config::default()
     };
     let (mut out, mut frames, mut profile) = ("out/fsw2d".to_string(), 20usize, "quick");
@@ -85,12 +85,8 @@ fn go() -> R<()> {
         return Err(format!("--v-trans must be > 0 m/s, got {}", cfg.v_trans));
     }
     // The output folder is checked before anything is computed.
-    if let Some(r) = &cfg.resume {
-        // Resume into the run's own folder.
-        out = r.clone();
-    }
-    let dir = common::output_dir(&out)?;
-    cfg.checkpoints = Some(dir.join("checkpoints"));
+    // (Resumed: the run's own folder.)
+    let dir = cfg.run.output(&out)?;
     let plates = cfg.plates();
     println!(
         "fsw2d --{profile}: d = {:.3e} m, mass scaling ×{}, V_trans = {} m/s, ω = {:.1} rad/s, travel {:.3e} m",

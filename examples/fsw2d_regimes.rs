@@ -24,7 +24,7 @@ fn main() {
 fn go() -> R<()> {
     let mut cfg = Config {
         spacing: 4e-4,
-        threads: 2,
+        run: common::RunFlags::threads(2),
         ..Config::default()
     };
     let mut speeds = vec![0.1, 0.2, 0.4, 0.6, 1.0];
@@ -44,7 +44,7 @@ fn go() -> R<()> {
             "--help" | "-h" => {
                 println!(
                     "fsw2d_regimes: the V_trans sweep of study A\n  --quick (default) 5 speeds at d = 0.4 mm, mass scaling 100, 5 mm travel\n  --paper 7 speeds at d = 0.1 mm, no mass scaling, 12 mm travel\n  --speeds LIST         V_trans values (m/s)\n  --out DIR             (default out/fsw2d_regimes)\n{}",
-                    fsw_common::SHARED_OPTIONS
+                    fsw_common::options_help()
                 );
                 return Ok(());
             }
@@ -58,12 +58,8 @@ fn go() -> R<()> {
     if let Some(v) = speeds.iter().find(|&&v| v <= 0.0) {
         return Err(format!("every speed must be > 0 m/s, got {v}"));
     }
-    if let Some(r) = &cfg.resume {
-        // Resume into the run's own folder.
-        out = r.clone();
-    }
-    let dir = common::output_dir(&out)?;
-    cfg.checkpoints = Some(dir.join("checkpoints"));
+    // (Resumed: the run's own folder.)
+    let dir = cfg.run.output(&out)?;
     let r_pin = 0.5 * cfg.plates().pin_diameter;
     let mut table = String::from(
         "v_trans_m_s,v_rot_over_v_trans,porosity,intense_share,transferred,vibration_floor,sampled_intense_share,sampled_floor,mixing_index,width_advancing_m,width_retreating_m,t_peak_K,peak_along,peak_across,t_zone_mean_K,t_zone_std_K,nl_slope_per_m,torque_Nm,power_W,kinetic_ratio,wall_s\n",

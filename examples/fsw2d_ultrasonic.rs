@@ -24,7 +24,7 @@ fn go() -> R<()> {
     let mut cfg = Config {
         spacing: 4e-4,
         v_trans: 0.2,
-        threads: 2,
+        run: common::RunFlags::threads(2),
         ..Config::default()
     };
     let mut amps = vec![0.0, 2.0, 6.3];
@@ -47,7 +47,7 @@ fn go() -> R<()> {
             "--help" | "-h" => {
                 println!(
                     "fsw2d_ultrasonic: porosity over (A_us, ν_us) at V_trans = 0.2 m/s\n  --quick (default) A ∈ {{0, 2, 6.3}} m/s × ν ∈ {{20, 60}} kHz at d = 0.4 mm, mass scaling 100\n  --paper           A ∈ {{0, 1, 3, 6.3}} × ν ∈ {{20, 40, 60, 80}} kHz at d = 0.1 mm, no mass scaling\n  --amplitudes LIST (m/s)  --frequencies LIST (Hz)  --out DIR (default out/fsw2d_ultrasonic)\n{}",
-                    fsw_common::SHARED_OPTIONS
+                    fsw_common::options_help()
                 );
                 return Ok(());
             }
@@ -61,12 +61,8 @@ fn go() -> R<()> {
     if let Some(f) = freqs.iter().find(|&&f| f <= 0.0) {
         return Err(format!("every frequency must be > 0 Hz, got {f}"));
     }
-    if let Some(r) = &cfg.resume {
-        // Resume into the run's own folder.
-        out = r.clone();
-    }
-    let dir = common::output_dir(&out)?;
-    cfg.checkpoints = Some(dir.join("checkpoints"));
+    // (Resumed: the run's own folder.)
+    let dir = cfg.run.output(&out)?;
     let mut runs: Vec<(f64, f64)> = Vec::new();
     for &a in &amps {
         if a == 0.0 {

@@ -48,7 +48,7 @@ fn go() -> R<()> {
                      revolution, 4 mm at 0.3 m/s\n  --paper d = 0.1 mm, no mass scaling, 5 \
                      revolutions, 10 mm\n{}\n  --frames N            VTK frames (default 10)\n  \
                      --out DIR             output folder (default out/fsw3d)",
-                    fsw3d_common::SHARED_OPTIONS
+                    fsw3d_common::options_help()
                 );
                 return Ok(());
             }
@@ -59,11 +59,8 @@ fn go() -> R<()> {
             }
         }
     }
-    if let Some(r) = &cfg.resume {
-        out = r.clone();
-    }
-    let dir = common::output_dir(&out)?;
-    cfg.checkpoints = Some(dir.join("checkpoints"));
+    // (Resumed: the run's own folder.)
+    let dir = cfg.run.output(&out)?;
     println!(
         "fsw3d: {} pin, d = {:.3e} m, mass scaling ×{}, ω = {} 1/s for {} revolution(s), then \
          {:.3e} m at {} m/s",

@@ -33,6 +33,10 @@ struct Args {
     /// Run exactly this many steps (after the warm-up) instead of `seconds`, and print the
     /// state fingerprint: the check that a change of the code left the state bitwise the same.
     steps: Option<u64>,
+    /// Override the plan's loops (`--exec fused|passes|pool`) or the pair law's execution
+    /// (`--kernel lanes|scalar`): every plan gives the same state, so these compare speeds.
+    exec: Option<mca::core::Exec>,
+    kernel: Option<mca::core::Kernel>,
 }
 
 /// The numbering of the automata the block is stepped in.
@@ -57,6 +61,8 @@ fn parse() -> std::result::Result<Args, String> {
         plastic: false,
         order: Order::Lattice,
         steps: None,
+        exec: None,
+        kernel: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -95,6 +101,23 @@ fn parse() -> std::result::Result<Args, String> {
                     }
                 }
             }
+            "--exec" => {
+                a.exec = Some(match val()?.as_str() {
+                    "fused" => mca::core::Exec::Fused,
+                    "passes" => mca::core::Exec::Passes,
+                    "pool" => mca::core::Exec::Pool,
+                    other => {
+                        return Err(format!("--exec must be fused, passes or pool, got {other}"))
+                    }
+                })
+            }
+            "--kernel" => {
+                a.kernel = Some(match val()?.as_str() {
+                    "lanes" => mca::core::Kernel::Lanes,
+                    "scalar" => mca::core::Kernel::Scalar,
+                    other => return Err(format!("--kernel must be lanes or scalar, got {other}")),
+                })
+            }
             "--resume" => {
                 a.out = val()?;
                 a.resume = true;
@@ -103,7 +126,8 @@ fn parse() -> std::result::Result<Args, String> {
                 println!(
                     "throughput [--dim 2|3] [--n N1,N2,...] [--threads T] [--seconds S per size] \
                      [--law elastic|plastic] [--order lattice|morton|shuffled] [--steps N (exactly N steps, \
-                     and the state fingerprint)] [--out DIR (default out/throughput)] [--resume DIR]"
+                     and the state fingerprint)] [--exec fused|passes|pool] [--kernel lanes|scalar \
+                     (override the step plan: the same state, another speed)] [--out DIR (default out/throughput)] [--resume DIR]"
                 );
                 std::process::exit(0);
             }
@@ -168,16 +192,22 @@ fn block<D: Dim>(n: usize, threads: usize, plastic: bool, order: Order) -> Resul
 }
 
 /// Measure one size; returns its line of figures.
-fn measure<D: Dim>(
-    n: usize,
-    threads: usize,
-    seconds: f64,
-    plastic: bool,
-    order: Order,
-    fixed: Option<u64>,
-) -> Result<String> {
+fn measure<D: Dim>(n: usize, args: &Args) -> Result<String> {
+    let (threads, seconds, plastic, order, fixed) = (
+        args.threads,
+        args.seconds,
+        args.plastic,
+        args.order,
+        args.steps,
+    );
     let t_build = Instant::now();
     let mut sim = block::<D>(n, threads, plastic, order)?;
+    if args.exec.is_some() || args.kernel.is_some() {
+        let mut plan = sim.plan();
+        plan.exec = args.exec.unwrap_or(plan.exec);
+        plan.kernel = args.kernel.unwrap_or(plan.kernel);
+        sim.set_plan(plan)?;
+    }
     let build = t_build.elapsed().as_secs_f64();
     sim.run_steps(5)?;
     let t0 = sim.stage_times();
@@ -236,12 +266,14 @@ fn main() {
 fn sizes(args: &Args) -> std::result::Result<(), String> {
     let out = common::output_dir(&args.out)?;
     let key = format!(
-        "throughput threads {} seconds {} steps {:?} plastic {} order {:?} (build {})",
+        "throughput threads {} seconds {} steps {:?} plastic {} order {:?} plan {:?} {:?} (build {})",
         args.threads,
         args.seconds,
         args.steps,
         args.plastic,
         args.order,
+        args.exec,
+        args.kernel,
         env!("CARGO_PKG_VERSION")
     );
     let mut done = common::Finished::open(&out, "throughput sizes", &key, args.resume)?;
@@ -250,23 +282,9 @@ fn sizes(args: &Args) -> std::result::Result<(), String> {
         for &n in &args.ns {
             let line = done.case(&format!("{dim}D N {n}"), || {
                 let r = if dim == 2 {
-                    measure::<D2>(
-                        n,
-                        args.threads,
-                        args.seconds,
-                        args.plastic,
-                        args.order,
-                        args.steps,
-                    )
+                    measure::<D2>(n, args)
                 } else {
-                    measure::<D3>(
-                        n,
-                        args.threads,
-                        args.seconds,
-                        args.plastic,
-                        args.order,
-                        args.steps,
-                    )
+                    measure::<D3>(n, args)
                 };
                 r.map_err(|e| e.to_string())
             })?;

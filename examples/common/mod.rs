@@ -707,35 +707,124 @@ impl mca::fsw::Progress for WeldBar {
     }
 }
 
-/// The run-driver options of a welding example: physics key `key`, `threads` worker threads,
-/// checkpoints into `<checkpoints>/<slug of label>` (if given) every `every` steps (if given),
-/// every `seconds` of wall time and at the end, `resume` from there, `records` records.
-pub fn weld_options(
-    key: String,
-    threads: usize,
-    checkpoints: Option<&Path>,
-    label: &str,
-    (every, seconds): (Option<u64>, f64),
-    resume: bool,
-    records: u64,
-) -> mca::fsw::RunOptions {
-    mca::fsw::RunOptions {
-        parallelism: if threads > 1 {
-            mca::core::Parallelism::Threads(threads)
+/// A number option's value: finite, else a clear error naming the option `k`.
+pub fn number(k: &str, it: &mut impl Iterator<Item = String>) -> Result<f64, String> {
+    let v = it.next().ok_or(format!("{k} needs a value"))?;
+    let x: f64 = v.parse().map_err(|e| format!("{k} {v}: {e}"))?;
+    if !x.is_finite() {
+        return Err(format!("{k} must be finite, got {v}"));
+    }
+    Ok(x)
+}
+
+/// A number option's value that must be > 0 ([`number`]).
+pub fn positive(k: &str, it: &mut impl Iterator<Item = String>) -> Result<f64, String> {
+    let x = number(k, it)?;
+    if x <= 0.0 {
+        return Err(format!("{k} must be > 0, got {x}"));
+    }
+    Ok(x)
+}
+
+/// A whole number option's value ≥ 1 ([`number`]; steps, threads).
+pub fn count(k: &str, it: &mut impl Iterator<Item = String>) -> Result<u64, String> {
+    let x = number(k, it)?;
+    if !(x >= 1.0 && x.fract() == 0.0) {
+        return Err(format!("{k} must be a whole number ≥ 1, got {x}"));
+    }
+    Ok(x as u64)
+}
+
+/// The run-control options every welding example shares, 2D and 3D: worker threads,
+/// checkpoints and `--resume` (the physics options are each example's own).
+#[derive(Clone, Debug)]
+pub struct RunFlags {
+    /// Worker threads (the result is the same for any number).
+    pub threads: usize,
+    /// Checkpoint folder of the run (`<out>/checkpoints`, set by [`RunFlags::output`]); `None`:
+    /// none.
+    pub checkpoints: Option<PathBuf>,
+    /// Checkpoint every this many steps (default: by wall time only).
+    pub checkpoint_every: Option<u64>,
+    /// Checkpoint every this many wall-clock seconds (default 300).
+    pub checkpoint_seconds: f64,
+    /// `--resume DIR`: continue the run whose output folder is DIR.
+    pub resume: Option<String>,
+}
+
+/// The help lines of [`RunFlags`].
+pub const RUN_FLAGS_HELP: &str =
+    "  --threads N           worker threads (results are identical for any N)
+  --checkpoint-every N  also checkpoint every N steps (default: every 300 s of wall time, and
+                        at the end), into <out>/checkpoints
+  --checkpoint-seconds S  checkpoint every S seconds of wall time (default 300)
+  --resume DIR          continue the run whose output folder is DIR from its newest complete
+                        checkpoint (same physics options; threads may differ)";
+
+impl RunFlags {
+    /// `threads` worker threads, checkpoints every 300 s once an output folder is set.
+    pub fn threads(threads: usize) -> Self {
+        RunFlags {
+            threads,
+            checkpoints: None,
+            checkpoint_every: None,
+            checkpoint_seconds: 300.0,
+            resume: None,
+        }
+    }
+
+    /// Parse one run-control option; false if `k` is not one.
+    pub fn option(
+        &mut self,
+        k: &str,
+        it: &mut impl Iterator<Item = String>,
+    ) -> Result<bool, String> {
+        match k {
+            "--threads" => self.threads = count(k, it)? as usize,
+            "--checkpoint-every" => self.checkpoint_every = Some(count(k, it)?),
+            "--checkpoint-seconds" => self.checkpoint_seconds = positive(k, it)?,
+            "--resume" => self.resume = Some(it.next().ok_or("--resume needs a folder")?),
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// The run's output folder, checked before anything is computed: `out`, or the folder of
+    /// the run being resumed; its `checkpoints` subfolder becomes the checkpoint folder.
+    pub fn output(&mut self, out: &str) -> Result<PathBuf, String> {
+        let dir = output_dir(self.resume.as_deref().unwrap_or(out))?;
+        self.checkpoints = Some(dir.join("checkpoints"));
+        Ok(dir)
+    }
+
+    /// The parallelism of `threads`.
+    pub fn parallelism(&self) -> mca::core::Parallelism {
+        if self.threads > 1 {
+            mca::core::Parallelism::Threads(self.threads)
         } else {
             mca::core::Parallelism::Sequential
-        },
-        checkpoints: checkpoints.map(|d| mca::fsw::Checkpoints {
-            dir: d.join(slug(label)),
-            schedule: mca::core::checkpoint::Schedule {
-                every_steps: every,
-                every_seconds: Some(seconds),
-            },
-            keep: 2,
-        }),
-        resume,
-        records,
-        ..mca::fsw::RunOptions::new(&key)
+        }
+    }
+
+    /// The run-driver options of one weld: physics key `key`, checkpoints into
+    /// `<checkpoints>/<slug of label>` (if set) every `checkpoint_every` steps (if set), every
+    /// `checkpoint_seconds` of wall time and at the end, resumed from there with `--resume`,
+    /// `records` records.
+    pub fn weld_options(&self, key: String, label: &str, records: u64) -> mca::fsw::RunOptions {
+        mca::fsw::RunOptions {
+            parallelism: self.parallelism(),
+            checkpoints: self.checkpoints.as_deref().map(|d| mca::fsw::Checkpoints {
+                dir: d.join(slug(label)),
+                schedule: mca::core::checkpoint::Schedule {
+                    every_steps: self.checkpoint_every,
+                    every_seconds: Some(self.checkpoint_seconds),
+                },
+                keep: 2,
+            }),
+            resume: self.resume.is_some(),
+            records,
+            ..mca::fsw::RunOptions::new(&key)
+        }
     }
 }
 

@@ -39,15 +39,12 @@ pub struct Config3 {
     pub v_trans: f64,
     /// Pin angular velocity (rad/s).
     pub omega: f64,
-    pub threads: usize,
+    /// Threads, checkpoints, `--resume`.
+    pub run: common::RunFlags,
     pub pin: String,
     /// Longitudinal vibration: displacement amplitude (m) and frequency (Hz); 0: none.
     pub vib_amplitude: f64,
     pub vib_frequency: f64,
-    pub checkpoints: Option<PathBuf>,
-    pub checkpoint_every: Option<u64>,
-    pub checkpoint_seconds: f64,
-    pub resume: Option<String>,
 }
 
 impl Default for Config3 {
@@ -59,16 +56,17 @@ impl Default for Config3 {
             travel: 4e-3,
             v_trans: 0.3,
             omega: 800.0,
-            threads: 2,
+            run: common::RunFlags::threads(2),
             pin: "cylinder".into(),
             vib_amplitude: 0.0,
             vib_frequency: 1e3,
-            checkpoints: None,
-            checkpoint_every: None,
-            checkpoint_seconds: 300.0,
-            resume: None,
         }
     }
+}
+
+/// The help of the shared options: the scene's ([`SHARED_OPTIONS`]) and the run control's.
+pub fn options_help() -> String {
+    format!("{SHARED_OPTIONS}\n{}", common::RUN_FLAGS_HELP)
 }
 
 pub const SHARED_OPTIONS: &str = "  --spacing D           automaton size (m)
@@ -80,37 +78,29 @@ pub const SHARED_OPTIONS: &str = "  --spacing D           automaton size (m)
   --pin P               cylinder | cone | pyramid | pyramid-wide | cone-wings | cylinder-wings |
                         cylinder-shoulder (dimensions not published: see docs/fsw.md)
   --vib-amplitude A     longitudinal vibration, displacement amplitude (m, default 0: none)
-  --vib-frequency F     its frequency (Hz, default 1e3)
-  --threads N           worker threads (default 2; results are identical for any N)
-  --checkpoint-every N  also checkpoint every N steps (default: every 300 s and at the end)
-  --checkpoint-seconds S  checkpoint every S seconds of wall time
-  --resume DIR          continue the run whose output folder is DIR";
+  --vib-frequency F     its frequency (Hz, default 1e3)";
 
 impl Config3 {
     /// Parse one shared option; false if `k` is not one.
     pub fn option(&mut self, k: &str, it: &mut impl Iterator<Item = String>) -> R<bool> {
-        let mut num = |allow_zero: bool| -> R<f64> {
-            let v = it.next().ok_or(format!("{k} needs a value"))?;
-            let x: f64 = v.parse().map_err(|e| format!("{k} {v}: {e}"))?;
-            if x.is_finite() && (x > 0.0 || (allow_zero && x == 0.0)) {
-                Ok(x)
-            } else {
-                Err(format!("{k} must be finite and > 0, got {v}"))
-            }
-        };
+        if self.run.option(k, it)? {
+            return Ok(true);
+        }
+        let mut pos = || common::positive(k, it);
         match k {
-            "--spacing" => self.spacing = num(false)?,
-            "--mass-scaling" => self.mass_scaling = num(false)?,
-            "--revolutions" => self.revolutions = num(false)?,
-            "--travel" => self.travel = num(false)?,
-            "--v-trans" => self.v_trans = num(false)?,
-            "--omega" => self.omega = num(false)?,
-            "--threads" => self.threads = num(false)?.max(1.0) as usize,
-            "--vib-amplitude" => self.vib_amplitude = num(true)?,
-            "--vib-frequency" => self.vib_frequency = num(false)?,
-            "--checkpoint-every" => self.checkpoint_every = Some(num(false)?.max(1.0) as u64),
-            "--checkpoint-seconds" => self.checkpoint_seconds = num(false)?,
-            "--resume" => self.resume = Some(it.next().ok_or("--resume needs a folder")?),
+            "--spacing" => self.spacing = pos()?,
+            "--mass-scaling" => self.mass_scaling = pos()?,
+            "--revolutions" => self.revolutions = pos()?,
+            "--travel" => self.travel = pos()?,
+            "--v-trans" => self.v_trans = pos()?,
+            "--omega" => self.omega = pos()?,
+            "--vib-amplitude" => {
+                self.vib_amplitude = common::number(k, it)?;
+                if self.vib_amplitude < 0.0 {
+                    return Err(format!("{k} must be ≥ 0 (m), got {}", self.vib_amplitude));
+                }
+            }
+            "--vib-frequency" => self.vib_frequency = pos()?,
             "--pin" => {
                 let p = it.next().ok_or("--pin needs a value")?;
                 if !PINS.contains(&p.as_str()) {
@@ -221,11 +211,7 @@ pub fn scene(cfg: &Config3) -> mca::Result<Weld<D3>> {
     let settings = Settings {
         mass_scaling: cfg.mass_scaling,
         pair_damping: 0.1,
-        parallelism: if cfg.threads > 1 {
-            Parallelism::Threads(cfg.threads)
-        } else {
-            Parallelism::Sequential
-        },
+        parallelism: cfg.run.parallelism(),
         ..Settings::default()
     };
     let work = two_plates_3d(&cfg.plates(), settings)?;
@@ -271,15 +257,7 @@ pub fn run(cfg: &Config3, vtk: Option<(&Path, usize)>, label: &str) -> R<Run3> {
                 FrameField::InitialHeight,
             ],
         }),
-        ..common::weld_options(
-            cfg.physics_key(),
-            cfg.threads,
-            cfg.checkpoints.as_deref(),
-            label,
-            (cfg.checkpoint_every, cfg.checkpoint_seconds),
-            cfg.resume.is_some(),
-            300,
-        )
+        ..cfg.run.weld_options(cfg.physics_key(), label, 300)
     };
     common::run_weld(&opts, label, || scene(cfg))
 }
@@ -621,7 +599,7 @@ pub fn sweep_args(name: &str, default_out: &str, help: &str) -> R<Option<(Config
                      revolution, 2 mm of travel\n  --paper d = 0.1 mm, no mass scaling, 5 \
                      revolutions, 10 mm\n{}\n  --out DIR             output folder (default \
                      {default_out})",
-                    SHARED_OPTIONS
+                    options_help()
                 );
                 return Ok(None);
             }
@@ -632,10 +610,6 @@ pub fn sweep_args(name: &str, default_out: &str, help: &str) -> R<Option<(Config
             }
         }
     }
-    if let Some(r) = &cfg.resume {
-        out = r.clone();
-    }
-    let dir = common::output_dir(&out)?;
-    cfg.checkpoints = Some(dir.join("checkpoints"));
+    let dir = cfg.run.output(&out)?;
     Ok(Some((cfg, dir)))
 }

@@ -25,7 +25,8 @@ pub struct Config {
     pub spacing: f64,
     pub mass_scaling: f64,
     pub travel: f64,
-    pub threads: usize,
+    /// Threads, checkpoints, `--resume`.
+    pub run: common::RunFlags,
     pub no_conduction: bool,
     pub all_heat: bool,
     /// Shift of the pin's start along the joint (m), default 0: replicas of one weld with the
@@ -45,14 +46,6 @@ pub struct Config {
     /// Search for contact candidates around exposed automata only
     /// (`Settings::search_exposed_only`; default false).
     pub exposed_search: bool,
-    /// Checkpoint folder of the run (`<out>/checkpoints`), set by the example; `None`: none.
-    pub checkpoints: Option<std::path::PathBuf>,
-    /// Checkpoint every this many steps (default: by time only).
-    pub checkpoint_every: Option<u64>,
-    /// Checkpoint every this many wall-clock seconds (default 300).
-    pub checkpoint_seconds: f64,
-    /// `--resume DIR`: continue the run whose output folder is DIR.
-    pub resume: Option<String>,
 }
 
 impl Default for Config {
@@ -66,7 +59,7 @@ impl Default for Config {
             spacing: 2.5e-4,
             mass_scaling: 100.0,
             travel: 5e-3,
-            threads: 1,
+            run: common::RunFlags::threads(1),
             no_conduction: false,
             all_heat: false,
             pin_shift: 0.0,
@@ -76,10 +69,6 @@ impl Default for Config {
             sleep_margin: None,
             reorder_every: None,
             exposed_search: false,
-            checkpoints: None,
-            checkpoint_every: None,
-            checkpoint_seconds: 300.0,
-            resume: None,
         }
     }
 }
@@ -134,58 +123,24 @@ impl Config {
 
     /// Parse one shared option (`--v-trans` …); returns false if `k` is not one.
     pub fn option(&mut self, k: &str, it: &mut impl Iterator<Item = String>) -> R<bool> {
-        let mut num = || -> R<f64> {
-            let v = it.next().ok_or(format!("{k} needs a value"))?;
-            let x: f64 = v.parse().map_err(|e| format!("{k} {v}: {e}"))?;
-            if !x.is_finite() {
-                return Err(format!("{k} must be finite, got {v}"));
-            }
-            Ok(x)
-        };
+        if self.run.option(k, it)? {
+            return Ok(true);
+        }
+        let mut num = || common::number(k, it);
         match k {
             "--v-trans" => self.v_trans = num()?,
             "--omega" => self.omega = num()?,
             "--us-amplitude" => self.us_amplitude = num()?,
             "--us-frequency" => self.us_frequency = num()?,
             "--us-across" => self.us_across = true,
-            "--spacing" => self.spacing = num()?,
+            "--spacing" => self.spacing = common::positive(k, it)?,
             "--mass-scaling" => self.mass_scaling = num()?,
             "--travel" => self.travel = num()?,
-            "--threads" => {
-                let t = num()?;
-                if t < 1.0 {
-                    return Err("--threads must be at least 1".into());
-                }
-                self.threads = t as usize;
-            }
-            "--checkpoint-every" => {
-                let n = num()?;
-                if n < 1.0 {
-                    return Err("--checkpoint-every must be at least 1 step".into());
-                }
-                self.checkpoint_every = Some(n as u64);
-            }
-            "--checkpoint-seconds" => {
-                let t = num()?;
-                if t <= 0.0 {
-                    return Err("--checkpoint-seconds must be > 0".into());
-                }
-                self.checkpoint_seconds = t;
-            }
-            "--resume" => self.resume = Some(it.next().ok_or("--resume needs a folder")?),
             "--no-conduction" => self.no_conduction = true,
             "--all-heat" => self.all_heat = true,
             "--pin-shift" => self.pin_shift = num()?,
             "--exposed-search" => self.exposed_search = true,
-            "--reorder-every" => {
-                let v = num()?;
-                if !(v >= 1.0 && v.fract() == 0.0) {
-                    return Err(format!(
-                        "--reorder-every must be a whole number of steps ≥ 1, got {v}"
-                    ));
-                }
-                self.reorder_every = Some(v as u64);
-            }
+            "--reorder-every" => self.reorder_every = Some(common::count(k, it)?),
             "--skin" => {
                 self.skin = num()?;
                 if self.skin <= 0.0 {
@@ -199,13 +154,7 @@ impl Config {
                 }
                 self.sleep = Some(v);
             }
-            "--sleep-quiet" => {
-                let n = num()?;
-                if n < 1.0 {
-                    return Err("--sleep-quiet must be at least 1 step".into());
-                }
-                self.sleep_quiet = n as u32;
-            }
+            "--sleep-quiet" => self.sleep_quiet = common::count(k, it)?.min(u32::MAX as u64) as u32,
             "--sleep-margin" => {
                 let m = num()?;
                 if m < 0.0 {
@@ -217,6 +166,11 @@ impl Config {
         }
         Ok(true)
     }
+}
+
+/// The help of the shared options: the scene's ([`SHARED_OPTIONS`]) and the run control's.
+pub fn options_help() -> String {
+    format!("{SHARED_OPTIONS}\n{}", common::RUN_FLAGS_HELP)
 }
 
 pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
@@ -241,13 +195,7 @@ pub const SHARED_OPTIONS: &str = "  --v-trans V           welding speed (m/s)
                         joint, broken bonds); the same candidates, less search
   --no-conduction       each automaton keeps its heat (the paper's setting)
   --all-heat            heat also from pin friction, damping and contact friction (default:
-                        plastic work only, as in the paper)
-  --threads N           worker threads (default 1; results are identical for any N)
-  --checkpoint-every N  also checkpoint every N steps (default: every 300 s of wall time, and
-                        at the end), into <out>/checkpoints
-  --checkpoint-seconds S  checkpoint every S seconds of wall time (default 300)
-  --resume DIR          continue the run whose output folder is DIR from its newest complete
-                        checkpoint (same physics options; threads may differ)";
+                        plastic work only, as in the paper)";
 
 /// The weld's state fingerprint: two runs with the same one are bitwise the same.
 pub fn fingerprint(weld: &Weld<D2>) -> String {
@@ -265,11 +213,7 @@ pub fn scene(cfg: &Config) -> mca::Result<Weld<D2>> {
         },
         pair_damping: 0.1,
         search_exposed_only: cfg.exposed_search,
-        parallelism: if cfg.threads > 1 {
-            Parallelism::Threads(cfg.threads)
-        } else {
-            Parallelism::Sequential
-        },
+        parallelism: cfg.run.parallelism(),
         ..Settings::default()
     };
     let kin = Kinematics {
@@ -318,15 +262,7 @@ pub fn run(cfg: &Config, vtk: Option<(&Path, usize)>, label: &str) -> R<(Weld<D2
                 FrameField::SampledPath,
             ],
         }),
-        ..common::weld_options(
-            cfg.physics_key(),
-            cfg.threads,
-            cfg.checkpoints.as_deref(),
-            label,
-            (cfg.checkpoint_every, cfg.checkpoint_seconds),
-            cfg.resume.is_some(),
-            400,
-        )
+        ..cfg.run.weld_options(cfg.physics_key(), label, 400)
     };
     let run = common::run_weld(&opts, label, || scene(cfg))?;
     Ok((run.weld, run.wall))
@@ -358,7 +294,7 @@ pub fn summary(cfg: &Config, weld: &Weld<D2>, m: &WeldMetrics, wall: f64) -> Str
         fingerprint(weld)
     );
     let _ = writeln!(t, "execution plan of the step: {}", sim.plan());
-    if cfg.resume.is_some() {
+    if cfg.run.resume.is_some() {
         // The stage timers restart with the process: against the whole run's wall time they
         // would make "other" look large. Shares of this process's timed stages instead.
         let st = sim.stage_times();

@@ -75,7 +75,7 @@ fn case<D: Dim>(weldable: bool) {
         };
         for plan in plans(threads) {
             let allowed = (plan.stresses == Stresses::Eager || !weldable)
-                && (plan.kernel == Kernel::Scalar || (D::N == 3 && !weldable));
+                && (plan.kernel == Kernel::Scalar || D::N == 3);
             match run::<D>(weldable, par, Some(plan)) {
                 Some(state) => {
                     assert!(allowed, "plan {plan} should have been refused");
@@ -138,4 +138,49 @@ fn impossible_plans_are_refused() {
         ..sim.plan()
     };
     assert!(sim.set_plan(lanes).is_err(), "2D has no lane kernel");
+}
+
+/// The pool's step by parts (`simulation/blocks.rs`): in a scene of several chunks of pairs the
+/// pairs are cut among the threads and some have an end in another thread's part; with yield,
+/// breaking and re-bonding the state and the event list are bitwise the one-thread step's on 2
+/// and 3 threads.
+fn by_parts<D: Dim>(n: f64) {
+    let run = |par: Parallelism| {
+        let settings = Settings {
+            parallelism: par,
+            ..Settings::default()
+        };
+        let (mut sim, _, right) = common::pressed_blocks::<D>(common::weldable_d16(), n, settings);
+        let pairs = sim.pairs().len();
+        for v in [-3.0, 3.0] {
+            sim.prescribe(right, common::moving::<D>([v, 0.5, 0.0]))
+                .unwrap();
+            sim.run_steps(900).unwrap();
+        }
+        (sim.fingerprint(), sim.events().to_vec(), pairs)
+    };
+    let (fp, events, pairs) = run(Parallelism::Sequential);
+    assert!(pairs > 3 * 2048, "several chunks of pairs: {pairs}");
+    assert!(!events.is_empty(), "the scene must break or weld bonds");
+    for t in [2, 3] {
+        let (f, e, _) = run(Parallelism::Threads(t));
+        assert_eq!(f, fp, "{t} threads changed the state");
+        assert_eq!(e, events, "{t} threads changed the events");
+    }
+    println!(
+        "{}: {pairs} pairs, {} bond events, the pool by parts on 2 and 3 threads bitwise one \
+         thread (fingerprint {fp:016x})",
+        common::name::<D>(),
+        events.len()
+    );
+}
+
+#[test]
+fn d2_the_pool_by_parts_is_the_one_thread_step() {
+    by_parts::<D2>(44.0);
+}
+
+#[test]
+fn d3_the_pool_by_parts_is_the_one_thread_step() {
+    by_parts::<D3>(11.0);
 }

@@ -234,6 +234,49 @@ impl Permutation {
     }
 }
 
+/// State held per automaton as arrays indexed by automaton (a block of a structure of arrays:
+/// the automata's own arrays, the plastic state, the heat sources, the sleep flags). Each block
+/// lists its arrays once ([`per_automaton!`]); renumbering, appending copies of automata (ghost
+/// automata of a neighbouring subdomain, or automata migrating in) and dropping the last ones
+/// (ghosts, or automata that migrated out after a renumbering put them last) are generated from
+/// that list, so a law never sees any of it. An empty array — a field the scene does not use —
+/// stays empty through all three.
+// `extend_from` and `truncate` are the ghost and migration operations of the distributed solver
+// (crates/mca-mpi, to come); tested in `simulation::automata`.
+#[cfg_attr(not(test), allow(dead_code))]
+pub(crate) trait PerAutomaton {
+    /// Move every array's entries with their automata ([`Permutation::gather`]).
+    fn permute(&mut self, p: &Permutation);
+    /// Append, to every array in use, the entries of the automata `idx` of `src` (a block of
+    /// the same scene), in that order.
+    fn extend_from(&mut self, src: &Self, idx: &[usize]);
+    /// Keep the first `n` automata of every array.
+    fn truncate(&mut self, n: usize);
+}
+
+/// `per_automaton!([generics] Type { field, ... })`: [`PerAutomaton`] for a struct whose listed
+/// fields are `Vec`s indexed by automaton.
+macro_rules! per_automaton {
+    ([$($g:tt)*] $t:ty { $($f:ident),* $(,)? }) => {
+        impl<$($g)*> $crate::order::PerAutomaton for $t {
+            fn permute(&mut self, p: &$crate::order::Permutation) {
+                $( p.gather(&mut self.$f); )*
+            }
+            fn extend_from(&mut self, src: &Self, idx: &[usize]) {
+                $(
+                    if !src.$f.is_empty() {
+                        self.$f.extend(idx.iter().map(|&i| src.$f[i].clone()));
+                    }
+                )*
+            }
+            fn truncate(&mut self, n: usize) {
+                $( self.$f.truncate(n); )*
+            }
+        }
+    };
+}
+pub(crate) use per_automaton;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -105,6 +105,7 @@ pub(crate) struct SleepState {
 }
 
 crate::codec_struct!([] SleepState { flags, quiet, load0, drift, all_pairs, asleep, removed });
+crate::order::per_automaton!([] SleepState { flags, quiet, load0, drift });
 
 impl SleepState {
     /// Everyone awake and live.

@@ -259,6 +259,15 @@ pub struct Outputs {
     pub torque_i: V,
     /// Torque on j (N·m), `q_ji n × τ̄ S − M`, with `forces`.
     pub torque_j: V,
+    /// Change of distance Δr in the step (m).
+    pub dr: L,
+    /// Tangential displacement Δu_t in the step (m).
+    pub du_t: V,
+    /// With `motion`: the equivalent strain increment `√(Δr² + |Δu_t|²/3)/r₀`, as `law_step`
+    /// records it.
+    pub deq: L,
+    /// With `motion`: the heat dissipated in the step (J; the damping's — a bond slips nothing).
+    pub heat: L,
 }
 
 /// What the geometry of a batch of [`W`] pairs reads: the new separation `d = x_j − x_i` (m; in

@@ -384,15 +384,26 @@ pub struct PairRotation3 {
 #[inline(always)]
 pub fn half_angle(c: f64) -> (f64, f64) {
     let u = 0.5 * (1.0 - c);
-    if u < 1e-4 {
+    if u < HALF_ANGLE_SERIES {
         (
             0.5 * (1.0 + u * (1.0 + u * (1.0 + u))),
-            0.5 * (1.0 + u * (0.5 + u * (0.375 + u * 0.3125))),
+            0.5 * (1.0 + u * (H1 + u * (H2 + u * H3))),
         )
     } else {
         (1.0 / (1.0 + c), 1.0 / (2.0 + 2.0 * c).sqrt())
     }
 }
+
+/// The coefficients of [`half_angle`]'s series of `1/√(2 + 2c) = ½(1 + H1 u + H2 u² + H3 u³ + …)`
+/// (`1/(1 + c) = ½(1 + u + u² + u³ + …)` has ones), used, operation for operation, by the lane
+/// kernel too.
+pub(crate) const H1: f64 = 0.5;
+/// The range of [`half_angle`]'s series: `u = (1 − c)/2` below it.
+pub(crate) const HALF_ANGLE_SERIES: f64 = 1e-4;
+/// The range of [`small_sin_cos`]'s series: `|θ|` below it (rad).
+pub(crate) const SIN_COS_SERIES: f64 = 1e-2;
+pub(crate) const H2: f64 = 0.375;
+pub(crate) const H3: f64 = 0.3125;
 
 /// Nested factors of the small-angle series of [`small_sin_cos`] (also used, operation for
 /// operation, by the lane kernel `crate::exec::lanes::bonded_3d`): sine `θ(1 − θ²S3(1 − θ²S5(1 − θ²S7)))`,
@@ -407,7 +418,7 @@ pub(crate) const C6: f64 = 1.0 / 30.0;
 /// |θ| < 1e-2), by the library function otherwise.
 #[inline(always)]
 fn small_sin_cos(t: f64) -> (f64, f64) {
-    if t.abs() < 1e-2 {
+    if t.abs() < SIN_COS_SERIES {
         let t2 = t * t;
         (
             t * (1.0 - t2 * S3 * (1.0 - t2 * S5 * (1.0 - t2 * S7))),

@@ -3,7 +3,8 @@
 //! same order — no fused multiply-add, the division correctly rounded in both — so each lane's
 //! result is bitwise the scalar law's (unit test below). It covers the elastic step's common
 //! case only: bonded pairs whose axis turned by a small angle this step (the series branches of
-//! [`crate::dim::half_angle`] and of the twist's sine and cosine), without partly broken bonds;
+//! [`crate::dim::half_angle`] and of the twist's sine and cosine) that are not partly broken
+//! (an intact bond of a scene with fracture is the elastic law: its weights are 1);
 //! a batch with any other lane is left to the scalar law (the kernel returns `None` before
 //! touching anything).
 
@@ -21,7 +22,7 @@ pub fn enabled() -> bool {
 /// The law's function on a batch for each dimension ([`Dim::select`]).
 struct Bonded;
 impl PerDim for Bonded {
-    type Of<D: Dim> = fn(&mut [Pair<D>], &Inputs, &LawSettings, bool) -> Option<Outputs>;
+    type Of<D: Dim> = fn(&mut [Pair<D>], &Inputs, &LawSettings, bool, bool) -> Option<Outputs>;
 }
 
 /// [`bonded_3d`] where the dimension has the lane kernel (3D); `None`, nothing done, in 2D.
@@ -31,11 +32,12 @@ pub fn bonded<D: Dim>(
     inp: &Inputs,
     law: &LawSettings,
     forces: bool,
+    motion: bool,
 ) -> Option<Outputs> {
-    fn none(_: &mut [Pair<D2>], _: &Inputs, _: &LawSettings, _: bool) -> Option<Outputs> {
+    fn none(_: &mut [Pair<D2>], _: &Inputs, _: &LawSettings, _: bool, _: bool) -> Option<Outputs> {
         None
     }
-    D::select::<Bonded>(none, bonded_3d)(pairs, inp, law, forces)
+    D::select::<Bonded>(none, bonded_3d)(pairs, inp, law, forces, motion)
 }
 
 /// The geometry of [`W`] active pairs (as `pair_geometry` and `predictor_terms` in the
@@ -53,15 +55,21 @@ pub fn geometry(g: &GeometryInputs) -> (L, L, L) {
 
 /// The law of the [`W`] bonded pairs `pairs` (as [`crate::laws::many_body::update_pair`] with the sides of
 /// `inp`); `None`, with nothing changed, when a pair is not bonded, a bond is partly broken
-/// (`law.partial_bonds`) or an angle is outside the series' range.
+/// (`law.partial_bonds` and `φ < 1`) or an angle is outside the series' range. `forces`: the
+/// gather's force and torques too; `motion`: the pair's kinematics too.
 #[inline(never)]
 pub fn bonded_3d(
     pairs: &mut [Pair<D3>],
     inp: &Inputs,
     law: &LawSettings,
     forces: bool,
+    motion: bool,
 ) -> Option<Outputs> {
-    if pairs.len() != W || law.partial_bonds || pairs.iter().any(|p| p.kind != PairKind::Bonded) {
+    if pairs.len() != W
+        || pairs
+            .iter()
+            .any(|p| p.kind != PairKind::Bonded || law.partial_bonds && p.phi() < 1.0)
+    {
         return None;
     }
     let mut n0 = V::default();
@@ -89,12 +97,13 @@ pub fn bonded_3d(
     let n1 = inp.d1 * one_over_r1;
     let c = n0.dot(n1);
     let u = 0.5 * (1.0 - c);
-    if !u.all_below(1e-4) {
+    if !u.all_below(crate::dim::HALF_ANGLE_SERIES) {
         return None;
     }
-    // half_angle's two factors by their series.
+    // half_angle's two factors by its series.
+    use crate::dim::{H1, H2, H3};
     let kf = 0.5 * (1.0 + u * (1.0 + u * (1.0 + u)));
-    let h = 0.5 * (1.0 + u * (0.5 + u * (0.375 + u * 0.3125)));
+    let h = 0.5 * (1.0 + u * (H1 + u * (H2 + u * H3)));
     let nh = (n0 + n1) * h;
     let dd = inp.d1 - n0 * r0;
     let qj = r0 - qi;
@@ -106,7 +115,7 @@ pub fn bonded_3d(
     // The pair rotation: minimal rotation n0 → n1, then the twist about n1.
     let wsum = inp.wi + inp.wj;
     let twist = 0.5 * wsum.dot(nh) * dt;
-    if !twist.all_abs_below(1e-2) {
+    if !twist.all_abs_below(crate::dim::SIN_COS_SERIES) {
         return None;
     }
     let t2 = twist * twist;
@@ -193,6 +202,16 @@ pub fn bonded_3d(
     } else {
         Default::default()
     };
+    // The kinematics `law_step` records: `strain_increment(r0)`, and the heat `damped + slip`
+    // with a bond's slip of +0.
+    let (deq, heat) = if motion {
+        (
+            (dr * dr + du_t.dot(du_t).div(L::splat(3.0))).sqrt().div(r0),
+            damped + 0.0,
+        )
+    } else {
+        Default::default()
+    };
     Some(Outputs {
         fd,
         stored,
@@ -200,6 +219,10 @@ pub fn bonded_3d(
         force,
         torque_i,
         torque_j,
+        dr,
+        du_t,
+        deq,
+        heat,
     })
 }
 
@@ -308,11 +331,14 @@ mod tests {
                 rotational_resistance: case % 2 == 0,
                 thickness_2d: 0.0,
                 damping: if case % 5 == 0 { 0.0 } else { 0.1 },
-                partial_bonds: false,
+                // A scene with fracture: its intact bonds are the elastic law.
+                partial_bonds: case % 3 == 0,
             };
             let (mut lanes, sides, inp) = batch(&mut g, 1e-3, 1e4);
+            let r0: Vec<f64> = lanes.iter().map(|p| p.r).collect();
             let mut scalar = lanes.clone();
-            let o = bonded_3d(&mut lanes, &inp, &law, true).expect("small angles run in lanes");
+            let o =
+                bonded_3d(&mut lanes, &inp, &law, true, true).expect("small angles run in lanes");
             for k in 0..W {
                 let mr = inp.mr.0[k];
                 let s = update_pair(
@@ -338,6 +364,19 @@ mod tests {
                 assert_eq!(
                     o.damped.0[k].to_bits(),
                     s.damped.to_bits(),
+                    "case {case} lane {k}"
+                );
+                // The kinematics, as `law_step` records them.
+                for (lane, scalar) in [
+                    (o.dr.0[k], s.dr),
+                    (o.deq.0[k], s.strain_increment(r0[k])),
+                    (o.heat.0[k], s.damped + s.slip),
+                ] {
+                    assert_eq!(lane.to_bits(), scalar.to_bits(), "case {case} lane {k}");
+                }
+                assert_eq!(
+                    o.du_t.get(k).map(f64::to_bits),
+                    s.du_t.map(f64::to_bits),
                     "case {case} lane {k}"
                 );
                 // The gather's terms, as the sweep's scatter computes them from the pair (its
@@ -378,25 +417,25 @@ mod tests {
         // A turn of up to 0.1 rad leaves the series' range.
         let (mut pairs, _, inp) = batch(&mut g, 0.1, 1e4);
         let before: Vec<_> = pairs.iter().map(bits).collect();
-        assert!(bonded_3d(&mut pairs, &inp, &law, true).is_none());
+        assert!(bonded_3d(&mut pairs, &inp, &law, true, false).is_none());
         assert_eq!(before, pairs.iter().map(bits).collect::<Vec<_>>());
         // So does a twist of more than 1e-2 rad in one step.
         let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e7);
-        assert!(bonded_3d(&mut pairs, &inp, &law, true).is_none());
+        assert!(bonded_3d(&mut pairs, &inp, &law, true, false).is_none());
+        // A partly broken bond in a scene with fracture.
+        let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
+        pairs[5].aux = 0.5;
+        let fracture = LawSettings {
+            partial_bonds: true,
+            ..law
+        };
+        assert!(bonded_3d(&mut pairs, &inp, &fracture, true, true).is_none());
         let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
         pairs[3].kind = PairKind::Contact;
-        assert!(bonded_3d(&mut pairs, &inp, &law, true).is_none());
+        assert!(bonded_3d(&mut pairs, &inp, &law, true, false).is_none());
+        // Intact bonds of a scene with fracture run in lanes.
         let (mut pairs, _, inp) = batch(&mut g, 1e-3, 1e4);
-        assert!(bonded_3d(
-            &mut pairs,
-            &inp,
-            &LawSettings {
-                partial_bonds: true,
-                ..law
-            },
-            true
-        )
-        .is_none());
-        assert!(bonded_3d(&mut pairs[..W - 1], &inp, &law, true).is_none());
+        assert!(bonded_3d(&mut pairs, &inp, &fracture, true, true).is_some());
+        assert!(bonded_3d(&mut pairs[..W - 1], &inp, &law, true, false).is_none());
     }
 }

@@ -11,11 +11,13 @@
 //! | [`plasticity`] | hardening curves, thermal softening, Wilkins' radial return (§6) |
 //! | [`fracture`] | Drucker–Prager bond breaking: strengths, breaking laws, the criterion, the mode (§7) |
 //! | [`welding`] | bond formation by plastic work (micro-welding; §7) |
+//! | [`homogenization`] | an automaton's stress from its faces' tractions, the surface correction (§3) |
 //! | [`finite_strain`] | faces and volumes that follow the deformation (Nanson; §6) |
 
 pub mod contact;
 pub mod finite_strain;
 pub mod fracture;
+pub mod homogenization;
 pub mod many_body;
 pub mod plasticity;
 pub mod welding;

@@ -8,6 +8,7 @@
 //! automaton: `σ_i(j) ← σ_m + M (σ_i(j) − σ_m)`, `τ_i(j) ← M τ_i(j)` (and `σ_zz` in plane strain).
 //! The plastic work density `Δw_p = ∫ σ_Y dε_p` (J/m³) is recorded.
 
+use crate::dim::Sym3;
 use crate::error::{McaError, Result};
 use std::sync::Arc;
 
@@ -327,9 +328,149 @@ pub fn radial_return_with(
     }
 }
 
+/// One automaton's return, as the step applies it: the returned stress and the affine
+/// correction `σ_side ← alpha σ_side + beta`, `τ_side ← alpha τ_side` that the same return makes
+/// of every pair force seen from the automaton ([`correct_side`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutomatonReturn {
+    /// The stress on the yield surface (Pa; the trial stress where the automaton stays elastic).
+    pub stress: Sym3,
+    /// The correction's factor on the pair stresses (dimensionless; 1: elastic).
+    pub alpha: f64,
+    /// The correction's shift of the pair normal stresses (Pa).
+    pub beta: f64,
+}
+
+/// Wilkins' radial return of one automaton of the material `p` (shear modulus `g`, Lamé's `lambda`,
+/// Pa) from its trial stress `s` (Pa) at temperature `temp` (K), with its equivalent plastic
+/// strain `ep` advanced in place; `on_work` receives the plastic work density of each increment
+/// (J/m³). In plane stress (`plane_stress`) the return is repeated, up to 12 times, with the
+/// elastic removal of the σ_zz it creates (in-plane `Δσ = −σ_zz λ/(λ + 2G)`, isotropic in the
+/// plane) until the state is on the yield surface with σ_zz = 0 (docs/theory.md §6).
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn return_automaton(
+    p: &Plasticity,
+    g: f64,
+    lambda: f64,
+    temp: f64,
+    plane_stress: bool,
+    mut s: Sym3,
+    ep: &mut f64,
+    mut on_work: impl FnMut(f64),
+) -> AutomatonReturn {
+    let tf = match &p.temperature_factor {
+        Some(f) => f(temp),
+        None => 1.0,
+    };
+    let (mut al, mut be) = (1.0, 0.0);
+    let zz_coupling = lambda / (lambda + 2.0 * g);
+    for _ in 0..if plane_stress { 12 } else { 1 } {
+        let r = match &p.thermal_curves {
+            Some(tc) => radial_return_with(|e| tc.segment(e, temp), s.von_mises(), *ep, g),
+            None => radial_return(&p.hardening, s.von_mises(), *ep, g, tf),
+        };
+        if r.dep == 0.0 {
+            break;
+        }
+        *ep += r.dep;
+        on_work(r.work);
+        let m = s.mean();
+        let dev = s.deviator().scale(r.factor);
+        s = dev.add(&Sym3::iso(m));
+        al *= r.factor;
+        be = be * r.factor + m * (1.0 - r.factor);
+        if plane_stress {
+            // Remove the σ_zz the return created by an elastic ε_zz.
+            let c = -s.zz * zz_coupling;
+            s.xx += c;
+            s.yy += c;
+            s.zz = 0.0;
+            be += c;
+        }
+    }
+    AutomatonReturn {
+        stress: s,
+        alpha: al,
+        beta: be,
+    }
+}
+
+/// One side's pair stresses, normal `sig` (Pa) and tangential `tau` (Pa), under its automaton's
+/// return correction `(alpha, beta)` ([`AutomatonReturn`]); an elastic automaton (`alpha` = 1)
+/// leaves them as they are.
+#[inline(always)]
+pub fn correct_side<V: std::ops::MulAssign<f64>>(
+    sig: &mut f64,
+    tau: &mut V,
+    alpha: f64,
+    beta: f64,
+) {
+    if alpha != 1.0 {
+        *sig = alpha * *sig + beta;
+        *tau *= alpha;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The automaton's return lands on the curve, and the affine correction it reports maps the
+    /// trial stress onto the returned one (so applied to the pair stresses it is the same
+    /// return); in plane stress σ_zz ends at zero.
+    #[test]
+    fn automaton_return_and_its_pair_correction_agree() {
+        let h = Hardening::Bilinear {
+            yield_stress: 300e6,
+            modulus: 2e9,
+        };
+        let p = Plasticity::new(h.clone()).unwrap();
+        let (g, lambda) = (27e9, 55e9);
+        let trial = Sym3 {
+            xx: 500e6,
+            yy: -80e6,
+            zz: 40e6,
+            xy: 120e6,
+            yz: 30e6,
+            xz: -60e6,
+        };
+        for plane_stress in [false, true] {
+            let mut trial = trial;
+            if plane_stress {
+                (trial.zz, trial.yz, trial.xz) = (0.0, 0.0, 0.0);
+            }
+            let mut ep = 0.01;
+            let mut work = 0.0;
+            let r = return_automaton(&p, g, lambda, 293.15, plane_stress, trial, &mut ep, |w| {
+                work += w
+            });
+            assert!(ep > 0.01 && work > 0.0);
+            let sy = h.yield_stress(ep);
+            assert!(
+                (r.stress.von_mises() - sy).abs() < 1e-6 * sy,
+                "plane stress {plane_stress}: σ_vM {} vs σ_Y {sy}",
+                r.stress.von_mises()
+            );
+            let mut sx = trial.xx;
+            let mut t = 0.0f64;
+            correct_side(&mut sx, &mut t, r.alpha, r.beta);
+            assert!((sx - r.stress.xx).abs() < 1e-9 * sy);
+            let mut sxy = trial.xy;
+            correct_side(&mut t, &mut sxy, r.alpha, r.beta);
+            assert!((sxy - r.stress.xy).abs() < 1e-9 * sy);
+            if plane_stress {
+                assert_eq!(r.stress.zz, 0.0);
+            }
+        }
+        // Below yield: nothing changes.
+        let mut ep = 0.0;
+        let small = Sym3::iso(-1e9);
+        let r = return_automaton(&p, g, lambda, 293.15, false, small, &mut ep, |_| {
+            panic!("no work below yield")
+        });
+        assert_eq!((r.alpha, r.beta, ep, r.stress), (1.0, 0.0, 0.0, small));
+    }
 
     #[test]
     fn return_lands_on_the_curve_across_segments() {

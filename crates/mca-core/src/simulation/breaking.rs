@@ -109,14 +109,17 @@ impl<D: Dim> BreakContext<'_, D> {
             let (wn0, wt0) = p.weights();
             let (wn1, wt1) = q.weights();
             let m = &self.motion[k];
-            out.back += 0.5
+            let x1 = 0.5
                 * p.area
                 * ((wn0 * p.sigma_mean() - wn1 * q.sigma_mean()) * m.dr
                     + (p.tau_mean() * wt0 - q.tau_mean() * wt1).dot(&m.dut));
+            out.back += x1;
             // The moment of resistance to rotation, dropped on a full break: its work was
             // booked as −(M₀ + M₁)·Δφ/2 with Δφ = (ω_i − ω_j)Δt at mid-step.
             let dphi = (self.w[i] - self.w[j]) * self.dt;
-            out.back -= 0.5 * (p.moment - q.moment).dot(&dphi);
+            let x2 = 0.5 * (p.moment - q.moment).dot(&dphi);
+            out.back -= x2;
+            out.last = [x1, x2];
         }
         *pk = q;
     }

@@ -299,6 +299,7 @@ impl<D: Dim> Simulation<D> {
             fill[p.j as usize] += 1;
         }
         pair_blocks(&self.pair_list.pairs, n, &mut self.ws.block_end);
+        self.ws.list_version += 1;
         self.pair_list
             .scratch
             .resize(self.pair_list.pairs.len(), PairScratch::default());

@@ -9,7 +9,8 @@ impl<D: Dim> Simulation<D> {
         // `self` through the pair law (finite strain, which borrows `self`, never sleeps).
         let sleep = self.sleep.take();
         let sl = sleep.as_ref().and_then(SleepState::view);
-        let r = self.route(sl.is_none());
+        let mut r = self.route(sl.is_none());
+        r.blocks = r.lean && self.blocks_ready(sl.is_none());
         if r.on_demand {
             self.defer_stresses();
         } else {
@@ -105,6 +106,16 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
+    /// The gather without faces (`FORCE`, `STRESS`, `PARTIAL` as [`Self::gather`]): on the pool
+    /// with every pair computed, by the pool's scatters (`blocks.rs`), bitwise the same.
+    fn gather_by<const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(&mut self, r: &Route) {
+        if r.blocks {
+            self.scatter_blocks::<FORCE, STRESS, PARTIAL>();
+        } else {
+            self.gather::<FORCE, STRESS, PARTIAL, false>();
+        }
+    }
+
     /// Step 4a′, finite strain: the separation vectors as the geometry computed them, then each
     /// automaton's deformation and each face by Nanson (`faces_prepare`).
     fn faces_stage(&mut self, dt: f64) {
@@ -112,11 +123,9 @@ impl<D: Dim> Simulation<D> {
         // (Finite strain: the separation vectors, as the geometry computed them.)
         let (pairs, x) = (&self.pair_list.pairs, &self.automata.x);
         self.pair_list.face_d1.clear();
-        self.pair_list.face_d1.extend(
-            pairs
-                .iter()
-                .map(|p| Self::min_image(&per, x[p.j as usize] - x[p.i as usize])),
-        );
+        self.pair_list
+            .face_d1
+            .extend(pairs.iter().map(|p| separation(&per, x, p)));
         self.faces_prepare(dt);
     }
 
@@ -124,6 +133,11 @@ impl<D: Dim> Simulation<D> {
     /// `Δθ = Σ q S Δr/r / Ω` (docs/theory.md §2): one thread, from the sums the geometry
     /// scattered; the pool, each automaton over its pairs in adjacency order.
     fn predictor_stage(&mut self, r: &Route, sl: Option<&[u8]>) {
+        if r.blocks {
+            // The pool, every pair computed: the terms the geometry left, scattered by parts.
+            self.scatter_predictor_blocks();
+            return;
+        }
         let face_kin = &self.face_kin;
         let faces = !face_kin.is_empty();
         let pairs = &self.pair_list.pairs;
@@ -247,9 +261,9 @@ impl<D: Dim> Simulation<D> {
             mass,
             law: &law,
         };
-        // The lane kernel of the bonded elastic law ([`Kernel::Lanes`]; scenes with per-pair
-        // kinematics run `chunk_motion`). (`D::LANES` first: a constant, so a dimension without
-        // the kernel compiles no test of it into the loop.)
+        // The lane kernel of the bonded law ([`Kernel::Lanes`]; scenes with per-pair kinematics
+        // run `chunk_motion`, whose batches give them too). (`D::LANES` first: a constant, so a
+        // dimension without the kernel compiles no test of it into the loop.)
         let lanes = D::LANES && r.lanes;
         let update = |p: &mut Pair<D>, s: &mut PairScratch, m: Option<&mut PairMotion<D>>| match m {
             Some(m) => {
@@ -259,7 +273,8 @@ impl<D: Dim> Simulation<D> {
         };
         // Sleeping regions: an inactive pair (both ends at rest) does not change. The test
         // sits in a loop of its own, so a scene without sleeping runs the plain loop.
-        let chunk = |(pc, sc): (&mut [Pair<D>], &mut [PairScratch])| -> [f64; 3] {
+        // One chunk of pairs, with their kinematics where the scene keeps them (`mc`).
+        let chunk = |((pc, sc), mut mc): MotionChunk<'_, D>| -> [f64; 3] {
             let mut acc = [0.0; 3];
             let mut add = |o: [f64; 3]| {
                 acc[0] += o[0];
@@ -268,8 +283,8 @@ impl<D: Dim> Simulation<D> {
             };
             match sl {
                 None if lanes => {
-                    // Batches of bonded pairs in lanes (bitwise `update`); a batch the kernel
-                    // leaves runs pair by pair.
+                    // Batches of bonded pairs in lanes, with their kinematics where kept
+                    // (bitwise `update`); a batch the kernel leaves runs pair by pair.
                     const LW: usize = crate::exec::lanes::W;
                     let mut inp = crate::exec::lanes::Inputs::default();
                     let (mut k, mut scalar_until) = (0, 0);
@@ -277,10 +292,15 @@ impl<D: Dim> Simulation<D> {
                         if k >= scalar_until && k + LW <= pc.len() {
                             let (pb, sb) = (&mut pc[k..k + LW], &mut sc[k..k + LW]);
                             lane_inputs::<D, true>(&ctx, dsm, pb, sb, &mut inp);
-                            if let Some(o) = crate::exec::lanes::bonded::<D>(pb, &inp, &law, false)
+                            let motion = mc.is_some();
+                            if let Some(o) =
+                                crate::exec::lanes::bonded::<D>(pb, &inp, &law, false, motion)
                             {
                                 for (l, s) in sb.iter_mut().enumerate() {
                                     s.fd = o.fd.0[l];
+                                    if let Some(mc) = mc.as_deref_mut() {
+                                        mc[k + l] = lane_motion(&o, l);
+                                    }
                                     add([o.stored.0[l], o.damped.0[l], 0.0]);
                                 }
                                 k += LW;
@@ -288,48 +308,26 @@ impl<D: Dim> Simulation<D> {
                             }
                             scalar_until = k + LW;
                         }
-                        add(update(&mut pc[k], &mut sc[k], None));
+                        let m = mc.as_deref_mut().map(|mc| &mut mc[k]);
+                        add(update(&mut pc[k], &mut sc[k], m));
                         k += 1;
                     }
                 }
                 None => {
-                    for (p, s) in pc.iter_mut().zip(sc.iter_mut()) {
-                        add(update(p, s, None));
+                    for (k, (p, s)) in pc.iter_mut().zip(sc.iter_mut()).enumerate() {
+                        add(update(p, s, mc.as_deref_mut().map(|mc| &mut mc[k])));
                     }
                 }
                 Some(_) => {
-                    for (p, s) in pc.iter_mut().zip(sc.iter_mut()) {
+                    for (k, (p, s)) in pc.iter_mut().zip(sc.iter_mut()).enumerate() {
+                        let m = mc.as_deref_mut().map(|mc| &mut mc[k]);
                         if crate::sleep::active(sl, p.i, p.j) {
-                            add(update(p, s, None));
+                            add(update(p, s, m));
                         } else {
                             s.fd = 0.0;
-                        }
-                    }
-                }
-            }
-            acc
-        };
-        let chunk_motion = |((pc, sc), mc): MotionChunk<'_, D>| -> [f64; 3] {
-            let mut acc = [0.0; 3];
-            let mut add = |o: [f64; 3]| {
-                acc[0] += o[0];
-                acc[1] += o[1];
-                acc[2] += o[2];
-            };
-            let triples = pc.iter_mut().zip(sc.iter_mut()).zip(mc.iter_mut());
-            match sl {
-                None => {
-                    for ((p, s), m) in triples {
-                        add(update(p, s, Some(m)));
-                    }
-                }
-                Some(_) => {
-                    for ((p, s), m) in triples {
-                        if crate::sleep::active(sl, p.i, p.j) {
-                            add(update(p, s, Some(m)));
-                        } else {
-                            s.fd = 0.0;
-                            *m = PairMotion::default();
+                            if let Some(m) = m {
+                                *m = PairMotion::default();
+                            }
                         }
                     }
                 }
@@ -343,40 +341,43 @@ impl<D: Dim> Simulation<D> {
         let skip = r.faces;
         let sums = &mut self.ws.sums3;
         sums.clear();
-        exec::run(&self.pool, || match (r.par, with_motion) {
+        let np = pairs.len();
+        let motion = Some(&mut motion[..]).filter(|_| with_motion);
+        exec::run(&self.pool, || {
             // Sequential, every pair computed, no faces: `wave_law` below, where each pair
             // scatters its terms of the gather to its two automata right after its update,
             // while it is in cache (`scatter_pair`: bitwise the gather's sums) — elastic
             // scenes their forces and stresses, scenes with plasticity or fracture their
-            // stresses (the forces follow the radial return and bond breaking).
-            _ if skip || r.wave => {}
-            (true, true) => pairs
-                .par_chunks_mut(CHUNK)
-                .zip(scratch.par_chunks_mut(CHUNK))
-                .zip(motion.par_chunks_mut(CHUNK))
-                .map(chunk_motion)
-                .collect_into_vec(sums),
-            (true, false) => pairs
-                .par_chunks_mut(CHUNK)
-                .zip(scratch.par_chunks_mut(CHUNK))
-                .map(chunk)
-                .collect_into_vec(sums),
-            (false, true) => sums.extend(
+            // stresses (the forces follow the radial return and bond breaking). On the pool
+            // with every pair computed, `law_by_parts` below.
+            if skip || r.wave || r.blocks {
+            } else if r.par {
                 pairs
-                    .chunks_mut(CHUNK)
-                    .zip(scratch.chunks_mut(CHUNK))
-                    .zip(motion.chunks_mut(CHUNK))
-                    .map(chunk_motion),
-            ),
-            (false, false) => sums.extend(
-                pairs
-                    .chunks_mut(CHUNK)
-                    .zip(scratch.chunks_mut(CHUNK))
-                    .map(chunk),
-            ),
+                    .par_chunks_mut(CHUNK)
+                    .zip(scratch.par_chunks_mut(CHUNK))
+                    .zip(opt_par_chunks(motion, np, CHUNK))
+                    .map(chunk)
+                    .collect_into_vec(sums)
+            } else {
+                sums.extend(
+                    pairs
+                        .chunks_mut(CHUNK)
+                        .zip(scratch.chunks_mut(CHUNK))
+                        .zip(opt_chunks(motion, CHUNK))
+                        .map(chunk),
+                )
+            }
         });
         if r.wave {
             self.wave_law(&law, !r.on_demand, r.lanes);
+        } else if r.blocks {
+            // The pool, every pair computed: the law by parts, each pair's terms of the gather
+            // scattered right after its update (bitwise the law pass and the gather).
+            match (r.elastic, r.on_demand) {
+                (true, true) => self.law_by_parts::<true, false, false>(&law, r.lanes),
+                (true, false) => self.law_by_parts::<true, true, false>(&law, r.lanes),
+                _ => self.law_by_parts::<false, true, true>(&law, r.lanes),
+            }
         }
         // Energy accounts, summed chunk by chunk in pair order (deterministic).
         for c in &self.ws.sums3 {
@@ -384,7 +385,9 @@ impl<D: Dim> Simulation<D> {
             self.ledger.damping += c[1];
             self.ledger.friction += c[2];
         }
-        if let Some(h) = self.heat.as_mut() {
+        if r.blocks && self.heat.is_some() {
+            self.scatter_heat_blocks();
+        } else if let Some(h) = self.heat.as_mut() {
             // Each pair's dissipation, split equally between its two automata.
             // (Scenes with heat keep the per-pair kinematics, `motion`.)
             for (p, m) in self.pair_list.pairs.iter().zip(&self.pair_list.motion) {
@@ -425,7 +428,7 @@ impl<D: Dim> Simulation<D> {
                 .zip(&self.automata.volume)
                 .enumerate()
             {
-                *s = s.scale(1.0 / v);
+                *s = homogenization::per_volume(*s, *v);
                 if zz_now {
                     szz[i] += coeffs[mat[i] as usize].d * dsm[i];
                     s.zz = szz[i];
@@ -433,23 +436,23 @@ impl<D: Dim> Simulation<D> {
             }
         }
         if r.on_demand {
-            if !r.wave {
-                self.gather::<true, false, false, false>();
+            if !r.wave && !r.blocks {
+                self.gather_by::<true, false, false>(r);
             }
         } else if r.elastic {
-            if !r.wave {
-                self.gather::<true, true, false, false>();
+            if !r.wave && !r.blocks {
+                self.gather_by::<true, true, false>(r);
             }
             self.surface_correct();
             if !zz_now {
                 self.plane_strain_zz(true);
             }
         } else {
-            if r.wave || r.face_scatter {
+            if r.wave || r.face_scatter || r.blocks {
             } else if r.faces {
                 self.gather::<false, true, true, true>();
             } else {
-                self.gather::<false, true, true, false>();
+                self.gather_by::<false, true, true>(r);
             }
             self.surface_correct();
             if !zz_now {
@@ -458,12 +461,12 @@ impl<D: Dim> Simulation<D> {
             self.radial_return();
             // Sequential with every pair computed: the pass that corrects the pairs and breaks
             // bonds also scatters the forces.
-            self.finish_pairs(dt, r.fuse_finish);
-            if r.fuse_finish {
+            self.finish_pairs(dt, r.fuse_finish, r.blocks);
+            if r.fuse_finish || r.blocks {
             } else if r.faces {
                 self.gather::<true, false, true, true>();
             } else {
-                self.gather::<true, false, true, false>();
+                self.gather_by::<true, false, true>(r);
             }
         }
     }

@@ -18,22 +18,6 @@ pub(super) fn arm<D: Dim>(
     }
 }
 
-/// One side's arm length `q` (m) and traction `σ_side n + τ_side` (Pa) on a pair's face, with the
-/// bonded-part weights `(wn, wt)` of a partly broken bond.
-#[inline(always)]
-pub(super) fn side_traction<D: Dim>(
-    p: &Pair<D>,
-    side_j: bool,
-    wn: f64,
-    wt: f64,
-) -> (f64, D::Vector) {
-    if side_j {
-        (p.q_ji(), p.n * (wn * p.sig_j) + p.tau_j * wt)
-    } else {
-        (p.q_ij, p.n * (wn * p.sig_i) + p.tau_i * wt)
-    }
-}
-
 /// The geometry of a contact candidate (`Open` pair) at the new separation `d1` (length `r1`,
 /// m), for diameters `di`, `dj` (m): it becomes a contact, stress-free where the surfaces met in
 /// this step — at the contact distance if it came from outside it (the overlap of this step is
@@ -63,6 +47,19 @@ pub(super) fn open_pair_geometry<D: Dim>(
     }
 }
 
+/// A pair's separation `x_j − x_i` (m) from the positions `x`, the minimum image on the
+/// periodic axes `per`: the one expression of it that the geometry, the law and the faces
+/// evaluate (so that each gets it bitwise as the others did; the sweeps' lane form is
+/// [`image`] of the same difference).
+#[inline(always)]
+pub(super) fn separation<D: Dim>(
+    per: &[Option<PeriodicAxis>; 3],
+    x: &[D::Vector],
+    p: &Pair<D>,
+) -> D::Vector {
+    Simulation::<D>::min_image(per, x[p.j as usize] - x[p.i as usize])
+}
+
 /// Step 4a for one pair: its new separation (minimum image, `per`) from the positions `x` (m),
 /// its length into `s.r1`, and a contact candidate's geometry ([`open_pair_geometry`], diameters
 /// `diam`).
@@ -75,7 +72,7 @@ pub(super) fn pair_geometry<D: Dim>(
     s: &mut PairScratch,
 ) {
     let (i, j) = (p.i as usize, p.j as usize);
-    let d1 = Simulation::<D>::min_image(per, x[j] - x[i]);
+    let d1 = separation(per, x, p);
     let r1 = d1.norm2().sqrt();
     s.r1 = r1;
     if p.kind == PairKind::Open {
@@ -187,8 +184,19 @@ pub(crate) fn scatter_pair<
     if STRESS {
         for (k, side_j) in [(i, false), (j, true)] {
             let (q, tr) = side_traction(p, side_j, wn, wt);
-            D::add_sym_outer(&mut stress[k], q * p.area, b, &tr);
+            homogenization::add_face::<D>(&mut stress[k], q, p.area, b, &tr);
         }
+    }
+}
+
+/// Lane `l`'s kinematics from the lane kernel's outputs, as [`law_step`] records them.
+#[inline(always)]
+pub(super) fn lane_motion<D: Dim>(o: &crate::exec::lanes::Outputs, l: usize) -> PairMotion<D> {
+    PairMotion {
+        deq: o.deq.0[l],
+        dr: o.dr.0[l],
+        dut: D::vec(o.du_t.get(l).into()),
+        heat: o.heat.0[l],
     }
 }
 
@@ -223,7 +231,7 @@ pub(super) fn law_step<D: Dim, const MOTION: bool>(
     let mr = || c.mass[i] * c.mass[j] / (c.mass[i] + c.mass[j]);
     let r0 = p.r;
     // The new separation, as the geometry pass computed it (bitwise: the same expression).
-    let d1 = Simulation::<D>::min_image(&c.periodic, c.x[j] - c.x[i]);
+    let d1 = separation(&c.periodic, c.x, p);
     let o = update_pair(p, d1, s.r1, &side(i, dsm[0]), &side(j, dsm[1]), mr, c.law);
     s.fd = o.damping_force;
     if !MOTION {

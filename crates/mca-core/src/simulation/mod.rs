@@ -27,10 +27,11 @@ use crate::exec::{
     RETURN_CHUNK,
 };
 use crate::laws::finite_strain::{FacePair, FaceState};
+use crate::laws::homogenization::{self, side_traction};
 use crate::laws::many_body::{update_pair, update_pair_with, Kinematics, LawSettings, Side};
 use crate::material::{BreakLaw, LawCoefficients, Material, PlaneMode};
 use crate::neighbor::CellGrid;
-use crate::order::Permutation;
+use crate::order::{PerAutomaton, Permutation};
 use crate::pair::{Pair, PairKind};
 use crate::scene::{BodyId, GroupId, PeriodicAxis, Scene};
 use crate::sleep::{Sleep, SleepState, AWAKE, HELD};
@@ -40,6 +41,7 @@ use timestep::CriticalStep;
 
 mod access;
 mod automata;
+mod blocks;
 mod boundary;
 mod breaking;
 mod codec;
@@ -194,7 +196,7 @@ type GatherItem<'a, D> = (
 /// A chunk of pairs with their scratch and kinematics.
 type MotionChunk<'a, D> = (
     (&'a mut [Pair<D>], &'a mut [PairScratch]),
-    &'a mut [PairMotion<D>],
+    Option<&'a mut [PairMotion<D>]>,
 );
 
 /// What the pair law reads of the automata in one step.
@@ -234,6 +236,28 @@ struct Workspace<D: Dim> {
     /// Per automaton `x`: the number of pairs whose first automaton is ≤ `x` ([`pair_blocks`];
     /// empty when the pairs are not sorted by (i, j)).
     block_end: Vec<u32>,
+    /// Bumped whenever the pair list's `(i, j)` change ([`Simulation::rebuild_adjacency`]).
+    list_version: u64,
+    /// The pool's scatters: the pairs and automata of each thread ([`blocks::Split`]).
+    split: blocks::Split,
+    /// The pool's law by parts: each foreign pair's new state, damping force (N) and energies
+    /// (J), for the parts that add its terms ([`Simulation::law_by_parts`]).
+    foreign_pairs: Vec<Pair<D>>,
+    foreign_fd: Vec<f64>,
+    foreign_energy: Vec<[f64; 3]>,
+    /// The pool's finish by parts: each foreign pair's correction and breaking results.
+    foreign_finish: Vec<ForeignFinish>,
+}
+
+/// A foreign pair's results in the correction and breaking pass, for its chunk's sums.
+#[derive(Clone, Copy, Default)]
+struct ForeignFinish {
+    /// The correction's work taken back, then breaking's two terms (J).
+    back: [f64; 3],
+    /// Its events, in order (`n` of them).
+    events: [Option<BondEvent>; 2],
+    broken: u64,
+    formed: u64,
 }
 
 /// The stresses of a scene whose step does not read them (elastic, no finite-strain faces, no
@@ -276,6 +300,9 @@ struct BreakContext<'a, D: Dim> {
 struct BreakChunk {
     /// Work taken back from `stored` (J).
     back: f64,
+    /// The two terms of `back` of the last pair that took work back (J; added, subtracted):
+    /// a pair checked on its own replays them onto its chunk's sum ([`Simulation::finish_by_parts`]).
+    last: [f64; 2],
     broken: u64,
     formed: u64,
     events: Vec<BondEvent>,
@@ -343,6 +370,8 @@ crate::codec_struct!([] PairScratch { r1, fd });
 crate::codec_struct!([D: Dim] PairMotion<D> { deq, dr, dut, heat });
 crate::codec_struct!([] PlasticState { ep, wp, dwp, alpha, beta, temperature, dissipated });
 crate::codec_struct!([] HeatSources { plastic, dissipated });
+crate::order::per_automaton!([] PlasticState { ep, wp, dwp, alpha, beta, temperature });
+crate::order::per_automaton!([] HeatSources { plastic, dissipated });
 
 #[cfg(test)]
 mod tests {

@@ -92,22 +92,13 @@ impl<D: Dim> Simulation<D> {
         automata.permute(p);
         p.gather(x_build);
         if let Some(ps) = plastic.as_mut() {
-            p.gather(&mut ps.ep);
-            p.gather(&mut ps.wp);
-            p.gather(&mut ps.dwp);
-            p.gather(&mut ps.alpha);
-            p.gather(&mut ps.beta);
-            p.gather(&mut ps.temperature);
+            ps.permute(p);
         }
         if let Some(h) = heat.as_mut() {
-            p.gather(&mut h.plastic);
-            p.gather(&mut h.dissipated);
+            h.permute(p);
         }
         if let Some(sl) = sleep.as_mut() {
-            p.gather(&mut sl.flags);
-            p.gather(&mut sl.quiet);
-            p.gather(&mut sl.load0);
-            p.gather(&mut sl.drift);
+            sl.permute(p);
         }
         for (_, members) in groups.iter_mut() {
             p.renumber(members)?;

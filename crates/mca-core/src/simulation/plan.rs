@@ -20,8 +20,12 @@ pub enum Exec {
     /// law, the gathers, the correction and breaking, the force gather).
     Passes,
     /// The simulation's rayon pool (`Settings::parallelism = Threads(n)`): each stage a
-    /// parallel pass over fixed chunks; every automaton gathers its own pairs in adjacency
-    /// order.
+    /// parallel pass over fixed chunks. With every pair computed and no finite-strain faces the
+    /// pairs are cut into one range per thread, each owning the automata whose pairs start in
+    /// it: the law, and the correction with breaking, run by parts with the gather's scatter
+    /// fused in (`simulation/blocks.rs`) — each automaton's sums in its pair order, the pairs
+    /// with an end in another part done first; otherwise every automaton gathers its own pairs
+    /// in adjacency order. Bitwise the one-thread plans either way.
     Pool,
 }
 
@@ -40,9 +44,10 @@ pub enum Stresses {
 /// Which execution of the pair law runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Kernel {
-    /// Batches of [`crate::exec::lanes::W`] bonded pairs at once in vector lanes (3D, a law without
-    /// per-pair kinematics: elastic and no heat sources), bitwise the scalar law; a batch with a
-    /// contact, a broken bond or a large angle runs the scalar law.
+    /// Batches of [`crate::exec::lanes::W`] bonded pairs at once in vector lanes (3D), bitwise
+    /// the scalar law, with the per-pair kinematics where plasticity, fracture or heat sources
+    /// read them; a batch with a contact, a partly broken bond or a large angle runs the scalar
+    /// law.
     Lanes,
     /// Pair by pair.
     Scalar,
@@ -65,7 +70,7 @@ impl std::fmt::Display for StepPlan {
         let exec = match self.exec {
             Exec::Fused => "one thread, fused sweeps",
             Exec::Passes => "one thread, separate passes",
-            Exec::Pool => "thread pool, parallel passes",
+            Exec::Pool => "thread pool, parallel passes by parts",
         };
         let stresses = match self.stresses {
             Stresses::Eager => "stresses every step",
@@ -107,6 +112,9 @@ pub(super) struct Route {
     pub lanes: bool,
     /// Plane strain's σ_zz set in the division of the scattered stresses by Ω.
     pub zz_now: bool,
+    /// The pool's gathers run as scatters by parts (`blocks.rs`): `lean` with the pairs
+    /// sorted (set by the force half once the split is current).
+    pub blocks: bool,
 }
 
 impl<D: Dim> Simulation<D> {
@@ -136,9 +144,11 @@ impl<D: Dim> Simulation<D> {
         self.plastic.is_none() && !self.fracture && self.faces.is_none() && self.sleep.is_none()
     }
 
-    /// The lane kernel applies: the dimension has it and the law needs no per-pair kinematics.
+    /// The lane kernel applies: the dimension has it (the kernel gives the per-pair kinematics
+    /// that plasticity, fracture and heat sources read, and leaves partly broken bonds, contacts
+    /// and large turns to the scalar law).
     fn lanes_allowed(&self) -> bool {
-        D::LANES && self.plastic.is_none() && !self.fracture && self.heat.is_none()
+        D::LANES
     }
 
     /// The plan the step runs: the one set by [`Self::set_plan`], or else the fastest the
@@ -181,8 +191,7 @@ impl<D: Dim> Simulation<D> {
         }
         if plan.kernel == Kernel::Lanes && !self.lanes_allowed() {
             return Err(McaError::Invalid(format!(
-                "plan {plan}: the lane kernel is the bonded elastic law in 3D without per-pair \
-                 kinematics (no plasticity, fracture or heat sources)"
+                "plan {plan}: the lane kernel is 3D only"
             )));
         }
         self.plan_override = Some(plan);
@@ -212,6 +221,7 @@ impl<D: Dim> Simulation<D> {
             zz_now: (wave || face_scatter)
                 && !self.settings.surface_correction
                 && !self.automata.szz.is_empty(),
+            blocks: false,
         }
     }
 }

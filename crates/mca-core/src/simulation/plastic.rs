@@ -1,4 +1,5 @@
 use super::*;
+use crate::laws::plasticity;
 
 impl<D: Dim> Simulation<D> {
     /// Wilkins' radial return of every plastic automaton (docs/theory.md §6). Sets the affine
@@ -56,64 +57,32 @@ impl<D: Dim> Simulation<D> {
                     beta[l] = 0.0;
                     continue;
                 };
-                let g = mat.shear;
                 let temp = temperature.get(i).copied().unwrap_or(293.15);
-                let tf = match &p.temperature_factor {
-                    Some(f) => f(temp),
-                    None => 1.0,
-                };
                 dwp[l] = 0.0;
-                let mut s = stress[l];
-                let (mut al, mut be) = (1.0, 0.0);
-                let lam = mat.lame();
-                let zz_coupling = lam / (lam + 2.0 * g);
-                for _ in 0..if plane_stress { 12 } else { 1 } {
-                    let r = match &p.thermal_curves {
-                        Some(tc) => crate::laws::plasticity::radial_return_with(
-                            |e| tc.segment(e, temp),
-                            s.von_mises(),
-                            ep[l],
-                            g,
-                        ),
-                        None => crate::laws::plasticity::radial_return(
-                            &p.hardening,
-                            s.von_mises(),
-                            ep[l],
-                            g,
-                            tf,
-                        ),
-                    };
-                    if r.dep == 0.0 {
-                        break;
-                    }
-                    ep[l] += r.dep;
-                    wp[l] += r.work;
-                    dwp[l] += r.work;
-                    dissipated += r.work * volume[i];
-                    if let Some(h) = heat.as_deref_mut() {
-                        h[l] += r.work * volume[i];
-                    }
-                    let m = s.mean();
-                    let dev = s.deviator().scale(r.factor);
-                    s = dev.add(&Sym3::iso(m));
-                    al *= r.factor;
-                    be = be * r.factor + m * (1.0 - r.factor);
-                    if plane_stress {
-                        // Remove the σ_zz the return created by an elastic ε_zz: in-plane
-                        // Δσ = −σ_zz λ/(λ + 2G), isotropic in the plane.
-                        let c = -s.zz * zz_coupling;
-                        s.xx += c;
-                        s.yy += c;
-                        s.zz = 0.0;
-                        be += c;
-                    }
-                }
+                let r = plasticity::return_automaton(
+                    p,
+                    mat.shear,
+                    mat.lame(),
+                    temp,
+                    plane_stress,
+                    stress[l],
+                    &mut ep[l],
+                    |work| {
+                        wp[l] += work;
+                        dwp[l] += work;
+                        dissipated += work * volume[i];
+                        if let Some(h) = heat.as_deref_mut() {
+                            h[l] += work * volume[i];
+                        }
+                    },
+                );
+                let s = r.stress;
                 if let Some(z) = szz.as_deref_mut() {
                     z[l] = s.zz;
                 }
                 stress[l] = s;
-                alpha[l] = al;
-                beta[l] = be;
+                alpha[l] = r.alpha;
+                beta[l] = r.beta;
             }
             dissipated
         };
@@ -186,7 +155,7 @@ impl<D: Dim> Simulation<D> {
     /// order — all of the corrections' first, then the breaks' — so the events come in pair
     /// order and every sum is the same for any thread count, fused or not.
     #[inline(never)]
-    pub(super) fn finish_pairs(&mut self, dt: f64, fuse: bool) {
+    pub(super) fn finish_pairs(&mut self, dt: f64, fuse: bool, parts: bool) {
         let plastic = self.plastic.as_ref();
         let fracture = self.fracture;
         if plastic.is_none() && !fracture {
@@ -217,32 +186,31 @@ impl<D: Dim> Simulation<D> {
             sleep: self.sleep.as_ref().and_then(SleepState::view),
         };
         let ab = plastic.map(|pl| (&pl.alpha[..], &pl.beta[..]));
+        // One pair's correction; its work taken back (J; `None` where nothing changes).
+        let correct_one = |p: &mut Pair<D>, s: &PairMotion<D>| -> Option<f64> {
+            let (alpha, beta) = ab?;
+            if p.kind == PairKind::Open {
+                return None;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            if alpha[i] == 1.0 && alpha[j] == 1.0 {
+                return None;
+            }
+            let (s0, t0) = (p.sigma_mean(), p.tau_mean());
+            plasticity::correct_side(&mut p.sig_i, &mut p.tau_i, alpha[i], beta[i]);
+            plasticity::correct_side(&mut p.sig_j, &mut p.tau_j, alpha[j], beta[j]);
+            let (wn, wt) = p.weights();
+            Some(
+                0.5 * p.area
+                    * (wn * (s0 - p.sigma_mean()) * s.dr + wt * (t0 - p.tau_mean()).dot(&s.dut)),
+            )
+        };
         let correct = |(pc, sc): (&mut [Pair<D>], &[PairMotion<D>])| -> f64 {
-            let Some((alpha, beta)) = ab else {
-                return 0.0;
-            };
             let mut back = 0.0;
             for (p, s) in pc.iter_mut().zip(sc) {
-                if p.kind == PairKind::Open {
-                    continue;
+                if let Some(b) = correct_one(p, s) {
+                    back += b;
                 }
-                let (i, j) = (p.i as usize, p.j as usize);
-                if alpha[i] == 1.0 && alpha[j] == 1.0 {
-                    continue;
-                }
-                let (s0, t0) = (p.sigma_mean(), p.tau_mean());
-                if alpha[i] != 1.0 {
-                    p.sig_i = alpha[i] * p.sig_i + beta[i];
-                    p.tau_i *= alpha[i];
-                }
-                if alpha[j] != 1.0 {
-                    p.sig_j = alpha[j] * p.sig_j + beta[j];
-                    p.tau_j *= alpha[j];
-                }
-                let (wn, wt) = p.weights();
-                back += 0.5
-                    * p.area
-                    * (wn * (s0 - p.sigma_mean()) * s.dr + wt * (t0 - p.tau_mean()).dot(&s.dut));
             }
             back
         };
@@ -268,7 +236,24 @@ impl<D: Dim> Simulation<D> {
         if fracture {
             outs.resize_with(pairs.len().div_ceil(CHUNK), BreakChunk::default);
         }
-        if fuse {
+        if parts {
+            let job = blocks::FinishJob {
+                split: &self.ws.split,
+                pairs,
+                motion,
+                scratch: &self.pair_list.scratch,
+                backs,
+                outs,
+                foreign_pairs: &mut self.ws.foreign_pairs,
+                foreign_fd: &self.ws.foreign_fd,
+                foreign_finish: &mut self.ws.foreign_finish,
+                f: &mut self.automata.f,
+                torque: &mut self.automata.torque,
+                plastic: plastic.is_some(),
+                fracture,
+            };
+            job.run(&self.pool, &correct_one, &|k, p, out| ctx.pair(k, p, out));
+        } else if fuse {
             let (f, torque) = (&mut self.automata.f, &mut self.automata.torque);
             let (fd, face_d1) = (&self.pair_list.scratch, &self.pair_list.face_d1[..]);
             f.fill(D::zero());
@@ -314,6 +299,22 @@ impl<D: Dim> Simulation<D> {
             }
         } else {
             exec::run(&self.pool, || {
+                if par && plastic.is_some() && fracture {
+                    // Both in one pass over each chunk: its corrections' sum, then its breaks
+                    // (the sums are merged below as by the two passes: bitwise the same).
+                    pairs
+                        .par_chunks_mut(CHUNK)
+                        .zip(motion.par_chunks(CHUNK))
+                        .zip(outs.par_iter_mut())
+                        .enumerate()
+                        .map(|(c, ((pc, sc), out))| {
+                            let back = correct((&mut *pc, sc));
+                            brk((c, (pc, out)));
+                            back
+                        })
+                        .collect_into_vec(backs);
+                    return;
+                }
                 if plastic.is_some() {
                     if par {
                         pairs

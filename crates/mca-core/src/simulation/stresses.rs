@@ -71,7 +71,7 @@ impl<D: Dim> Simulation<D> {
                 }
                 if want_stress {
                     let (q, tr) = side_traction(p, side_j, wn, wt);
-                    D::add_sym_outer(&mut si, q * p.area, &b, &tr);
+                    homogenization::add_face::<D>(&mut si, q, p.area, &b, &tr);
                 }
             }
             if want_force {
@@ -79,7 +79,7 @@ impl<D: Dim> Simulation<D> {
                 *t = ti;
             }
             if want_stress {
-                *s = si.scale(1.0 / vol[i]);
+                *s = homogenization::per_volume(si, vol[i]);
             }
         };
         let f = &mut self.automata.f;
@@ -182,9 +182,9 @@ impl<D: Dim> Simulation<D> {
                     continue;
                 }
                 let (q, tr) = side_traction(p, e & 1 == 1, 1.0, 1.0);
-                D::add_sym_outer(&mut si, q * p.area, &p.n, &tr);
+                homogenization::add_face::<D>(&mut si, q, p.area, &p.n, &tr);
             }
-            *s = si.scale(1.0 / vol[i]);
+            *s = homogenization::per_volume(si, vol[i]);
         };
         let par = self.pool.is_some();
         exec::run(&self.pool, || {
@@ -232,8 +232,7 @@ impl<D: Dim> Simulation<D> {
             if !crate::sleep::gathered(sl, i) {
                 return;
             }
-            let mut a = [[0.0f64; 3]; 3];
-            let mut t = [[0.0f64; 3]; 3];
+            let mut sums = homogenization::SurfaceSums::default();
             for &e in &adj[start[i] as usize..start[i + 1] as usize] {
                 let k = (e >> 1) as usize;
                 let p = &pairs[k];
@@ -245,60 +244,9 @@ impl<D: Dim> Simulation<D> {
                 let b = arm(p, k, face_d1, &scratch[k], faces);
                 let (q, tr) = side_traction(p, side_j, wn, wt);
                 let (b3, m3, t3) = (D::to3(&b), D::to3(&p.n), D::to3(&tr));
-                let w = q * p.area;
-                for r in 0..n {
-                    for c in 0..n {
-                        a[r][c] += w * b3[r] * m3[c];
-                        t[r][c] += w * b3[r] * t3[c];
-                    }
-                }
+                sums.add(n, q * p.area, &b3, &m3, &t3);
             }
-            let om = vol[i];
-            let mut dev: f64 = 0.0;
-            let mut tr_a = 0.0;
-            for r in 0..n {
-                tr_a += a[r][r];
-                for c in 0..n {
-                    let id = if r == c { om } else { 0.0 };
-                    dev = dev.max((a[r][c] - id).abs());
-                }
-            }
-            if dev <= 1e-9 * om {
-                return;
-            }
-            // det and inverse of the n×n block.
-            let (det, inv) = if n == 2 {
-                let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-                let mut inv = [[0.0; 3]; 3];
-                inv[0][0] = a[1][1] / det;
-                inv[0][1] = -a[0][1] / det;
-                inv[1][0] = -a[1][0] / det;
-                inv[1][1] = a[0][0] / det;
-                (det, inv)
-            } else {
-                let m = nalgebra::Matrix3::from_fn(|r, c| a[r][c]);
-                let det = m.determinant();
-                let inv = m.try_inverse().unwrap_or_else(nalgebra::Matrix3::zeros);
-                (det, [0, 1, 2].map(|r| [0, 1, 2].map(|c| inv[(r, c)])))
-            };
-            let iso = (tr_a / n as f64).powi(n as i32);
-            if det.is_nan() || det <= 0.05 * iso {
-                return;
-            }
-            let mut sg = [[0.0; 3]; 3];
-            for r in 0..n {
-                for c in 0..n {
-                    sg[r][c] = (0..n).map(|k| inv[r][k] * t[k][c]).sum();
-                }
-            }
-            st.xx = sg[0][0];
-            st.yy = sg[1][1];
-            st.xy = 0.5 * (sg[0][1] + sg[1][0]);
-            if n == 3 {
-                st.zz = sg[2][2];
-                st.yz = 0.5 * (sg[1][2] + sg[2][1]);
-                st.xz = 0.5 * (sg[0][2] + sg[2][0]);
-            }
+            sums.correct(n, vol[i], st);
         };
         let par = self.pool.is_some();
         exec::run(&self.pool, || {

@@ -212,15 +212,29 @@ impl<D: Dim> Simulation<D> {
                     }
                     let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
                     lane_inputs::<D, PER>(&ctx, dsm, pb, sb, &mut inp);
-                    if let Some(o) =
-                        crate::exec::lanes::bonded::<D>(&mut pairs[k..k + LW], &inp, law, true)
-                    {
+                    if let Some(o) = crate::exec::lanes::bonded::<D>(
+                        &mut pairs[k..k + LW],
+                        &inp,
+                        law,
+                        elastic,
+                        with_motion,
+                    ) {
                         for l in 0..LW {
                             let (p, s) = (&pairs[k + l], &mut scratch[k + l]);
                             s.fd = o.fd.0[l];
                             acc[0] += o.stored.0[l];
                             acc[1] += o.damped.0[l];
                             // (A bond slips nothing: the scalar path's +0 to acc[2] is a no-op.)
+                            if with_motion {
+                                motion[k + l] = lane_motion(&o, l);
+                            }
+                            if !elastic {
+                                // The stresses only (the forces follow the return).
+                                scatter_pair::<D, false, true, true, false>(
+                                    p, s.fd, &p.n, f, torque, stress,
+                                );
+                                continue;
+                            }
                             // The forces and torques the kernel computed as `scatter_pair`
                             // does, added in its order.
                             let (i, j) = (p.i as usize, p.j as usize);
