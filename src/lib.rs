@@ -6,6 +6,7 @@
 //!
 //! This facade re-exports the workspace crates: [`core`] (automata, pairs, the law, integration).
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 #![doc = include_str!("../README.md")]
 
 pub use mca_core as core;

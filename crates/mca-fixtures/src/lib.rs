@@ -8,6 +8,7 @@
 //!   test (checkpointable), the standing and confined waves, the pulse through a bar at rest.
 //! - [`heat`]: the H1/H2 slab, the error function, the diffusivity fit.
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod experiments;
 pub mod heat;

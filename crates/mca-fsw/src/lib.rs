@@ -6,6 +6,7 @@
 //! temperature peak), and the run driver of the welding programs ([`run`]: records, VTK frames,
 //! checkpoints and resume, one code path for 2D and 3D).
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod metrics;
 pub mod run;

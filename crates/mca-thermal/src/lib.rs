@@ -28,6 +28,7 @@
 //! # }
 //! ```
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 mod conduction;
 pub mod dem;

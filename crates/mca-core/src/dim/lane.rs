@@ -1,10 +1,18 @@
 //! The lane types of the vector kernels: one `f64` per pair per quantity for a batch of [`W`]
-//! pairs, on `wide::f64x8` (one 512-bit register where the CPU has AVX-512), IEEE operations
-//! lane by lane. The kernels themselves are in `crate::lanes`.
+//! pairs, IEEE operations lane by lane — no fused multiply-add, correctly rounded division and
+//! square root — so every instruction set gives the same bits. The kernels themselves are in
+//! `crate::exec::lanes`, which compiles its kernel for AVX-512, AVX2 and baseline x86-64 and picks
+//! one at run time (`crate::exec::Isa`).
+//!
+//! Two implementations of the same operations, chosen when the crate is compiled: where the
+//! build's own target has AVX2 (`-C target-cpu=native` on such a CPU, as in this workspace), the
+//! lanes are `wide::f64x8` registers (the fastest code measured); elsewhere (a crate built without
+//! CPU flags) they are plain arrays, whose element-wise loops the compiler vectorizes for the
+//! instruction set of the kernel copy it inlines into — `wide` would pick its 128-bit SSE2 code in
+//! every copy, its choice being made per crate at compile time.
 
 use nalgebra::Vector3;
 use std::ops::{Add, Mul, Neg, Sub};
-use wide::f64x8;
 
 /// Pairs per batch.
 pub const W: usize = 8;
@@ -14,87 +22,180 @@ pub const W: usize = 8;
 #[repr(C, align(64))]
 pub struct L(pub [f64; W]);
 
-impl L {
-    /// The lanes as a vector register (`wide::f64x8`: one 512-bit register where the CPU has
-    /// AVX-512, two of 256 or four of 128 bits elsewhere; IEEE operations lane by lane in every
-    /// case, so the result is the same bits).
+/// The lane operations on `wide` registers (builds whose target has AVX2).
+#[cfg(target_feature = "avx2")]
+mod ops {
+    use super::L;
+    use wide::f64x8;
     #[inline(always)]
-    pub(crate) fn v(self) -> f64x8 {
-        f64x8::new(self.0)
+    fn v(a: L) -> f64x8 {
+        f64x8::new(a.0)
     }
     #[inline(always)]
-    pub(crate) fn of(x: f64x8) -> L {
+    fn of(x: f64x8) -> L {
         L(x.to_array())
     }
+    #[inline(always)]
+    pub fn add(a: L, b: L) -> L {
+        of(v(a) + v(b))
+    }
+    #[inline(always)]
+    pub fn sub(a: L, b: L) -> L {
+        of(v(a) - v(b))
+    }
+    #[inline(always)]
+    pub fn mul(a: L, b: L) -> L {
+        of(v(a) * v(b))
+    }
+    #[inline(always)]
+    pub fn div(a: L, b: L) -> L {
+        of(v(a) / v(b))
+    }
+    #[inline(always)]
+    pub fn neg(a: L) -> L {
+        of(-v(a))
+    }
+    #[inline(always)]
+    pub fn sqrt(a: L) -> L {
+        of(v(a).sqrt())
+    }
+    #[inline(always)]
+    pub fn all_below(a: L, b: f64) -> bool {
+        v(a).simd_lt(f64x8::splat(b)).all()
+    }
+    #[inline(always)]
+    pub fn all_abs_below(a: L, b: f64) -> bool {
+        v(a).abs().simd_lt(f64x8::splat(b)).all()
+    }
+    /// Lane by lane `x` where `c` is zero (either sign), `y` elsewhere.
+    #[inline(always)]
+    pub fn select_zero(c: L, x: L, y: L) -> L {
+        of(v(c).simd_eq(f64x8::ZERO).select(v(x), v(y)))
+    }
+}
+
+/// The lane operations on arrays (builds whose target lacks AVX2: vectorized per kernel copy).
+#[cfg(not(target_feature = "avx2"))]
+mod ops {
+    use super::{L, W};
+    #[inline(always)]
+    fn zip(a: L, b: L, f: impl Fn(f64, f64) -> f64) -> L {
+        L(std::array::from_fn(|k| f(a.0[k], b.0[k])))
+    }
+    #[inline(always)]
+    pub fn add(a: L, b: L) -> L {
+        zip(a, b, |a, b| a + b)
+    }
+    #[inline(always)]
+    pub fn sub(a: L, b: L) -> L {
+        zip(a, b, |a, b| a - b)
+    }
+    #[inline(always)]
+    pub fn mul(a: L, b: L) -> L {
+        zip(a, b, |a, b| a * b)
+    }
+    #[inline(always)]
+    pub fn div(a: L, b: L) -> L {
+        zip(a, b, |a, b| a / b)
+    }
+    #[inline(always)]
+    pub fn neg(a: L) -> L {
+        L(a.0.map(|a| -a))
+    }
+    #[inline(always)]
+    pub fn sqrt(a: L) -> L {
+        L(a.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    pub fn all_below(a: L, b: f64) -> bool {
+        a.0.iter().fold(true, |all, &x| all & (x < b))
+    }
+    #[inline(always)]
+    pub fn all_abs_below(a: L, b: f64) -> bool {
+        a.0.iter().fold(true, |all, &x| all & (x.abs() < b))
+    }
+    /// Lane by lane `x` where `c` is zero (either sign), `y` elsewhere.
+    #[inline(always)]
+    pub fn select_zero(c: L, x: L, y: L) -> L {
+        L(std::array::from_fn(|k| {
+            if c.0[k] == 0.0 {
+                x.0[k]
+            } else {
+                y.0[k]
+            }
+        }))
+    }
+    const _: () = assert!(W == 8);
+}
+
+impl L {
     #[inline(always)]
     pub(crate) fn splat(v: f64) -> L {
         L([v; W])
     }
     #[inline(always)]
     pub(crate) fn sqrt(self) -> L {
-        L::of(self.v().sqrt())
+        ops::sqrt(self)
     }
     #[inline(always)]
     pub(crate) fn div(self, o: L) -> L {
-        L::of(self.v() / o.v())
+        ops::div(self, o)
     }
     /// Whether every lane is below `b` (false for a NaN lane, as `<` is).
     #[inline(always)]
     pub(crate) fn all_below(self, b: f64) -> bool {
-        self.v().simd_lt(f64x8::splat(b)).all()
+        ops::all_below(self, b)
     }
     /// Whether every lane's magnitude is below `b` (false for a NaN lane).
     #[inline(always)]
     pub(crate) fn all_abs_below(self, b: f64) -> bool {
-        self.v().abs().simd_lt(f64x8::splat(b)).all()
+        ops::all_abs_below(self, b)
     }
     /// Lane by lane: `a` where `self` is zero (either sign), `b` elsewhere.
     #[inline(always)]
     pub(crate) fn select_zero(self, a: V, b: V) -> V {
-        let zero = self.v().simd_eq(f64x8::ZERO);
-        let pick = |a: L, b: L| L::of(zero.select(a.v(), b.v()));
         V {
-            x: pick(a.x, b.x),
-            y: pick(a.y, b.y),
-            z: pick(a.z, b.z),
+            x: ops::select_zero(self, a.x, b.x),
+            y: ops::select_zero(self, a.y, b.y),
+            z: ops::select_zero(self, a.z, b.z),
         }
     }
 }
 
 macro_rules! lane_op {
-    ($tr:ident, $f:ident, $op:tt) => {
+    ($tr:ident, $f:ident) => {
         impl $tr for L {
             type Output = L;
             #[inline(always)]
             fn $f(self, o: L) -> L {
-                L::of(self.v() $op o.v())
+                ops::$f(self, o)
             }
         }
         impl $tr<f64> for L {
             type Output = L;
             #[inline(always)]
             fn $f(self, o: f64) -> L {
-                L::of(self.v() $op f64x8::splat(o))
+                ops::$f(self, L::splat(o))
             }
         }
         impl $tr<L> for f64 {
             type Output = L;
             #[inline(always)]
             fn $f(self, o: L) -> L {
-                L::of(f64x8::splat(self) $op o.v())
+                ops::$f(L::splat(self), o)
             }
         }
     };
 }
-lane_op!(Add, add, +);
-lane_op!(Sub, sub, -);
-lane_op!(Mul, mul, *);
+lane_op!(Add, add);
+lane_op!(Sub, sub);
+lane_op!(Mul, mul);
 
 impl Neg for L {
     type Output = L;
     #[inline(always)]
     fn neg(self) -> L {
-        L::of(-self.v())
+        ops::neg(self)
     }
 }
 

@@ -10,6 +10,7 @@
 
 pub use crate::dim::lane::{GeometryInputs, Inputs, Outputs, L, V, W};
 use crate::dim::{Dim, PerDim, D2, D3};
+pub use crate::exec::Isa;
 use crate::laws::many_body::LawSettings;
 use crate::pair::{Pair, PairKind};
 
@@ -56,9 +57,63 @@ pub fn geometry(g: &GeometryInputs) -> (L, L, L) {
 /// The law of the [`W`] bonded pairs `pairs` (as [`crate::laws::many_body::update_pair`] with the sides of
 /// `inp`); `None`, with nothing changed, when a pair is not bonded, a bond is partly broken
 /// (`law.partial_bonds` and `φ < 1`) or an angle is outside the series' range. `forces`: the
-/// gather's force and torques too; `motion`: the pair's kinematics too.
+/// gather's force and torques too; `motion`: the pair's kinematics too. Runs the kernel compiled
+/// for the widest instruction set of the CPU ([`Isa::detected`]), bitwise the same on each.
 #[inline(never)]
 pub fn bonded_3d(
+    pairs: &mut [Pair<D3>],
+    inp: &Inputs,
+    law: &LawSettings,
+    forces: bool,
+    motion: bool,
+) -> Option<Outputs> {
+    bonded_3d_on(Isa::detected(), pairs, inp, law, forces, motion)
+}
+
+/// [`bonded_3d`] compiled for `isa` (which the CPU must have: [`Isa::detected`] or narrower).
+pub fn bonded_3d_on(
+    isa: Isa,
+    pairs: &mut [Pair<D3>],
+    inp: &Inputs,
+    law: &LawSettings,
+    forces: bool,
+    motion: bool,
+) -> Option<Outputs> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        /// The body compiled with `features` on (it is all inlined, lanes included, so the
+        /// compiler vectorizes it for them).
+        macro_rules! with_features {
+            ($name:ident, $features:literal) => {
+                #[target_feature(enable = $features)]
+                fn $name(
+                    pairs: &mut [Pair<D3>],
+                    inp: &Inputs,
+                    law: &LawSettings,
+                    forces: bool,
+                    motion: bool,
+                ) -> Option<Outputs> {
+                    bonded_3d_body(pairs, inp, law, forces, motion)
+                }
+            };
+        }
+        with_features!(avx512, "avx512f,avx512dq,avx512vl,avx2,fma,avx");
+        with_features!(avx2, "avx2,fma,avx");
+        #[allow(unsafe_code)]
+        match isa {
+            // SAFETY: `Isa::detected` found these features on this CPU (and `isa` is no wider).
+            Isa::Avx512 => return unsafe { avx512(pairs, inp, law, forces, motion) },
+            // SAFETY: as above.
+            Isa::Avx2 => return unsafe { avx2(pairs, inp, law, forces, motion) },
+            Isa::Baseline => {}
+        }
+    }
+    let _ = isa;
+    bonded_3d_body(pairs, inp, law, forces, motion)
+}
+
+#[inline(always)]
+fn bonded_3d_body(
     pairs: &mut [Pair<D3>],
     inp: &Inputs,
     law: &LawSettings,
@@ -124,12 +179,14 @@ pub fn bonded_3d(
     let ct = 1.0 - 0.5 * t2 * (1.0 - t2 * C4 * (1.0 - t2 * C6));
     let a = n0.cross(n1);
     let s = n0 + n1;
-    let rot_t = |t: V| {
+    // (A function, not a closure: it must inline into the kernel compiled per instruction set.)
+    #[inline(always)]
+    fn rot_t(t: V, s: V, n1: V, kf: L, st: L, ct: L) -> V {
         let w = t - s * (t.dot(n1) * kf);
         st.select_zero(w, w * ct + n1.cross(w) * st)
-    };
-    let ti = rot_t(tau_i);
-    let tj = rot_t(tau_j);
+    }
+    let ti = rot_t(tau_i, s, n1, kf, st, ct);
+    let tj = rot_t(tau_j, s, n1, kf, st, ct);
     let ti = ti - n1 * ti.dot(n1);
     let tj = tj - n1 * tj.dot(n1);
     let m0 = {
@@ -334,70 +391,78 @@ mod tests {
                 // A scene with fracture: its intact bonds are the elastic law.
                 partial_bonds: case % 3 == 0,
             };
-            let (mut lanes, sides, inp) = batch(&mut g, 1e-3, 1e4);
-            let r0: Vec<f64> = lanes.iter().map(|p| p.r).collect();
-            let mut scalar = lanes.clone();
-            let o =
-                bonded_3d(&mut lanes, &inp, &law, true, true).expect("small angles run in lanes");
-            for k in 0..W {
-                let mr = inp.mr.0[k];
-                let s = update_pair(
-                    &mut scalar[k],
-                    inp.d1.get(k),
-                    inp.r1.0[k],
-                    &sides[k].0,
-                    &sides[k].1,
-                    || mr,
-                    &law,
-                );
-                assert_eq!(bits(&lanes[k]), bits(&scalar[k]), "case {case} lane {k}");
-                assert_eq!(
-                    o.fd.0[k].to_bits(),
-                    s.damping_force.to_bits(),
-                    "case {case} lane {k}"
-                );
-                assert_eq!(
-                    o.stored.0[k].to_bits(),
-                    s.stored.to_bits(),
-                    "case {case} lane {k}"
-                );
-                assert_eq!(
-                    o.damped.0[k].to_bits(),
-                    s.damped.to_bits(),
-                    "case {case} lane {k}"
-                );
-                // The kinematics, as `law_step` records them.
-                for (lane, scalar) in [
-                    (o.dr.0[k], s.dr),
-                    (o.deq.0[k], s.strain_increment(r0[k])),
-                    (o.heat.0[k], s.damped + s.slip),
-                ] {
-                    assert_eq!(lane.to_bits(), scalar.to_bits(), "case {case} lane {k}");
-                }
-                assert_eq!(
-                    o.du_t.get(k).map(f64::to_bits),
-                    s.du_t.map(f64::to_bits),
-                    "case {case} lane {k}"
-                );
-                // The gather's terms, as the sweep's scatter computes them from the pair (its
-                // two automata are 0 and 1; every sum starts at +0, which adds exactly).
-                let p = &scalar[k];
-                let (mut f, mut t) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2]);
-                crate::simulation::scatter_pair::<D3, true, false, false, false>(
-                    p,
-                    s.damping_force,
-                    &p.n,
-                    &mut f,
-                    &mut t,
-                    &mut [],
-                );
-                for (lane, scalar) in [
-                    (o.force.get(k), f[0]),
-                    (o.torque_i.get(k), t[0]),
-                    (o.torque_j.get(k), t[1]),
-                ] {
-                    let b = |v: Vector3<f64>| v.map(f64::to_bits);
-                    assert_eq!(b(lane), b(scalar), "case {case} lane {k}");
+            let (start, sides, inp) = batch(&mut g, 1e-3, 1e4);
+            let r0: Vec<f64> = start.iter().map(|p| p.r).collect();
+            // Every instruction set this CPU has gives the scalar law's bits.
+            for isa in Isa::available() {
+                let mut lanes = start.clone();
+                let mut scalar = start.clone();
+                let o = bonded_3d_on(isa, &mut lanes, &inp, &law, true, true)
+                    .expect("small angles run in lanes");
+                for k in 0..W {
+                    let mr = inp.mr.0[k];
+                    let s = update_pair(
+                        &mut scalar[k],
+                        inp.d1.get(k),
+                        inp.r1.0[k],
+                        &sides[k].0,
+                        &sides[k].1,
+                        || mr,
+                        &law,
+                    );
+                    assert_eq!(
+                        bits(&lanes[k]),
+                        bits(&scalar[k]),
+                        "case {case} lane {k} {isa:?}"
+                    );
+                    assert_eq!(
+                        o.fd.0[k].to_bits(),
+                        s.damping_force.to_bits(),
+                        "case {case} lane {k}"
+                    );
+                    assert_eq!(
+                        o.stored.0[k].to_bits(),
+                        s.stored.to_bits(),
+                        "case {case} lane {k}"
+                    );
+                    assert_eq!(
+                        o.damped.0[k].to_bits(),
+                        s.damped.to_bits(),
+                        "case {case} lane {k}"
+                    );
+                    // The kinematics, as `law_step` records them.
+                    for (lane, scalar) in [
+                        (o.dr.0[k], s.dr),
+                        (o.deq.0[k], s.strain_increment(r0[k])),
+                        (o.heat.0[k], s.damped + s.slip),
+                    ] {
+                        assert_eq!(lane.to_bits(), scalar.to_bits(), "case {case} lane {k}");
+                    }
+                    assert_eq!(
+                        o.du_t.get(k).map(f64::to_bits),
+                        s.du_t.map(f64::to_bits),
+                        "case {case} lane {k}"
+                    );
+                    // The gather's terms, as the sweep's scatter computes them from the pair (its
+                    // two automata are 0 and 1; every sum starts at +0, which adds exactly).
+                    let p = &scalar[k];
+                    let (mut f, mut t) = ([Vector3::zeros(); 2], [Vector3::zeros(); 2]);
+                    crate::simulation::scatter_pair::<D3, true, false, false, false>(
+                        p,
+                        s.damping_force,
+                        &p.n,
+                        &mut f,
+                        &mut t,
+                        &mut [],
+                    );
+                    for (lane, scalar) in [
+                        (o.force.get(k), f[0]),
+                        (o.torque_i.get(k), t[0]),
+                        (o.torque_j.get(k), t[1]),
+                    ] {
+                        let b = |v: Vector3<f64>| v.map(f64::to_bits);
+                        assert_eq!(b(lane), b(scalar), "case {case} lane {k} {isa:?}");
+                    }
                 }
             }
         }

@@ -78,6 +78,67 @@ pub fn make_pool(parallelism: Parallelism) -> Result<Option<std::sync::Arc<rayon
     })
 }
 
+/// The instruction set the vector kernels run on, chosen once per process at run time: the
+/// widest the CPU has (`MCA_ISA=avx512|avx2|baseline` in the environment asks for a narrower one,
+/// to compare). The kernels are compiled for each (`exec::lanes`), whatever `-C target-cpu` the
+/// crate was built with, and give bitwise the same results on each — IEEE operations lane by
+/// lane, no fused multiply-add — so a run's result does not depend on the host.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Isa {
+    /// SSE2, every x86-64 CPU (and every other architecture: the portable code).
+    Baseline,
+    /// AVX2 with FMA (Haswell, Zen and later; FMA is enabled for the compiler's choice of
+    /// instructions, never contracted into the arithmetic).
+    Avx2,
+    /// AVX-512 F/DQ/VL (Skylake-SP, Ice Lake, Sapphire Rapids, Zen 4 and later).
+    Avx512,
+}
+
+impl Isa {
+    /// The widest instruction set of this CPU, or the narrower one `MCA_ISA` names (an unknown
+    /// or unavailable name is ignored: the detected one runs).
+    pub fn detected() -> Isa {
+        static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *ISA.get_or_init(|| {
+            let best = Isa::available().into_iter().max().unwrap_or(Isa::Baseline);
+            match std::env::var("MCA_ISA").ok().as_deref() {
+                Some("baseline") => Isa::Baseline,
+                Some("avx2") if best >= Isa::Avx2 => Isa::Avx2,
+                _ => best,
+            }
+        })
+    }
+
+    /// Every instruction set this CPU can run, narrowest first.
+    pub fn available() -> Vec<Isa> {
+        let mut v = vec![Isa::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                v.push(Isa::Avx2);
+                if std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512dq")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                {
+                    v.push(Isa::Avx512);
+                }
+            }
+        }
+        v
+    }
+
+    /// Its name, as `MCA_ISA` takes it and the plan prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Baseline => "baseline",
+            Isa::Avx2 => "avx2",
+            Isa::Avx512 => "avx512",
+        }
+    }
+}
+
 /// How far ahead of the geometry's first touch the pairs are prefetched (pairs).
 pub const PREFETCH_PAIRS: usize = 32;
 

@@ -76,11 +76,14 @@ impl std::fmt::Display for StepPlan {
             Stresses::Eager => "stresses every step",
             Stresses::OnDemand => "stresses on demand",
         };
-        let kernel = match self.kernel {
-            Kernel::Lanes => "pair law in lanes of 8",
-            Kernel::Scalar => "pair law pair by pair",
-        };
-        write!(f, "{exec}; {stresses}; {kernel}")
+        match self.kernel {
+            Kernel::Lanes => write!(
+                f,
+                "{exec}; {stresses}; pair law in lanes of 8 ({})",
+                crate::exec::Isa::detected().name()
+            ),
+            Kernel::Scalar => write!(f, "{exec}; {stresses}; pair law pair by pair"),
+        }
     }
 }
 
