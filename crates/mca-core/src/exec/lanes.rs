@@ -70,7 +70,8 @@ pub fn bonded_3d(
     bonded_3d_on(Isa::detected(), pairs, inp, law, forces, motion)
 }
 
-/// [`bonded_3d`] compiled for `isa` (which the CPU must have: [`Isa::detected`] or narrower).
+/// [`bonded_3d`] compiled for `isa`, or for the widest instruction set this CPU has if `isa` is
+/// wider ([`Isa::best`]: never an instruction the CPU lacks).
 pub fn bonded_3d_on(
     isa: Isa,
     pairs: &mut [Pair<D3>],
@@ -79,6 +80,7 @@ pub fn bonded_3d_on(
     forces: bool,
     motion: bool,
 ) -> Option<Outputs> {
+    let isa = isa.min(Isa::best());
     #[cfg(target_arch = "x86_64")]
     {
         /// The body compiled with `features` on (it is all inlined, lanes included, so the
@@ -101,7 +103,7 @@ pub fn bonded_3d_on(
         with_features!(avx2, "avx2,fma,avx");
         #[allow(unsafe_code)]
         match isa {
-            // SAFETY: `Isa::detected` found these features on this CPU (and `isa` is no wider).
+            // SAFETY: `isa` is no wider than `Isa::best`, which found these features on this CPU.
             Isa::Avx512 => return unsafe { avx512(pairs, inp, law, forces, motion) },
             // SAFETY: as above.
             Isa::Avx2 => return unsafe { avx2(pairs, inp, law, forces, motion) },
@@ -393,8 +395,9 @@ mod tests {
             };
             let (start, sides, inp) = batch(&mut g, 1e-3, 1e4);
             let r0: Vec<f64> = start.iter().map(|p| p.r).collect();
-            // Every instruction set this CPU has gives the scalar law's bits.
-            for isa in Isa::available() {
+            // Every instruction set gives the scalar law's bits (one the CPU lacks runs as the
+            // widest it has).
+            for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
                 let mut lanes = start.clone();
                 let mut scalar = start.clone();
                 let o = bonded_3d_on(isa, &mut lanes, &inp, &law, true, true)

@@ -100,13 +100,19 @@ impl Isa {
     pub fn detected() -> Isa {
         static ISA: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
         *ISA.get_or_init(|| {
-            let best = Isa::available().into_iter().max().unwrap_or(Isa::Baseline);
+            let best = Isa::best();
             match std::env::var("MCA_ISA").ok().as_deref() {
                 Some("baseline") => Isa::Baseline,
                 Some("avx2") if best >= Isa::Avx2 => Isa::Avx2,
                 _ => best,
             }
         })
+    }
+
+    /// The widest instruction set of this CPU (`MCA_ISA` not read), found once per process.
+    pub fn best() -> Isa {
+        static BEST: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *BEST.get_or_init(|| Isa::available().into_iter().max().unwrap_or(Isa::Baseline))
     }
 
     /// Every instruction set this CPU can run, narrowest first.
