@@ -457,6 +457,7 @@ mod tests {
                         &mut f,
                         &mut t,
                         &mut [],
+                        0,
                     );
                     for (lane, scalar) in [
                         (o.force.get(k), f[0]),

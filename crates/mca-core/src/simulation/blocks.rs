@@ -29,11 +29,17 @@ pub(super) struct Split {
     foreign: Vec<u32>,
     /// `parts + 1` bounds of each part's foreign pairs in `foreign`.
     foreign_bounds: Vec<usize>,
-    /// Per part: `f << 1 | side` of the foreign terms from lower parts, in pair order (`f` the
-    /// index in `foreign`).
-    pre: Vec<Vec<u32>>,
+    /// Per part: `[f << 1 | side, automaton]` of the foreign terms from lower parts, in pair
+    /// order (`f` the index in `foreign`; the automaton is the pair's end on that side, which
+    /// the part owns — kept here, as the pair itself belongs to another part).
+    pre: Vec<Vec<[u32; 2]>>,
     /// Per part: the same from higher parts.
-    post: Vec<Vec<u32>>,
+    post: Vec<Vec<[u32; 2]>>,
+    /// Per part: the automata it owns that are an end of a foreign pair (ascending) — their
+    /// sums wait for the foreign pairs' law ([`Simulation::wave_by_parts`]).
+    boundary: Vec<Vec<u32>>,
+    /// Per automaton: whether it is in its part's `boundary`.
+    edge: Vec<bool>,
 }
 
 impl Split {
@@ -82,9 +88,15 @@ impl Split {
         self.automata.push(n);
         self.pre.resize_with(parts, Vec::new);
         self.post.resize_with(parts, Vec::new);
+        self.boundary.resize_with(parts, Vec::new);
         for l in self.pre.iter_mut().chain(self.post.iter_mut()) {
             l.clear();
         }
+        for l in &mut self.boundary {
+            l.clear();
+        }
+        self.edge.clear();
+        self.edge.resize(n, false);
         let owner = |e: usize, automata: &[usize]| automata[1..].partition_point(|&b| b <= e);
         self.foreign.clear();
         self.foreign_bounds.clear();
@@ -100,20 +112,32 @@ impl Split {
             for (e, side) in [(p.i as usize, 0u32), (p.j as usize, 1u32)] {
                 let o = owner(e, &self.automata);
                 if o > part {
-                    self.pre[o].push(f << 1 | side);
+                    self.pre[o].push([f << 1 | side, e as u32]);
                 } else if o < part {
-                    self.post[o].push(f << 1 | side);
+                    self.post[o].push([f << 1 | side, e as u32]);
                 }
                 foreign |= o != part;
             }
             if foreign {
                 self.foreign.push(m as u32);
+                for e in [p.i as usize, p.j as usize] {
+                    self.edge[e] = true;
+                }
             }
+        }
+        for (k, b) in self.boundary.iter_mut().enumerate() {
+            let (a0, a1) = (self.automata[k], self.automata[k + 1]);
+            b.extend((a0..a1).filter(|&a| self.edge[a]).map(|a| a as u32));
         }
         while self.foreign_bounds.len() < parts + 1 {
             self.foreign_bounds.push(self.foreign.len());
         }
         self.key = Some((version, np, n, parts));
+    }
+
+    /// Part `k`'s foreign pairs (pair indices, ascending).
+    pub(super) fn foreign_of(&self, k: usize) -> &[u32] {
+        &self.foreign[self.foreign_bounds[k]..self.foreign_bounds[k + 1]]
     }
 
     /// The number of parts.
@@ -126,10 +150,9 @@ impl Split {
     #[inline(always)]
     fn walk<D: Dim>(&self, k: usize, pairs: &[Pair<D>], mut visit: impl FnMut(usize, bool, usize)) {
         let (a0, a1) = (self.automata[k], self.automata[k + 1]);
-        let end = |p: &Pair<D>, side_j: bool| if side_j { p.j } else { p.i } as usize;
-        for &e in &self.pre[k] {
+        for &[e, a] in &self.pre[k] {
             let (m, side_j) = (self.foreign[(e >> 1) as usize] as usize, e & 1 == 1);
-            visit(m, side_j, end(&pairs[m], side_j) - a0);
+            visit(m, side_j, a as usize - a0);
         }
         for (m, p) in pairs
             .iter()
@@ -145,9 +168,9 @@ impl Split {
                 visit(m, true, j - a0);
             }
         }
-        for &e in &self.post[k] {
+        for &[e, a] in &self.post[k] {
             let (m, side_j) = (self.foreign[(e >> 1) as usize] as usize, e & 1 == 1);
-            visit(m, side_j, end(&pairs[m], side_j) - a0);
+            visit(m, side_j, a as usize - a0);
         }
     }
 
@@ -158,6 +181,7 @@ impl Split {
             By::Pairs => self.pairs[k],
             By::Chunks => self.pairs[k].div_ceil(CHUNK),
             By::Foreign => self.foreign_bounds[k],
+            By::Parts => k,
         }
     }
 
@@ -190,6 +214,7 @@ enum By {
     Pairs,
     Chunks,
     Foreign,
+    Parts,
 }
 
 /// Data that [`Split::each_part`] cuts among the parts: a slice indexed by automaton (an empty
@@ -256,24 +281,6 @@ impl<D: Dim> Simulation<D> {
             self.ws.split.build(pairs, block_end, n, parts, version);
         }
         true
-    }
-
-    /// The predictor's sums from the terms the geometry pass left (`ws.terms`), then each
-    /// automaton's `Δσ_m` (as the lean gather).
-    pub(super) fn scatter_predictor_blocks(&mut self) {
-        let (coeffs, mat, vol) = (&self.coeffs, &self.automata.material, &self.automata.volume);
-        let (split, terms, pairs) = (&self.ws.split, &self.ws.terms, &self.pair_list.pairs);
-        let dsm = &mut self.automata.dsm[..];
-        exec::run(&self.pool, || {
-            split.each_part(dsm, &|k, dsm: &mut [f64]| {
-                dsm.fill(0.0);
-                split.walk(k, pairs, |m, side_j, a| dsm[a] += terms[m][side_j as usize]);
-                let a0 = split.automata[k];
-                for (a, d) in dsm.iter_mut().enumerate() {
-                    *d = predictor_increment(coeffs, mat, vol, a0 + a, *d);
-                }
-            })
-        });
     }
 
     /// The gather's forces and torques (`FORCE`) and homogenized stresses (`STRESS`), with the
@@ -356,104 +363,123 @@ impl<D: Dim> Simulation<D> {
         });
     }
 
-    /// Step 5 on the pool by parts with the gather's scatter fused in, as the one-thread sweep
-    /// fuses them: each part runs the law of its foreign pairs first (their new state copied
-    /// out for the other parts); then, once every part has, it adds the foreign terms of lower
-    /// parts, runs the law of its other pairs in order — each pair's terms scattered to its
-    /// automata right after its update — and adds the foreign terms of higher parts. The energy
-    /// sums are per chunk of pairs in pair order (`ws.sums3`), as the law pass's. `FORCE`,
-    /// `STRESS`, `PARTIAL` as [`Self::gather`]; `lanes`: the bonded law in lanes where a batch
-    /// has no foreign pair (with the per-pair kinematics where the scene reads them).
-    pub(super) fn law_by_parts<const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(
+    /// Steps 4–5 on the pool by parts, fused as the one-thread sweep fuses them
+    /// ([`Self::wave_law`]), every sum in the one-thread order:
+    ///
+    /// 1. each part computes the geometry and predictor terms of its foreign pairs;
+    /// 2. each part runs the one-thread wave over its range — the geometry just ahead of the law,
+    ///    an owned automaton's `Δσ_m` finished once its terms are all in (the lower parts'
+    ///    foreign terms first, its range's as the wave reaches them, the higher parts' after
+    ///    the range's last pair), the law of each pair both of whose ends it owns with the
+    ///    gather's terms scattered at once — but not to the ends of foreign pairs (the part's
+    ///    `boundary`), and a chunk of pairs holding a foreign pair keeps its pairs' energies;
+    /// 3. each part runs the law of its foreign pairs (both ends' `Δσ_m` are now final);
+    /// 4. each part gathers its boundary automata's terms in pair order through the adjacency,
+    ///    and sums the energies of its chunks that hold foreign pairs in pair order.
+    ///
+    /// So every pair is read once by the geometry and the law together, as on one thread.
+    /// `FORCE`, `STRESS`, `PARTIAL` as [`Self::gather`]; `lanes`: the bonded law in lanes where
+    /// a batch has no foreign pair (with the per-pair kinematics where the scene reads them).
+    pub(super) fn wave_by_parts<const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(
         &mut self,
         law: &LawSettings,
         lanes: bool,
     ) {
+        if self.periodic.iter().all(Option::is_none) {
+            self.wave_by_parts_in::<FORCE, STRESS, PARTIAL, false>(law, lanes)
+        } else {
+            self.wave_by_parts_in::<FORCE, STRESS, PARTIAL, true>(law, lanes)
+        }
+    }
+
+    /// [`Self::wave_by_parts`] with (`PER`) or without periodic axes.
+    fn wave_by_parts_in<
+        const FORCE: bool,
+        const STRESS: bool,
+        const PARTIAL: bool,
+        const PER: bool,
+    >(
+        &mut self,
+        law: &LawSettings,
+        lanes: bool,
+    ) {
+        let per = self.periodic;
+        let (x, w, mass) = (&self.automata.x, &self.automata.w, &self.automata.mass);
+        let (diam, vol) = (&self.automata.diameter, &self.automata.volume);
+        let (coeffs, mat) = (&self.coeffs, &self.automata.material);
         let ctx = LawContext {
-            x: &self.automata.x,
-            periodic: self.periodic,
-            coeffs: &self.coeffs,
-            mat: &self.automata.material,
-            w: &self.automata.w,
-            mass: &self.automata.mass,
+            x,
+            periodic: per,
+            coeffs,
+            mat,
+            w,
+            mass,
             law,
         };
-        let (dsm, vol) = (&self.automata.dsm, &self.automata.volume);
         let Workspace {
             split,
             sums3,
-            foreign_pairs,
             foreign_fd,
             foreign_energy,
+            foreign_terms,
+            deferred,
+            block_end,
             ..
         } = &mut self.ws;
-        let split = &*split;
+        let (split, block_end) = (&*split, &block_end[..]);
         let PairList {
             pairs,
             scratch,
             motion,
+            adj,
+            adj_start,
             ..
         } = &mut self.pair_list;
+        let (adj, adj_start) = (&adj[..], &adj_start[..]);
         let (np, nf) = (pairs.len(), split.foreign.len());
         let with_motion = !motion.is_empty();
         let lanes = D::LANES && lanes;
         sums3.clear();
         sums3.resize(np.div_ceil(CHUNK), [0.0; 3]);
-        if let Some(p0) = pairs.first() {
-            foreign_pairs.resize(nf, *p0);
-        }
         foreign_fd.resize(nf, 0.0);
         foreign_energy.resize(nf, [0.0; 3]);
-        let step = |p: &mut Pair<D>, s: &mut PairScratch, m: Option<&mut PairMotion<D>>| {
-            let ds = [dsm[p.i as usize], dsm[p.j as usize]];
-            match m {
-                Some(m) => law_step::<D, true>(&ctx, p, s, Some(m), ds),
-                None => law_step::<D, false>(&ctx, p, s, None, ds),
-            }
-        };
+        foreign_terms.resize(nf, [0.0; 2]);
+        deferred.resize_with(split.parts(), Vec::new);
         type Range<'a, D> = (
             (Of<'a, Pair<D>>, Of<'a, PairScratch>),
             Of<'a, PairMotion<D>>,
         );
-        // 1. Each part's foreign pairs.
+        // 1. Each part's foreign pairs' geometry and predictor terms.
         exec::run(&self.pool, || {
             split.each_part(
                 (
                     (
-                        (
-                            Of(By::Pairs, &mut pairs[..]),
-                            Of(By::Pairs, &mut scratch[..]),
-                        ),
-                        Of(By::Pairs, &mut motion[..]),
+                        Of(By::Pairs, &mut pairs[..]),
+                        Of(By::Pairs, &mut scratch[..]),
                     ),
-                    (
-                        (
-                            Of(By::Foreign, &mut foreign_pairs[..]),
-                            Of(By::Foreign, &mut foreign_fd[..]),
-                        ),
-                        Of(By::Foreign, &mut foreign_energy[..]),
-                    ),
+                    Of(By::Foreign, &mut foreign_terms[..]),
                 ),
-                &|k, (((pp, ps), pm), ((fp, ffd), fe)): (Range<'_, D>, _)| {
-                    let (base, f0) = (split.pairs[k], split.foreign_bounds[k]);
-                    for (l, &m) in split.foreign[f0..split.foreign_bounds[k + 1]]
-                        .iter()
-                        .enumerate()
-                    {
-                        let loc = m as usize - base;
-                        let mo = if with_motion {
-                            Some(&mut pm.1[loc])
-                        } else {
-                            None
-                        };
-                        fe.1[l] = step(&mut pp.1[loc], &mut ps.1[loc], mo);
-                        fp.1[l] = pp.1[loc];
-                        ffd.1[l] = ps.1[loc].fd;
+                &|k, ((pp, ps), ft): ((Of<'_, Pair<D>>, Of<'_, PairScratch>), Of<'_, _>)| {
+                    let base = split.pairs[k];
+                    for (l, &m) in split.foreign_of(k).iter().enumerate() {
+                        let (p, s) = (&mut pp.1[m as usize - base], &mut ps.1[m as usize - base]);
+                        pair_geometry(&per, x, diam, p, s);
+                        ft.1[l] = predictor_terms(p, s.r1);
                     }
                 },
             )
         });
-        let (fp, ffd, fe) = (&foreign_pairs[..], &foreign_fd[..], &foreign_energy[..]);
+        let ft = &foreign_terms[..];
+        let wave_in = WaveInputs {
+            per: &per,
+            x,
+            diam,
+            coeffs,
+            mat,
+            vol,
+            block_end,
+        };
+        let dsm = &mut self.automata.dsm[..];
         let f = &mut self.automata.f[..];
         let t = &mut self.automata.torque[..];
         let st = if STRESS {
@@ -462,10 +488,14 @@ impl<D: Dim> Simulation<D> {
             &mut [][..]
         };
         type Own<'a, D> = (
-            (&'a mut [<D as Dim>::Vector], &'a mut [<D as Dim>::Angular]),
-            &'a mut [Sym3],
+            &'a mut [f64],
+            (
+                (&'a mut [<D as Dim>::Vector], &'a mut [<D as Dim>::Angular]),
+                &'a mut [Sym3],
+            ),
         );
-        // 2. Every part's other pairs, with all the terms of its automata in pair order.
+        type Kept<'a> = (Of<'a, [f64; 3]>, Of<'a, Vec<[f64; 3]>>);
+        // 2. Every part's wave over its range.
         exec::run(&self.pool, || {
             split.each_part(
                 (
@@ -476,12 +506,25 @@ impl<D: Dim> Simulation<D> {
                         ),
                         Of(By::Pairs, &mut motion[..]),
                     ),
-                    (Of(By::Chunks, &mut sums3[..]), ((f, t), st)),
+                    (
+                        (
+                            Of(By::Chunks, &mut sums3[..]),
+                            Of(By::Parts, &mut deferred[..]),
+                        ),
+                        (dsm, ((f, t), st)),
+                    ),
                 ),
-                &|k, (((pp, ps), pm), (sums, ((f, t), st))): (Range<'_, D>, (_, Own<'_, D>))| {
+                &|k,
+                  (((pp, ps), pm), ((sums, kept), (dsm, ((f, t), st)))): (
+                    Range<'_, D>,
+                    (Kept<'_>, Own<'_, D>),
+                )| {
                     let (pp, ps, pm, sums) = (pp.1, ps.1, pm.1, sums.1);
-                    let (a0, a1) = (split.automata[k], split.automata[k + 1]);
-                    let base = split.pairs[k];
+                    let kept = &mut kept.1[0];
+                    kept.clear();
+                    let (a0, base, plen) = (split.automata[k], split.pairs[k], pp.len());
+                    let (edge, foreign) = (&split.edge[..], split.foreign_of(k));
+                    dsm.fill(0.0);
                     if FORCE {
                         f.fill(D::zero());
                         t.fill(D::Angular::default());
@@ -489,51 +532,82 @@ impl<D: Dim> Simulation<D> {
                     if STRESS {
                         st.fill(Sym3::default());
                     }
-                    let mut add = |p: &Pair<D>, fd: f64, side_j: bool, a: usize| {
+                    for &[e, a] in &split.pre[k] {
+                        dsm[a as usize - a0] += ft[(e >> 1) as usize][(e & 1) as usize];
+                    }
+                    let mut wave = Wave::new(split, k, ft);
+                    // The gather's terms of a pair to its ends but the boundary automata.
+                    let add = |p: &Pair<D>,
+                               fd: f64,
+                               f: &mut [D::Vector],
+                               t: &mut [D::Angular],
+                               st: &mut [Sym3]| {
                         if p.kind == PairKind::Open {
                             return;
                         }
-                        side_terms::<D, FORCE, STRESS, PARTIAL>(p, fd, side_j, f, t, st, a);
+                        if !edge[p.i as usize] && !edge[p.j as usize] {
+                            return scatter_pair::<D, FORCE, STRESS, PARTIAL, false>(
+                                p, fd, &p.n, f, t, st, a0,
+                            );
+                        }
+                        for (side_j, e) in [(false, p.i as usize), (true, p.j as usize)] {
+                            if !edge[e] {
+                                side_terms::<D, FORCE, STRESS, PARTIAL>(
+                                    p,
+                                    fd,
+                                    side_j,
+                                    f,
+                                    t,
+                                    st,
+                                    e - a0,
+                                );
+                            }
+                        }
                     };
-                    let end = |p: &Pair<D>, side_j: bool| if side_j { p.j } else { p.i } as usize;
-                    for &e in &split.pre[k] {
-                        let (fi, side_j) = ((e >> 1) as usize, e & 1 == 1);
-                        add(&fp[fi], ffd[fi], side_j, end(&fp[fi], side_j) - a0);
-                    }
-                    let own = |e: usize| (a0..a1).contains(&e);
-                    let (mut fnext, fend) = (split.foreign_bounds[k], split.foreign_bounds[k + 1]);
+                    // The local pair up to which the geometry must have run for the law of
+                    // pair `l`: both its ends finished.
+                    let need = |p: &Pair<D>, l: usize| {
+                        ((block_end[p.j as usize] as usize).max(base + l + 1) - base).min(plen)
+                    };
                     const LW: usize = crate::exec::lanes::W;
                     let mut inp = crate::exec::lanes::Inputs::default();
+                    // The next foreign pair (local index; `usize::MAX`: none left).
+                    let next = |fnext: usize| {
+                        foreign
+                            .get(fnext)
+                            .map_or(usize::MAX, |&m| m as usize - base)
+                    };
+                    let (mut fnext, mut nf) = (0, next(0));
                     for (c, acc) in sums.iter_mut().enumerate() {
-                        let c0 = c * CHUNK;
-                        let c1 = (c0 + CHUNK).min(pp.len());
+                        let (c0, c1) = (c * CHUNK, ((c + 1) * CHUNK).min(plen));
+                        // A chunk with a foreign pair keeps its pairs' energies for step 4.
+                        let keep = nf < c1;
                         let mut sum = [0.0; 3];
-                        let mut plus = |o: [f64; 3]| {
+                        let mut plus = |o: [f64; 3], kept: &mut Vec<[f64; 3]>| {
                             sum[0] += o[0];
                             sum[1] += o[1];
                             sum[2] += o[2];
+                            if keep {
+                                kept.push(o);
+                            }
                         };
                         let (mut l, mut scalar_until) = (c0, c0);
                         while l < c1 {
-                            let m = base + l;
-                            if fnext < fend && split.foreign[fnext] as usize == m {
-                                // Its law ran first; its terms to the automata this part owns.
-                                plus(fe[fnext]);
-                                let p = &pp[l];
-                                if own(p.i as usize) {
-                                    add(p, ps[l].fd, false, p.i as usize - a0);
-                                }
-                                if own(p.j as usize) {
-                                    add(p, ps[l].fd, true, p.j as usize - a0);
-                                }
+                            if nf == l {
+                                // Its law in step 3.
                                 fnext += 1;
+                                nf = next(fnext);
                                 l += 1;
                                 continue;
                             }
-                            let clear = fnext >= fend || split.foreign[fnext] as usize >= m + LW;
-                            if lanes && l >= scalar_until && l + LW <= c1 && clear {
+                            if lanes && l >= scalar_until && l + LW <= c1 && nf >= l + LW {
+                                let mut upto = 0;
+                                for (q, p) in pp[l..l + LW].iter().enumerate() {
+                                    upto = upto.max(need(p, l + q));
+                                }
+                                wave.advance::<D, PER>(upto, &wave_in, pp, ps, dsm);
                                 let (pb, sb) = (&mut pp[l..l + LW], &mut ps[l..l + LW]);
-                                lane_inputs::<D, true>(&ctx, dsm, pb, sb, &mut inp);
+                                lane_inputs::<D, PER>(&ctx, dsm, a0, pb, sb, &mut inp);
                                 if let Some(o) = crate::exec::lanes::bonded::<D>(
                                     pb,
                                     &inp,
@@ -546,35 +620,159 @@ impl<D: Dim> Simulation<D> {
                                         if with_motion {
                                             pm[l + q] = lane_motion(&o, q);
                                         }
-                                        plus([o.stored.0[q], o.damped.0[q], 0.0]);
+                                        plus([o.stored.0[q], o.damped.0[q], 0.0], kept);
                                     }
                                     for q in l..l + LW {
-                                        let p = &pp[q];
-                                        add(p, ps[q].fd, false, p.i as usize - a0);
-                                        add(p, ps[q].fd, true, p.j as usize - a0);
+                                        add(&pp[q], ps[q].fd, f, t, st);
                                     }
                                     l += LW;
                                     continue;
                                 }
                                 scalar_until = l + LW;
                             }
-                            let mo = if with_motion { Some(&mut pm[l]) } else { None };
-                            plus(step(&mut pp[l], &mut ps[l], mo));
-                            let p = &pp[l];
-                            add(p, ps[l].fd, false, p.i as usize - a0);
-                            add(p, ps[l].fd, true, p.j as usize - a0);
+                            wave.advance::<D, PER>(need(&pp[l], l), &wave_in, pp, ps, dsm);
+                            let (p, s) = (&mut pp[l], &mut ps[l]);
+                            let ds = [dsm[p.i as usize - a0], dsm[p.j as usize - a0]];
+                            let o = if with_motion {
+                                law_step::<D, true>(&ctx, p, s, Some(&mut pm[l]), ds)
+                            } else {
+                                law_step::<D, false>(&ctx, p, s, None, ds)
+                            };
+                            plus(o, kept);
+                            add(&pp[l], ps[l].fd, f, t, st);
                             l += 1;
                         }
                         *acc = sum;
                     }
-                    for &e in &split.post[k] {
-                        let (fi, side_j) = ((e >> 1) as usize, e & 1 == 1);
-                        add(&fp[fi], ffd[fi], side_j, end(&fp[fi], side_j) - a0);
-                    }
+                    // Every automaton of the part finished (the other parts' foreign pairs
+                    // read them).
+                    wave.advance::<D, PER>(plen, &wave_in, pp, ps, dsm);
                     if STRESS {
                         for (a, s) in st.iter_mut().enumerate() {
-                            *s = homogenization::per_volume(*s, vol[a0 + a]);
+                            if !edge[a0 + a] {
+                                *s = homogenization::per_volume(*s, vol[a0 + a]);
+                            }
                         }
+                    }
+                },
+            )
+        });
+        let dsm = &self.automata.dsm[..];
+        let step = |p: &mut Pair<D>, s: &mut PairScratch, m: Option<&mut PairMotion<D>>| {
+            let ds = [dsm[p.i as usize], dsm[p.j as usize]];
+            match m {
+                Some(m) => law_step::<D, true>(&ctx, p, s, Some(m), ds),
+                None => law_step::<D, false>(&ctx, p, s, None, ds),
+            }
+        };
+        type Results<'a> = (Of<'a, f64>, Of<'a, [f64; 3]>);
+        // 3. Each part's foreign pairs' law.
+        exec::run(&self.pool, || {
+            split.each_part(
+                (
+                    (
+                        (
+                            Of(By::Pairs, &mut pairs[..]),
+                            Of(By::Pairs, &mut scratch[..]),
+                        ),
+                        Of(By::Pairs, &mut motion[..]),
+                    ),
+                    (
+                        Of(By::Foreign, &mut foreign_fd[..]),
+                        Of(By::Foreign, &mut foreign_energy[..]),
+                    ),
+                ),
+                &|k, (((pp, ps), pm), (ffd, fe)): (Range<'_, D>, Results<'_>)| {
+                    let base = split.pairs[k];
+                    for (l, &m) in split.foreign_of(k).iter().enumerate() {
+                        let loc = m as usize - base;
+                        let mo = if with_motion {
+                            Some(&mut pm.1[loc])
+                        } else {
+                            None
+                        };
+                        fe.1[l] = step(&mut pp.1[loc], &mut ps.1[loc], mo);
+                        ffd.1[l] = ps.1[loc].fd;
+                    }
+                },
+            )
+        });
+        let (pairs, scratch) = (&pairs[..], &scratch[..]);
+        let (fe, kept) = (&foreign_energy[..], &deferred[..]);
+        let f = &mut self.automata.f[..];
+        let t = &mut self.automata.torque[..];
+        let st = if STRESS {
+            &mut self.automata.stress[..]
+        } else {
+            &mut [][..]
+        };
+        type Sums<'a, D> = (
+            Of<'a, [f64; 3]>,
+            (
+                (&'a mut [<D as Dim>::Vector], &'a mut [<D as Dim>::Angular]),
+                &'a mut [Sym3],
+            ),
+        );
+        // 4. Each part's boundary automata and kept chunks.
+        exec::run(&self.pool, || {
+            split.each_part(
+                (Of(By::Chunks, &mut sums3[..]), ((f, t), st)),
+                &|k, (sums, ((f, t), st)): Sums<'_, D>| {
+                    let a0 = split.automata[k];
+                    for &a in &split.boundary[k] {
+                        let (a, local) = (a as usize, a as usize - a0);
+                        if FORCE {
+                            f[local] = D::zero();
+                            t[local] = D::Angular::default();
+                        }
+                        if STRESS {
+                            st[local] = Sym3::default();
+                        }
+                        for &e in &adj[adj_start[a] as usize..adj_start[a + 1] as usize] {
+                            let (m, side_j) = ((e >> 1) as usize, e & 1 == 1);
+                            let p = &pairs[m];
+                            if p.kind != PairKind::Open {
+                                side_terms::<D, FORCE, STRESS, PARTIAL>(
+                                    p,
+                                    scratch[m].fd,
+                                    side_j,
+                                    f,
+                                    t,
+                                    st,
+                                    local,
+                                );
+                            }
+                        }
+                        if STRESS {
+                            st[local] = homogenization::per_volume(st[local], vol[a]);
+                        }
+                    }
+                    let (base, plen) = (split.pairs[k], split.pairs[k + 1] - split.pairs[k]);
+                    let (f0, foreign) = (split.foreign_bounds[k], split.foreign_of(k));
+                    let (mut fnext, mut next_kept) = (0, kept[k].iter());
+                    for (c, acc) in sums.1.iter_mut().enumerate() {
+                        let (c0, c1) = (c * CHUNK, ((c + 1) * CHUNK).min(plen));
+                        let next = |fnext: usize| {
+                            foreign
+                                .get(fnext)
+                                .map_or(usize::MAX, |&m| m as usize - base)
+                        };
+                        if next(fnext) >= c1 {
+                            continue;
+                        }
+                        let mut sum = [0.0; 3];
+                        for l in c0..c1 {
+                            let o = if next(fnext) == l {
+                                fnext += 1;
+                                fe[f0 + fnext - 1]
+                            } else {
+                                next_kept.next().copied().unwrap_or_default()
+                            };
+                            sum[0] += o[0];
+                            sum[1] += o[1];
+                            sum[2] += o[2];
+                        }
+                        *acc = sum;
                     }
                 },
             )
@@ -752,15 +950,19 @@ impl<D: Dim> FinishJob<'_, D> {
                     let base = split.pairs[k];
                     f.fill(D::zero());
                     t.fill(D::Angular::default());
-                    let mut add = |p: &Pair<D>, fd: f64, side_j: bool, a: usize| {
+                    let add = |p: &Pair<D>,
+                               fd: f64,
+                               side_j: bool,
+                               a: usize,
+                               f: &mut [D::Vector],
+                               t: &mut [D::Angular]| {
                         if p.kind != PairKind::Open {
                             side_terms::<D, true, false, true>(p, fd, side_j, f, t, &mut [], a);
                         }
                     };
-                    let end = |p: &Pair<D>, side_j: bool| if side_j { p.j } else { p.i } as usize;
-                    for &e in &split.pre[k] {
+                    for &[e, a] in &split.pre[k] {
                         let (fi, side_j) = ((e >> 1) as usize, e & 1 == 1);
-                        add(&fp[fi], foreign_fd[fi], side_j, end(&fp[fi], side_j) - a0);
+                        add(&fp[fi], foreign_fd[fi], side_j, a as usize - a0, f, t);
                     }
                     let own = |e: usize| (a0..a1).contains(&e);
                     let (mut fnext, fend) = (split.foreign_bounds[k], split.foreign_bounds[k + 1]);
@@ -790,10 +992,10 @@ impl<D: Dim> FinishJob<'_, D> {
                                 }
                                 let p = &pp[l];
                                 if own(p.i as usize) {
-                                    add(p, scratch[m].fd, false, p.i as usize - a0);
+                                    add(p, scratch[m].fd, false, p.i as usize - a0, f, t);
                                 }
                                 if own(p.j as usize) {
-                                    add(p, scratch[m].fd, true, p.j as usize - a0);
+                                    add(p, scratch[m].fd, true, p.j as usize - a0, f, t);
                                 }
                                 fnext += 1;
                                 continue;
@@ -803,19 +1005,169 @@ impl<D: Dim> FinishJob<'_, D> {
                                 back += b;
                             }
                             let p = &pp[l];
-                            add(p, scratch[m].fd, false, p.i as usize - a0);
-                            add(p, scratch[m].fd, true, p.j as usize - a0);
+                            if p.kind != PairKind::Open {
+                                // (Both ends this part's: the two sides' terms at once.)
+                                scatter_pair::<D, true, false, true, false>(
+                                    p,
+                                    scratch[m].fd,
+                                    &p.n,
+                                    f,
+                                    t,
+                                    &mut [],
+                                    a0,
+                                );
+                            }
                         }
                         if let Some(b) = bk.get_mut(c) {
                             *b = back;
                         }
                     }
-                    for &e in &split.post[k] {
+                    for &[e, a] in &split.post[k] {
                         let (fi, side_j) = ((e >> 1) as usize, e & 1 == 1);
-                        add(&fp[fi], foreign_fd[fi], side_j, end(&fp[fi], side_j) - a0);
+                        add(&fp[fi], foreign_fd[fi], side_j, a as usize - a0, f, t);
                     }
                 },
             )
         });
+    }
+}
+
+/// What a part's wave reads besides its own pairs: positions (m), diameters (m), the law's
+/// coefficients and volumes (m³) for the predictor, the pairs' blocks.
+struct WaveInputs<'a, D: Dim> {
+    per: &'a [Option<PeriodicAxis>; 3],
+    x: &'a [D::Vector],
+    diam: &'a [f64],
+    coeffs: &'a [LawCoefficients],
+    mat: &'a [u16],
+    vol: &'a [f64],
+    block_end: &'a [u32],
+}
+
+/// A part's geometry and predictor wave ([`Simulation::wave_by_parts`], step 2): the part's
+/// automata `a0..a1`, its first pair `base`, its foreign pairs and their predictor terms (m³),
+/// the higher parts' terms of its automata; the next pair of its range for the geometry (local
+/// index), the next of its foreign pairs the geometry reaches (index, local pair), the next
+/// automaton to finish,
+/// the geometry's position when the automata were last finished, whether the higher parts'
+/// terms are in.
+struct Wave<'s> {
+    a0: usize,
+    a1: usize,
+    base: usize,
+    foreign: &'s [u32],
+    terms: &'s [[f64; 2]],
+    all_terms: &'s [[f64; 2]],
+    post: &'s [[u32; 2]],
+    g: usize,
+    fg: usize,
+    nf: usize,
+    fin: usize,
+    g_fin: usize,
+    post_in: bool,
+}
+
+impl<'s> Wave<'s> {
+    /// Part `k`'s wave at the start of its range, the foreign pairs' terms `terms` (all parts').
+    fn new(split: &'s Split, k: usize, terms: &'s [[f64; 2]]) -> Self {
+        let (f0, f1) = (split.foreign_bounds[k], split.foreign_bounds[k + 1]);
+        Wave {
+            a0: split.automata[k],
+            a1: split.automata[k + 1],
+            base: split.pairs[k],
+            foreign: &split.foreign[f0..f1],
+            terms: &terms[f0..f1],
+            all_terms: terms,
+            post: &split.post[k],
+            g: 0,
+            fg: 0,
+            nf: split.foreign[f0..f1]
+                .first()
+                .map_or(usize::MAX, |&m| m as usize - split.pairs[k]),
+            fin: split.automata[k],
+            g_fin: usize::MAX,
+            post_in: false,
+        }
+    }
+
+    /// The geometry of the part's pairs up to local pair `need` (and a little beyond: batches
+    /// of active pairs in lanes), their predictor terms added to the owned automata's sums
+    /// `dsm` (`dsm[0]` the part's first automaton's) in pair order — a foreign pair's from step
+    /// 1 —, the higher parts' terms once the range is done, and every automaton whose terms are
+    /// all in finished (`Δσ_m`, Pa): the operations of [`geometry_until`] and `wave_law`.
+    #[inline(always)]
+    fn advance<D: Dim, const PER: bool>(
+        &mut self,
+        need: usize,
+        w: &WaveInputs<'_, D>,
+        pp: &mut [Pair<D>],
+        ps: &mut [PairScratch],
+        dsm: &mut [f64],
+    ) {
+        const LW: usize = crate::exec::lanes::W;
+        let (a0, a1, base) = (self.a0, self.a1, self.base);
+        let own = |e: usize| (a0..a1).contains(&e);
+        while self.g < need {
+            let l = self.g;
+            for p in pp.iter().skip(l + PREFETCH_PAIRS).take(LW) {
+                prefetch_pair(p);
+            }
+            let nf = self.nf;
+            if nf == l {
+                // Its geometry ran in step 1: its terms to the ends this part owns.
+                let (p, tm) = (&pp[l], self.terms[self.fg]);
+                let (i, j) = (p.i as usize, p.j as usize);
+                if own(i) {
+                    dsm[i - a0] += tm[0];
+                }
+                if own(j) {
+                    dsm[j - a0] += tm[1];
+                }
+                self.fg += 1;
+                self.nf = self
+                    .foreign
+                    .get(self.fg)
+                    .map_or(usize::MAX, |&m| m as usize - base);
+                self.g += 1;
+                continue;
+            }
+            if l + LW <= pp.len()
+                && nf >= l + LW
+                && pp[l..l + LW].iter().all(|p| p.kind != PairKind::Open)
+            {
+                let (r1, t0, t1) = geometry_batch::<D, PER>(w.per, w.x, &pp[l..l + LW]);
+                for q in 0..LW {
+                    let p = &pp[l + q];
+                    ps[l + q].r1 = r1.0[q];
+                    dsm[p.i as usize - a0] += t0.0[q];
+                    dsm[p.j as usize - a0] += t1.0[q];
+                }
+                self.g += LW;
+            } else {
+                let (p, s) = (&mut pp[l], &mut ps[l]);
+                pair_geometry(w.per, w.x, w.diam, p, s);
+                if p.kind != PairKind::Open {
+                    let tm = predictor_terms(p, s.r1);
+                    dsm[p.i as usize - a0] += tm[0];
+                    dsm[p.j as usize - a0] += tm[1];
+                }
+                self.g += 1;
+            }
+        }
+        if self.g == self.g_fin {
+            return;
+        }
+        self.g_fin = self.g;
+        if self.g >= pp.len() && !self.post_in {
+            for &[e, a] in self.post {
+                dsm[a as usize - a0] += self.all_terms[(e >> 1) as usize][(e & 1) as usize];
+            }
+            self.post_in = true;
+        }
+        while self.fin < a1 && (self.post_in || w.block_end[self.fin] as usize <= base + self.g) {
+            let a = self.fin;
+            dsm[a - a0] = predictor_increment(w.coeffs, w.mat, w.vol, a, dsm[a - a0]);
+            self.fin += 1;
+        }
     }
 }

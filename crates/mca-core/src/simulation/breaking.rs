@@ -14,7 +14,7 @@ impl<D: Dim> BreakContext<'_, D> {
     }
 
     /// Breaking of bond `k` (or formation, for a contact).
-    #[inline]
+    #[inline(always)]
     pub(super) fn pair(&self, k: usize, pk: &mut Pair<D>, out: &mut BreakChunk) {
         if !pk.crack && !crate::sleep::active(self.sleep, pk.i, pk.j) {
             // Both ends asleep: no stress or plastic work changed (a running crack still grows).

@@ -205,6 +205,7 @@ impl<D: Dim> Simulation<D> {
                     &mut [],
                     &mut [],
                     &mut self.automata.stress,
+                    0,
                 );
             }
             st += o.stored;

@@ -45,13 +45,13 @@ impl<D: Dim> Simulation<D> {
         let pairs = &mut self.pair_list.pairs;
         let scratch = &mut self.pair_list.scratch;
         let terms = &mut self.ws.terms;
-        if r.lean {
+        if r.lean && !r.blocks {
             terms.resize(pairs.len(), [0.0; 2]);
         }
         let geometry =
             |(p, s): (&mut Pair<D>, &mut PairScratch)| pair_geometry(&per, x, diam, p, s);
-        if r.wave {
-            // (Sequential, every pair: the law's sweep computes the geometry.)
+        if r.wave || r.blocks {
+            // (Every pair: the law's sweep computes the geometry, on one thread or by parts.)
         } else if r.scatter_predictor {
             // Sequential: each pair scatters its share of the predictor (4b) to its two
             // automata while its geometry is in cache. The adjacency lists are in pair
@@ -133,9 +133,8 @@ impl<D: Dim> Simulation<D> {
     /// `Δθ = Σ q S Δr/r / Ω` (docs/theory.md §2): one thread, from the sums the geometry
     /// scattered; the pool, each automaton over its pairs in adjacency order.
     fn predictor_stage(&mut self, r: &Route, sl: Option<&[u8]>) {
-        if r.blocks {
-            // The pool, every pair computed: the terms the geometry left, scattered by parts.
-            self.scatter_predictor_blocks();
+        if r.wave || r.blocks {
+            // (Every pair: the law's sweep finishes each automaton's Δσ_m.)
             return;
         }
         let face_kin = &self.face_kin;
@@ -291,7 +290,7 @@ impl<D: Dim> Simulation<D> {
                     while k < pc.len() {
                         if k >= scalar_until && k + LW <= pc.len() {
                             let (pb, sb) = (&mut pc[k..k + LW], &mut sc[k..k + LW]);
-                            lane_inputs::<D, true>(&ctx, dsm, pb, sb, &mut inp);
+                            lane_inputs::<D, true>(&ctx, dsm, 0, pb, sb, &mut inp);
                             let motion = mc.is_some();
                             if let Some(o) =
                                 crate::exec::lanes::bonded::<D>(pb, &inp, &law, false, motion)
@@ -371,12 +370,12 @@ impl<D: Dim> Simulation<D> {
         if r.wave {
             self.wave_law(&law, !r.on_demand, r.lanes);
         } else if r.blocks {
-            // The pool, every pair computed: the law by parts, each pair's terms of the gather
-            // scattered right after its update (bitwise the law pass and the gather).
+            // The pool, every pair computed: the sweep by parts — geometry, predictor, law and
+            // each pair's terms of the gather in one pass (bitwise the one-thread sweep).
             match (r.elastic, r.on_demand) {
-                (true, true) => self.law_by_parts::<true, false, false>(&law, r.lanes),
-                (true, false) => self.law_by_parts::<true, true, false>(&law, r.lanes),
-                _ => self.law_by_parts::<false, true, true>(&law, r.lanes),
+                (true, true) => self.wave_by_parts::<true, false, false>(&law, r.lanes),
+                (true, false) => self.wave_by_parts::<true, true, false>(&law, r.lanes),
+                _ => self.wave_by_parts::<false, true, true>(&law, r.lanes),
             }
         }
         // Energy accounts, summed chunk by chunk in pair order (deterministic).

@@ -149,7 +149,7 @@ pub(super) fn predictor_terms<D: Dim>(p: &Pair<D>, r1: f64) -> [f64; 2] {
 /// automaton's terms in its adjacency order (pair order), so the sums are bitwise the gather's.
 /// `FORCE`: the forces and torques; `STRESS`: the stresses; `PARTIAL`: weigh a partly broken
 /// bond; `FACES`: finite-strain faces, whose arm `b` (the unit bond vector, [`arm`]) differs from
-/// the face normal `n` (without faces `b` is not read).
+/// the face normal `n` (without faces `b` is not read). The sums' element 0 is automaton `a0`'s.
 #[inline(always)]
 pub(crate) fn scatter_pair<
     D: Dim,
@@ -164,8 +164,9 @@ pub(crate) fn scatter_pair<
     f: &mut [D::Vector],
     torque: &mut [D::Angular],
     stress: &mut [Sym3],
+    a0: usize,
 ) {
-    let (i, j) = (p.i as usize, p.j as usize);
+    let (i, j) = (p.i as usize - a0, p.j as usize - a0);
     let (wn, wt) = if PARTIAL { p.weights() } else { (1.0, 1.0) };
     let b = if FACES { b } else { &p.n };
     if FORCE {

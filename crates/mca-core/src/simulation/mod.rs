@@ -240,11 +240,17 @@ struct Workspace<D: Dim> {
     list_version: u64,
     /// The pool's scatters: the pairs and automata of each thread ([`blocks::Split`]).
     split: blocks::Split,
-    /// The pool's law by parts: each foreign pair's new state, damping force (N) and energies
-    /// (J), for the parts that add its terms ([`Simulation::law_by_parts`]).
+    /// The pool's step by parts: each foreign pair's new state (the finish, [`blocks::FinishJob`]),
+    /// its damping force (N) and energies (J) from the law ([`Simulation::wave_by_parts`]), for
+    /// the parts that add its terms.
     foreign_pairs: Vec<Pair<D>>,
     foreign_fd: Vec<f64>,
     foreign_energy: Vec<[f64; 3]>,
+    /// The pool's wave by parts ([`Simulation::wave_by_parts`]): each foreign pair's predictor
+    /// terms (m³), and per part the energies (J) of the pairs of its chunks that hold a foreign
+    /// pair, in pair order.
+    foreign_terms: Vec<[f64; 2]>,
+    deferred: Vec<Vec<[f64; 3]>>,
     /// The pool's finish by parts: each foreign pair's correction and breaking results.
     foreign_finish: Vec<ForeignFinish>,
 }

@@ -284,6 +284,7 @@ impl<D: Dim> Simulation<D> {
                             f,
                             torque,
                             &mut [],
+                            0,
                         );
                     } else {
                         scatter_pair::<D, true, false, true, false>(
@@ -293,6 +294,7 @@ impl<D: Dim> Simulation<D> {
                             f,
                             torque,
                             &mut [],
+                            0,
                         );
                     }
                 }

@@ -23,26 +23,7 @@ pub(super) fn geometry_until<D: Dim, const PER: bool>(
             prefetch_pair(p);
         }
         if k + LW <= pairs.len() && pairs[k..k + LW].iter().all(|p| p.kind != PairKind::Open) {
-            // The lanes built in registers (each written lane by lane into a struct and then
-            // loaded whole, the loads waited for the stores to drain).
-            use crate::exec::lanes::{GeometryInputs, L, V};
-            use std::array::from_fn;
-            let pb = &pairs[k..k + LW];
-            let d: [[f64; 3]; LW] = from_fn(|l| {
-                let p = &pb[l];
-                D::to3(&image::<D, PER>(per, x[p.j as usize] - x[p.i as usize]))
-            });
-            let gi = GeometryInputs {
-                d: V {
-                    x: L(from_fn(|l| d[l][0])),
-                    y: L(from_fn(|l| d[l][1])),
-                    z: L(from_fn(|l| d[l][2])),
-                },
-                r0: L(from_fn(|l| pb[l].r)),
-                q: L(from_fn(|l| pb[l].q_ij)),
-                area: L(from_fn(|l| pb[l].area)),
-            };
-            let (r1, t0, t1) = crate::exec::lanes::geometry(&gi);
+            let (r1, t0, t1) = geometry_batch::<D, PER>(per, x, &pairs[k..k + LW]);
             for l in 0..LW {
                 let p = &pairs[k + l];
                 scratch[k + l].r1 = r1.0[l];
@@ -57,14 +38,50 @@ pub(super) fn geometry_until<D: Dim, const PER: bool>(
     }
 }
 
+/// The geometry of a batch of [`crate::exec::lanes::W`] pairs, none a contact candidate, in
+/// lanes ([`crate::exec::lanes::geometry`]): each pair's new distance (m) and its two predictor
+/// terms (m³), bitwise [`pair_geometry`] and [`predictor_terms`].
+#[inline(always)]
+pub(super) fn geometry_batch<D: Dim, const PER: bool>(
+    per: &[Option<PeriodicAxis>; 3],
+    x: &[D::Vector],
+    pb: &[Pair<D>],
+) -> (
+    crate::exec::lanes::L,
+    crate::exec::lanes::L,
+    crate::exec::lanes::L,
+) {
+    // The lanes built in registers (each written lane by lane into a struct and then loaded
+    // whole, the loads waited for the stores to drain).
+    use crate::exec::lanes::{GeometryInputs, L, V, W};
+    use std::array::from_fn;
+    let d: [[f64; 3]; W] = from_fn(|l| {
+        let p = &pb[l];
+        D::to3(&image::<D, PER>(per, x[p.j as usize] - x[p.i as usize]))
+    });
+    let gi = GeometryInputs {
+        d: V {
+            x: L(from_fn(|l| d[l][0])),
+            y: L(from_fn(|l| d[l][1])),
+            z: L(from_fn(|l| d[l][2])),
+        },
+        r0: L(from_fn(|l| pb[l].r)),
+        q: L(from_fn(|l| pb[l].q_ij)),
+        area: L(from_fn(|l| pb[l].area)),
+    };
+    crate::exec::lanes::geometry(&gi)
+}
+
 /// The lane kernel's inputs for the batch `pairs` (scratch `scratch`, the predicted
-/// mean-stress increments `dsm` of their finished automata) written into `inp`: separations,
+/// mean-stress increments `dsm` of their finished automata, `dsm[0]` automaton `a0`'s) written
+/// into `inp`: separations,
 /// distances, spins and both sides' coefficients, as [`law_step`] reads them. (Filled in place:
 /// returned by value, the 1.2 kB of lanes went through `memcpy`, 6 % of the 3D step.)
 #[inline(always)]
 pub(super) fn lane_inputs<D: Dim, const PER: bool>(
     c: &LawContext<'_, D>,
     dsm: &[f64],
+    a0: usize,
     pairs: &[Pair<D>],
     scratch: &[PairScratch],
     inp: &mut crate::exec::lanes::Inputs,
@@ -98,8 +115,8 @@ pub(super) fn lane_inputs<D: Dim, const PER: bool>(
         inp.pmi = L(from_fn(|l| ki[l].pm));
         inp.pmj = L(from_fn(|l| kj[l].pm));
     }
-    inp.dsmi = L(from_fn(|l| dsm[i[l]]));
-    inp.dsmj = L(from_fn(|l| dsm[j[l]]));
+    inp.dsmi = L(from_fn(|l| dsm[i[l] - a0]));
+    inp.dsmj = L(from_fn(|l| dsm[j[l] - a0]));
     if c.law.damping > 0.0 {
         let m = c.mass;
         inp.mr = L(from_fn(|l| m[i[l]] * m[j[l]] / (m[i[l]] + m[j[l]])));
@@ -211,7 +228,7 @@ impl<D: Dim> Simulation<D> {
                         fin += 1;
                     }
                     let (pb, sb) = (&pairs[k..k + LW], &scratch[k..k + LW]);
-                    lane_inputs::<D, PER>(&ctx, dsm, pb, sb, &mut inp);
+                    lane_inputs::<D, PER>(&ctx, dsm, 0, pb, sb, &mut inp);
                     if let Some(o) = crate::exec::lanes::bonded::<D>(
                         &mut pairs[k..k + LW],
                         &inp,
@@ -231,7 +248,7 @@ impl<D: Dim> Simulation<D> {
                             if !elastic {
                                 // The stresses only (the forces follow the return).
                                 scatter_pair::<D, false, true, true, false>(
-                                    p, s.fd, &p.n, f, torque, stress,
+                                    p, s.fd, &p.n, f, torque, stress, 0,
                                 );
                                 continue;
                             }
@@ -245,7 +262,7 @@ impl<D: Dim> Simulation<D> {
                             torque[j] += D::ang(o.torque_j.get(l).into());
                             if homogenize {
                                 scatter_pair::<D, false, true, false, false>(
-                                    p, s.fd, &p.n, f, torque, stress,
+                                    p, s.fd, &p.n, f, torque, stress, 0,
                                 );
                             }
                         }
@@ -275,11 +292,17 @@ impl<D: Dim> Simulation<D> {
                     continue;
                 }
                 if elastic && !homogenize {
-                    scatter_pair::<D, true, false, false, false>(p, s.fd, &p.n, f, torque, stress);
+                    scatter_pair::<D, true, false, false, false>(
+                        p, s.fd, &p.n, f, torque, stress, 0,
+                    );
                 } else if elastic {
-                    scatter_pair::<D, true, true, false, false>(p, s.fd, &p.n, f, torque, stress);
+                    scatter_pair::<D, true, true, false, false>(
+                        p, s.fd, &p.n, f, torque, stress, 0,
+                    );
                 } else {
-                    scatter_pair::<D, false, true, true, false>(p, s.fd, &p.n, f, torque, stress);
+                    scatter_pair::<D, false, true, true, false>(
+                        p, s.fd, &p.n, f, torque, stress, 0,
+                    );
                 }
             }
             sums.push(acc);
