@@ -339,30 +339,6 @@ impl<D: Dim> Simulation<D> {
         });
     }
 
-    /// Each pair's dissipation this step (`motion.heat`, J), half to each of its automata's heat
-    /// sources, by the pool's scatters: bitwise the sequential loop over the pairs.
-    pub(super) fn scatter_heat_blocks(&mut self) {
-        let Some(h) = self.heat.as_mut() else {
-            return;
-        };
-        let (split, pairs, motion) = (
-            &self.ws.split,
-            &self.pair_list.pairs,
-            &self.pair_list.motion,
-        );
-        let d = &mut h.dissipated[..];
-        exec::run(&self.pool, || {
-            split.each_part(d, &|k, d: &mut [f64]| {
-                split.walk(k, pairs, |m, _, a| {
-                    let heat = motion[m].heat;
-                    if heat != 0.0 {
-                        d[a] += 0.5 * heat;
-                    }
-                })
-            })
-        });
-    }
-
     /// Steps 4–5 on the pool by parts, fused as the one-thread sweep fuses them
     /// ([`Self::wave_law`]), every sum in the one-thread order:
     ///
@@ -376,6 +352,9 @@ impl<D: Dim> Simulation<D> {
     /// 3. each part runs the law of its foreign pairs (both ends' `Δσ_m` are now final);
     /// 4. each part gathers its boundary automata's terms in pair order through the adjacency,
     ///    and sums the energies of its chunks that hold foreign pairs in pair order.
+    ///
+    /// Each pair's dissipation goes half to each of its automata's heat sources (J) the same
+    /// way, where the scene keeps them.
     ///
     /// So every pair is read once by the geometry and the law together, as on one thread.
     /// `FORCE`, `STRESS`, `PARTIAL` as [`Self::gather`]; `lanes`: the bonded law in lanes where
@@ -487,8 +466,13 @@ impl<D: Dim> Simulation<D> {
         } else {
             &mut [][..]
         };
+        // Each pair's dissipation, half to each automaton's heat source (J), where kept.
+        let heat = match self.heat.as_mut() {
+            Some(h) => &mut h.dissipated[..],
+            None => &mut [][..],
+        };
         type Own<'a, D> = (
-            &'a mut [f64],
+            (&'a mut [f64], &'a mut [f64]),
             (
                 (&'a mut [<D as Dim>::Vector], &'a mut [<D as Dim>::Angular]),
                 &'a mut [Sym3],
@@ -511,11 +495,11 @@ impl<D: Dim> Simulation<D> {
                             Of(By::Chunks, &mut sums3[..]),
                             Of(By::Parts, &mut deferred[..]),
                         ),
-                        (dsm, ((f, t), st)),
+                        ((dsm, &mut heat[..]), ((f, t), st)),
                     ),
                 ),
                 &|k,
-                  (((pp, ps), pm), ((sums, kept), (dsm, ((f, t), st)))): (
+                  (((pp, ps), pm), ((sums, kept), ((dsm, hd), ((f, t), st)))): (
                     Range<'_, D>,
                     (Kept<'_>, Own<'_, D>),
                 )| {
@@ -536,6 +520,16 @@ impl<D: Dim> Simulation<D> {
                         dsm[a as usize - a0] += ft[(e >> 1) as usize][(e & 1) as usize];
                     }
                     let mut wave = Wave::new(split, k, ft);
+                    // A pair's heat to its ends but the boundary automata.
+                    let warm = |p: &Pair<D>, m: &PairMotion<D>, hd: &mut [f64]| {
+                        if !hd.is_empty() && m.heat != 0.0 {
+                            for e in [p.i as usize, p.j as usize] {
+                                if !edge[e] {
+                                    hd[e - a0] += 0.5 * m.heat;
+                                }
+                            }
+                        }
+                    };
                     // The gather's terms of a pair to its ends but the boundary automata.
                     let add = |p: &Pair<D>,
                                fd: f64,
@@ -624,6 +618,9 @@ impl<D: Dim> Simulation<D> {
                                     }
                                     for q in l..l + LW {
                                         add(&pp[q], ps[q].fd, f, t, st);
+                                        if with_motion {
+                                            warm(&pp[q], &pm[q], hd);
+                                        }
                                     }
                                     l += LW;
                                     continue;
@@ -640,6 +637,9 @@ impl<D: Dim> Simulation<D> {
                             };
                             plus(o, kept);
                             add(&pp[l], ps[l].fd, f, t, st);
+                            if with_motion {
+                                warm(&pp[l], &pm[l], hd);
+                            }
                             l += 1;
                         }
                         *acc = sum;
@@ -697,7 +697,7 @@ impl<D: Dim> Simulation<D> {
                 },
             )
         });
-        let (pairs, scratch) = (&pairs[..], &scratch[..]);
+        let (pairs, scratch, motion) = (&pairs[..], &scratch[..], &motion[..]);
         let (fe, kept) = (&foreign_energy[..], &deferred[..]);
         let f = &mut self.automata.f[..];
         let t = &mut self.automata.torque[..];
@@ -706,18 +706,25 @@ impl<D: Dim> Simulation<D> {
         } else {
             &mut [][..]
         };
+        let heat = match self.heat.as_mut() {
+            Some(h) => &mut h.dissipated[..],
+            None => &mut [][..],
+        };
         type Sums<'a, D> = (
             Of<'a, [f64; 3]>,
             (
-                (&'a mut [<D as Dim>::Vector], &'a mut [<D as Dim>::Angular]),
-                &'a mut [Sym3],
+                (
+                    (&'a mut [<D as Dim>::Vector], &'a mut [<D as Dim>::Angular]),
+                    &'a mut [Sym3],
+                ),
+                &'a mut [f64],
             ),
         );
         // 4. Each part's boundary automata and kept chunks.
         exec::run(&self.pool, || {
             split.each_part(
-                (Of(By::Chunks, &mut sums3[..]), ((f, t), st)),
-                &|k, (sums, ((f, t), st)): Sums<'_, D>| {
+                (Of(By::Chunks, &mut sums3[..]), (((f, t), st), heat)),
+                &|k, (sums, (((f, t), st), hd)): Sums<'_, D>| {
                     let a0 = split.automata[k];
                     for &a in &split.boundary[k] {
                         let (a, local) = (a as usize, a as usize - a0);
@@ -745,6 +752,14 @@ impl<D: Dim> Simulation<D> {
                         }
                         if STRESS {
                             st[local] = homogenization::per_volume(st[local], vol[a]);
+                        }
+                        if !hd.is_empty() {
+                            for &e in &adj[adj_start[a] as usize..adj_start[a + 1] as usize] {
+                                let heat = motion[(e >> 1) as usize].heat;
+                                if heat != 0.0 {
+                                    hd[local] += 0.5 * heat;
+                                }
+                            }
                         }
                     }
                     let (base, plen) = (split.pairs[k], split.pairs[k + 1] - split.pairs[k]);

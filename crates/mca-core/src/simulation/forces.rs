@@ -384,8 +384,8 @@ impl<D: Dim> Simulation<D> {
             self.ledger.damping += c[1];
             self.ledger.friction += c[2];
         }
-        if r.blocks && self.heat.is_some() {
-            self.scatter_heat_blocks();
+        if r.blocks {
+            // (The sweep by parts scattered the heat.)
         } else if let Some(h) = self.heat.as_mut() {
             // Each pair's dissipation, split equally between its two automata.
             // (Scenes with heat keep the per-pair kinematics, `motion`.)
