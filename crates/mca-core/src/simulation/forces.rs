@@ -348,7 +348,7 @@ impl<D: Dim> Simulation<D> {
             // while it is in cache (`scatter_pair`: bitwise the gather's sums) — elastic
             // scenes their forces and stresses, scenes with plasticity or fracture their
             // stresses (the forces follow the radial return and bond breaking). On the pool
-            // with every pair computed, `law_by_parts` below.
+            // with every pair computed, `wave_by_parts` below (the same fusion by parts).
             if skip || r.wave || r.blocks {
             } else if r.par {
                 pairs

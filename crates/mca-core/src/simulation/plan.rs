@@ -22,10 +22,11 @@ pub enum Exec {
     /// The simulation's rayon pool (`Settings::parallelism = Threads(n)`): each stage a
     /// parallel pass over fixed chunks. With every pair computed and no finite-strain faces the
     /// pairs are cut into one range per thread, each owning the automata whose pairs start in
-    /// it: the law, and the correction with breaking, run by parts with the gather's scatter
-    /// fused in (`simulation/blocks.rs`) — each automaton's sums in its pair order, the pairs
-    /// with an end in another part done first; otherwise every automaton gathers its own pairs
-    /// in adjacency order. Bitwise the one-thread plans either way.
+    /// it: each part runs the one-thread sweep over its range (geometry, predictor, law and
+    /// the gather's scatter in one pass), then the correction with breaking and the force
+    /// scatter in another (`simulation/blocks.rs`) — each automaton's sums in its pair order,
+    /// the pairs with an end in another part apart; otherwise every automaton gathers its own
+    /// pairs in adjacency order. Bitwise the one-thread plans either way.
     Pool,
 }
 
@@ -115,8 +116,9 @@ pub(super) struct Route {
     pub lanes: bool,
     /// Plane strain's σ_zz set in the division of the scattered stresses by Ω.
     pub zz_now: bool,
-    /// The pool's gathers run as scatters by parts (`blocks.rs`): `lean` with the pairs
-    /// sorted (set by the force half once the split is current).
+    /// The pool's step by parts (`blocks.rs`: the geometry, predictor, law, gather and heat
+    /// scatters in one sweep per part, `wave_by_parts`): `lean` with the pairs sorted (set by
+    /// the force half once the split is current).
     pub blocks: bool,
 }
 
