@@ -157,19 +157,24 @@ impl<D: Dim> Simulation<D> {
                 bonds < self.automata.packing[i].coordination()
             }));
         }
-        let mut sorted = true;
-        for i in 0..n {
-            if selective && !exposed[i] {
-                continue;
+        // One automaton's new candidates (ascending partner), appended to `out`; whether each
+        // was collected from its lower end.
+        let (x, diam, area, per) = (
+            &self.automata.x,
+            &self.automata.diameter,
+            &self.automata.face_area,
+            self.periodic,
+        );
+        let grid = &self.grid;
+        let ex = &exposed;
+        let search = |i: usize, row: &mut Vec<u32>, out: &mut Vec<Pair<D>>| -> bool {
+            let mut sorted = true;
+            if selective && !ex[i] {
+                return sorted;
             }
             row.clear();
-            let xi = self.automata.x[i];
-            let di = self.automata.diameter[i];
-            let per = self.periodic;
-            let x = &self.automata.x;
-            let diam = &self.automata.diameter;
-            let ex = &exposed;
-            self.grid.for_each_near(i, D::N, &per, |j| {
+            let (xi, di) = (x[i], diam[i]);
+            grid.for_each_near(i, D::N, &per, |j| {
                 // Above i: found here. Below i: found here only if j is not searched itself.
                 let take = j > i || (selective && j < i && !ex[j]);
                 if take {
@@ -184,23 +189,49 @@ impl<D: Dim> Simulation<D> {
                 }
             });
             row.sort_unstable();
-            for &j in &row {
+            for &j in row.iter() {
                 let (a, b) = (i.min(j as usize), i.max(j as usize));
                 if a < i {
                     sorted = false;
                 }
-                let d = self.separation(a, b);
+                // (`Self::separation`'s expression.)
+                let d = Self::min_image(&per, x[b] - x[a]);
                 let r = d.norm2().sqrt();
-                fresh.push(Pair::new(
+                out.push(Pair::new(
                     a as u32,
                     b as u32,
                     PairKind::Open,
                     d * (1.0 / r),
                     r,
-                    self.automata.diameter[a],
-                    self.automata.diameter[b],
-                    self.automata.face_area[a].min(self.automata.face_area[b]),
+                    diam[a],
+                    diam[b],
+                    area[a].min(area[b]),
                 ));
+            }
+            sorted
+        };
+        let mut sorted = true;
+        if self.pool.is_some() {
+            // On the pool: fixed chunks of automata, each its candidates in order, joined in
+            // chunk order — the sequential list, for any thread count.
+            let chunks = &mut self.ws.search_chunks;
+            chunks.resize_with(n.div_ceil(SEARCH_CHUNK), SearchChunk::default);
+            exec::run(&self.pool, || {
+                chunks.par_iter_mut().enumerate().for_each(|(c, ch)| {
+                    ch.pairs.clear();
+                    ch.sorted = true;
+                    for i in c * SEARCH_CHUNK..((c + 1) * SEARCH_CHUNK).min(n) {
+                        ch.sorted &= search(i, &mut ch.row, &mut ch.pairs);
+                    }
+                })
+            });
+            for ch in chunks.iter() {
+                fresh.extend_from_slice(&ch.pairs);
+                sorted &= ch.sorted;
+            }
+        } else {
+            for i in 0..n {
+                sorted &= search(i, &mut row, &mut fresh);
             }
         }
         self.ws.exposed = exposed;

@@ -227,6 +227,8 @@ struct Workspace<D: Dim> {
     row: Vec<u32>,
     fill: Vec<u32>,
     fresh: Vec<Pair<D>>,
+    /// The contact search on the pool: each chunk of automata's candidates.
+    search_chunks: Vec<SearchChunk<D>>,
     /// Per automaton: searched for new contact partners ([`Settings::search_exposed_only`]).
     exposed: Vec<bool>,
     /// Per pair: its two terms of the mean-stress predictor (the parallel step).
@@ -419,5 +421,28 @@ mod tests {
         }
         pair_blocks::<D2>(&[], 3, &mut out);
         assert_eq!(out, vec![0, 0, 0]);
+    }
+}
+
+/// Automata per chunk of the contact search on the pool (fixed: the list is the same for any
+/// thread count).
+const SEARCH_CHUNK: usize = 1024;
+
+/// One chunk of the contact search on the pool: its automata's new candidates in order, a row
+/// buffer, and whether every candidate was collected from its lower end.
+#[derive(Debug)]
+pub(super) struct SearchChunk<D: Dim> {
+    pairs: Vec<Pair<D>>,
+    row: Vec<u32>,
+    sorted: bool,
+}
+
+impl<D: Dim> Default for SearchChunk<D> {
+    fn default() -> Self {
+        SearchChunk {
+            pairs: Vec::new(),
+            row: Vec::new(),
+            sorted: true,
+        }
     }
 }
