@@ -1,6 +1,6 @@
-//! The pool's scatters: each thread adds the pairs' terms (the predictor's, the stresses', the
-//! forces') to the automata it owns, in each automaton's pair order — bitwise the sequential
-//! scatter and the gather, with the pairs read in streams instead of through the adjacency.
+//! The pool's step by parts: each thread runs the pairs of its range and adds their terms (the
+//! predictor's, the stresses', the forces', the heat's) to the automata it owns, in each
+//! automaton's pair order — bitwise the one-thread sweep, the pairs read in streams.
 //!
 //! The pairs (sorted by `(i, j)`) are cut into `parts` ranges of whole chunks; part `k` owns the
 //! automata whose first pair (as the first automaton) lies in its range, a contiguous run of
@@ -145,35 +145,6 @@ impl Split {
         self.automata.len().saturating_sub(1)
     }
 
-    /// Every term of part `k`'s automata, in each automaton's pair order: `visit(pair, side_j,
-    /// local index of the automaton in the part)`.
-    #[inline(always)]
-    fn walk<D: Dim>(&self, k: usize, pairs: &[Pair<D>], mut visit: impl FnMut(usize, bool, usize)) {
-        let (a0, a1) = (self.automata[k], self.automata[k + 1]);
-        for &[e, a] in &self.pre[k] {
-            let (m, side_j) = (self.foreign[(e >> 1) as usize] as usize, e & 1 == 1);
-            visit(m, side_j, a as usize - a0);
-        }
-        for (m, p) in pairs
-            .iter()
-            .enumerate()
-            .take(self.pairs[k + 1])
-            .skip(self.pairs[k])
-        {
-            let (i, j) = (p.i as usize, p.j as usize);
-            if (a0..a1).contains(&i) {
-                visit(m, false, i - a0);
-            }
-            if (a0..a1).contains(&j) {
-                visit(m, true, j - a0);
-            }
-        }
-        for &[e, a] in &self.post[k] {
-            let (m, side_j) = (self.foreign[(e >> 1) as usize] as usize, e & 1 == 1);
-            visit(m, side_j, a as usize - a0);
-        }
-    }
-
     /// The bound of part `k` in each kind of array ([`Cut`]).
     fn bound(&self, by: By, k: usize) -> usize {
         match by {
@@ -283,62 +254,6 @@ impl<D: Dim> Simulation<D> {
         true
     }
 
-    /// The gather's forces and torques (`FORCE`) and homogenized stresses (`STRESS`), with the
-    /// bonded weights of partly broken bonds (`PARTIAL`), by the pool's scatters: bitwise
-    /// [`Self::gather`] without faces.
-    pub(super) fn scatter_blocks<const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(
-        &mut self,
-    ) {
-        let (split, pairs, scratch) = (
-            &self.ws.split,
-            &self.pair_list.pairs,
-            &self.pair_list.scratch,
-        );
-        let vol = &self.automata.volume;
-        let f = &mut self.automata.f[..];
-        let t = &mut self.automata.torque[..];
-        let s = if STRESS {
-            &mut self.automata.stress[..]
-        } else {
-            &mut [][..]
-        };
-        type Part<'a, D> = (
-            (&'a mut [<D as Dim>::Vector], &'a mut [<D as Dim>::Angular]),
-            &'a mut [Sym3],
-        );
-        exec::run(&self.pool, || {
-            split.each_part(((f, t), s), &|k, ((f, t), s): Part<'_, D>| {
-                if FORCE {
-                    f.fill(D::zero());
-                    t.fill(D::Angular::default());
-                }
-                if STRESS {
-                    s.fill(Sym3::default());
-                }
-                split.walk(k, pairs, |m, side_j, a| {
-                    let p = &pairs[m];
-                    if p.kind != PairKind::Open {
-                        side_terms::<D, FORCE, STRESS, PARTIAL>(
-                            p,
-                            scratch[m].fd,
-                            side_j,
-                            f,
-                            t,
-                            s,
-                            a,
-                        );
-                    }
-                });
-                if STRESS {
-                    let a0 = split.automata[k];
-                    for (a, st) in s.iter_mut().enumerate() {
-                        *st = homogenization::per_volume(*st, vol[a0 + a]);
-                    }
-                }
-            })
-        });
-    }
-
     /// Steps 4–5 on the pool by parts, fused as the one-thread sweep fuses them
     /// ([`Self::wave_law`]), every sum in the one-thread order:
     ///
@@ -424,10 +339,6 @@ impl<D: Dim> Simulation<D> {
         foreign_energy.resize(nf, [0.0; 3]);
         foreign_terms.resize(nf, [0.0; 2]);
         deferred.resize_with(split.parts(), Vec::new);
-        type Range<'a, D> = (
-            (Of<'a, Pair<D>>, Of<'a, PairScratch>),
-            Of<'a, PairMotion<D>>,
-        );
         // 1. Each part's foreign pairs' geometry and predictor terms.
         exec::run(&self.pool, || {
             split.each_part(
@@ -483,19 +394,16 @@ impl<D: Dim> Simulation<D> {
         exec::run(&self.pool, || {
             split.each_part(
                 (
-                    (
-                        (
-                            Of(By::Pairs, &mut pairs[..]),
-                            Of(By::Pairs, &mut scratch[..]),
-                        ),
-                        Of(By::Pairs, &mut motion[..]),
-                    ),
+                    range(pairs, scratch, motion),
                     (
                         (
                             Of(By::Chunks, &mut sums3[..]),
                             Of(By::Parts, &mut deferred[..]),
                         ),
-                        ((dsm, &mut heat[..]), ((f, t), st)),
+                        (
+                            (dsm, &mut heat[..]),
+                            ((&mut f[..], &mut t[..]), &mut st[..]),
+                        ),
                     ),
                 ),
                 &|k,
@@ -670,13 +578,7 @@ impl<D: Dim> Simulation<D> {
         exec::run(&self.pool, || {
             split.each_part(
                 (
-                    (
-                        (
-                            Of(By::Pairs, &mut pairs[..]),
-                            Of(By::Pairs, &mut scratch[..]),
-                        ),
-                        Of(By::Pairs, &mut motion[..]),
-                    ),
+                    range(pairs, scratch, motion),
                     (
                         Of(By::Foreign, &mut foreign_fd[..]),
                         Of(By::Foreign, &mut foreign_energy[..]),
@@ -699,17 +601,6 @@ impl<D: Dim> Simulation<D> {
         });
         let (pairs, scratch, motion) = (&pairs[..], &scratch[..], &motion[..]);
         let (fe, kept) = (&foreign_energy[..], &deferred[..]);
-        let f = &mut self.automata.f[..];
-        let t = &mut self.automata.torque[..];
-        let st = if STRESS {
-            &mut self.automata.stress[..]
-        } else {
-            &mut [][..]
-        };
-        let heat = match self.heat.as_mut() {
-            Some(h) => &mut h.dissipated[..],
-            None => &mut [][..],
-        };
         type Sums<'a, D> = (
             Of<'a, [f64; 3]>,
             (
@@ -723,7 +614,10 @@ impl<D: Dim> Simulation<D> {
         // 4. Each part's boundary automata and kept chunks.
         exec::run(&self.pool, || {
             split.each_part(
-                (Of(By::Chunks, &mut sums3[..]), (((f, t), st), heat)),
+                (
+                    Of(By::Chunks, &mut sums3[..]),
+                    (((&mut f[..], &mut t[..]), &mut st[..]), &mut heat[..]),
+                ),
                 &|k, (sums, (((f, t), st), hd)): Sums<'_, D>| {
                     let a0 = split.automata[k];
                     for &a in &split.boundary[k] {
@@ -738,6 +632,9 @@ impl<D: Dim> Simulation<D> {
                         for &e in &adj[adj_start[a] as usize..adj_start[a + 1] as usize] {
                             let (m, side_j) = ((e >> 1) as usize, e & 1 == 1);
                             let p = &pairs[m];
+                            if !hd.is_empty() && motion[m].heat != 0.0 {
+                                hd[local] += 0.5 * motion[m].heat;
+                            }
                             if p.kind != PairKind::Open {
                                 side_terms::<D, FORCE, STRESS, PARTIAL>(
                                     p,
@@ -752,14 +649,6 @@ impl<D: Dim> Simulation<D> {
                         }
                         if STRESS {
                             st[local] = homogenization::per_volume(st[local], vol[a]);
-                        }
-                        if !hd.is_empty() {
-                            for &e in &adj[adj_start[a] as usize..adj_start[a + 1] as usize] {
-                                let heat = motion[(e >> 1) as usize].heat;
-                                if heat != 0.0 {
-                                    hd[local] += 0.5 * heat;
-                                }
-                            }
                         }
                     }
                     let (base, plen) = (split.pairs[k], split.pairs[k + 1] - split.pairs[k]);
@@ -1045,6 +934,24 @@ impl<D: Dim> FinishJob<'_, D> {
             )
         });
     }
+}
+
+/// The pairs, their scratch and their kinematics, cut among the parts by pair.
+type Range<'a, D> = (
+    (Of<'a, Pair<D>>, Of<'a, PairScratch>),
+    Of<'a, PairMotion<D>>,
+);
+
+/// [`Range`] of the whole pair list.
+fn range<'a, D: Dim>(
+    pairs: &'a mut [Pair<D>],
+    scratch: &'a mut [PairScratch],
+    motion: &'a mut [PairMotion<D>],
+) -> Range<'a, D> {
+    (
+        (Of(By::Pairs, pairs), Of(By::Pairs, scratch)),
+        Of(By::Pairs, motion),
+    )
 }
 
 /// What a part's wave reads besides its own pairs: positions (m), diameters (m), the law's

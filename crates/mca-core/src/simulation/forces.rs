@@ -106,16 +106,6 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
-    /// The gather without faces (`FORCE`, `STRESS`, `PARTIAL` as [`Self::gather`]): on the pool
-    /// with every pair computed, by the pool's scatters (`blocks.rs`), bitwise the same.
-    fn gather_by<const FORCE: bool, const STRESS: bool, const PARTIAL: bool>(&mut self, r: &Route) {
-        if r.blocks {
-            self.scatter_blocks::<FORCE, STRESS, PARTIAL>();
-        } else {
-            self.gather::<FORCE, STRESS, PARTIAL, false>();
-        }
-    }
-
     /// Step 4a′, finite strain: the separation vectors as the geometry computed them, then each
     /// automaton's deformation and each face by Nanson (`faces_prepare`).
     fn faces_stage(&mut self, dt: f64) {
@@ -436,11 +426,11 @@ impl<D: Dim> Simulation<D> {
         }
         if r.on_demand {
             if !r.wave && !r.blocks {
-                self.gather_by::<true, false, false>(r);
+                self.gather::<true, false, false, false>();
             }
         } else if r.elastic {
             if !r.wave && !r.blocks {
-                self.gather_by::<true, true, false>(r);
+                self.gather::<true, true, false, false>();
             }
             self.surface_correct();
             if !zz_now {
@@ -451,7 +441,7 @@ impl<D: Dim> Simulation<D> {
             } else if r.faces {
                 self.gather::<false, true, true, true>();
             } else {
-                self.gather_by::<false, true, true>(r);
+                self.gather::<false, true, true, false>();
             }
             self.surface_correct();
             if !zz_now {
@@ -465,7 +455,7 @@ impl<D: Dim> Simulation<D> {
             } else if r.faces {
                 self.gather::<true, false, true, true>();
             } else {
-                self.gather_by::<true, false, true>(r);
+                self.gather::<true, false, true, false>();
             }
         }
     }
